@@ -1,0 +1,3 @@
+from mplog.cli import main
+
+main()

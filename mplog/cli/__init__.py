@@ -1,0 +1,45 @@
+"""The ``mplog`` command line: thin wrappers that parse, call one function, and print.
+
+Command modules import their heavy dependencies (DART, KISS-ICP, scikit-learn, matplotlib) inside
+the command, so ``mplog --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+from rich.console import Console
+from rich.text import Text
+
+from mplog import __version__
+from mplog.cli.app import app
+from mplog.errors import MplogError
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"mplog {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
+) -> None:
+    """mplog: motion primitives from robot logs, planning, verification and degradation reports."""
+
+
+def main() -> None:
+    """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback."""
+    try:
+        app()
+    except MplogError as exc:
+        message = " ".join(str(exc).split())
+        err_console.print(Text("mplog: error: ", style="bold red") + Text(message))
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        err_console.print("mplog: interrupted")
+        sys.exit(130)

@@ -1,0 +1,1 @@
+"""Motion primitives: cutting them from logs, clustering them, and the library file."""

@@ -1,0 +1,72 @@
+import numpy as np
+import pytest
+
+from mplog.errors import ConfigError
+from mplog.grid import OCCUPIED
+from mplog.world import World
+
+
+def room_world(**extra):
+    doc = {"name": "room", "room": {"center": [0, 0], "size": [4.0, 6.0], "wall_height": 2.0, "wall_thickness": 0.1}}
+    doc.update(extra)
+    return World.from_dict(doc)
+
+
+def test_builtin_worlds_have_free_space_where_promised():
+    lab = World.load("lab")
+    assert 6 <= len(lab.boxes) - 4 + len(lab.cylinders) <= 10
+    assert lab.bounds[1] - lab.bounds[0] == pytest.approx(10.3)
+    for p in [(0.0, 0.0), (3.0, 2.0), (3.0, -2.0)]:
+        assert not lab.overlaps_square(np.array(p), 0.6), p
+    open_ = World.load("open")
+    assert open_.bounds[1] - open_.bounds[0] == pytest.approx(20.3)
+
+
+def test_ray_cast_matches_analytic_distances_in_a_box_room():
+    w = room_world()
+    origin = np.array([[0.5, -1.0, 0.4]])
+    dirs = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, -1], [0, 0, 1]], float)
+    r = w.ray_cast(origin, dirs, 100.0)
+    assert np.allclose(r[:5], [1.5, 2.5, 4.0, 2.0, 0.4])
+    assert np.isinf(r[5])
+    # A slanted ray onto the floor, and one that leaves over the top of a wall.
+    down = np.array([[np.cos(-0.4), 0.0, np.sin(-0.4)]])
+    assert w.ray_cast(origin, down, 100.0)[0] == pytest.approx(0.4 / np.sin(0.4))
+    up = np.array([[np.cos(1.0), 0.0, np.sin(1.0)]])
+    assert np.isinf(w.ray_cast(origin, up, 100.0)[0])
+    assert np.isinf(w.ray_cast(origin, dirs[:1], 1.0)[0]), "max range"
+
+
+def test_ray_cast_cylinder_side_and_top_and_rotated_box():
+    w = room_world(
+        cylinder=[{"center": [1.0, 0.0], "radius": 0.25, "height": 0.3}],
+        box=[{"center": [-1.0, 0.0], "size": [0.4, 0.4, 1.0], "yaw": np.pi / 4}],
+    )
+    o = np.array([[0.0, 0.0, 0.2]])
+    r = w.ray_cast(o, np.array([[1.0, 0, 0], [-1.0, 0, 0]]), 10)
+    assert r[0] == pytest.approx(0.75)
+    assert r[1] == pytest.approx(1.0 - 0.2 * np.sqrt(2))
+    above = np.array([[1.0, 0.0, 1.0]])
+    assert w.ray_cast(above, np.array([[0, 0, -1.0]]), 10)[0] == pytest.approx(0.7)
+
+
+def test_occupancy_grid_is_conservative_for_thin_walls_at_any_resolution():
+    w = room_world()
+    for res in (0.05, 0.2, 0.35):
+        g = w.occupancy_grid(res)
+        # Walk a line across the room: every crossing of a wall must hit an occupied cell.
+        ys = np.arange(w.bounds[2], w.bounds[3], res / 4)
+        values = g.value_at(np.stack([np.zeros_like(ys), ys], -1), outside=OCCUPIED)
+        assert values[0] == OCCUPIED and values[-1] == OCCUPIED
+        assert g.value_at(np.array([0.0, 0.0])) == 0
+
+
+def test_bad_world_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="unknown world"):
+        World.load("atlantis")
+    with pytest.raises(ConfigError, match="positive"):
+        room_world(cylinder=[{"center": [0, 0], "radius": -1, "height": 1}])
+    f = tmp_path / "w.toml"
+    f.write_text("name = 'x'\n[[box]]\ncenter = [0, 0]\n")
+    with pytest.raises(ConfigError, match="incomplete"):
+        World.load(f)
