@@ -1,0 +1,32 @@
+"""Shared fixtures. Real recordings by others live outside the repo (see ../shared/realdata/SOURCES.md)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _realdata_dir() -> Path | None:
+    candidates = [os.environ.get("MPLOG_REALDATA"), REPO.parent / "shared" / "realdata", "/work/shared/realdata"]
+    for c in candidates:
+        if c and (Path(c) / "SOURCES.md").is_file():
+            return Path(c)
+    return None
+
+
+@pytest.fixture(scope="session")
+def realdata() -> Path:
+    """The folder of real recordings; tests that need it skip where it is absent."""
+    found = _realdata_dir()
+    if found is None:
+        pytest.skip("real recordings not found (set MPLOG_REALDATA or put them in ../shared/realdata)")
+    return found
+
+
+@pytest.fixture(autouse=True)
+def _no_progress_bars(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MPLOG_NO_PROGRESS", "1")
