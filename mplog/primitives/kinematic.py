@@ -35,25 +35,19 @@ def integrate_twists(twists: ArrayLike, dt: ArrayLike) -> FloatArray:
     """Poses (..., K, 3) reached after each of K twists (..., K, 2) held for ``dt`` (..., K) seconds.
 
     Poses are relative to the start pose. Broadcasts over leading dimensions, so one call moves a
-    whole batch of primitives.
+    whole batch of primitives (or a whole log, as one long sequence).
     """
     twists = np.asarray(twists, dtype=float)
     dt = np.broadcast_to(np.asarray(dt, dtype=float), twists.shape[:-1])
     v, w = twists[..., 0], twists[..., 1]
     dyaw = w * dt
-    # Chord of the arc: length v*dt*sinc(dyaw/2), direction the mean heading over the sample.
+    yaw = np.cumsum(dyaw, axis=-1)
+    # Each sample moves along the chord of its arc: length v*dt*sinc(dyaw/2), in the mean heading.
     chord = v * dt * np.sinc(dyaw / (2.0 * np.pi))
-    out = np.empty((*twists.shape[:-1], 3))
-    x = np.zeros(twists.shape[:-2])
-    y = np.zeros(twists.shape[:-2])
-    yaw = np.zeros(twists.shape[:-2])
-    for k in range(twists.shape[-2]):
-        mid = yaw + 0.5 * dyaw[..., k]
-        x = x + chord[..., k] * np.cos(mid)
-        y = y + chord[..., k] * np.sin(mid)
-        yaw = yaw + dyaw[..., k]
-        out[..., k, 0], out[..., k, 1], out[..., k, 2] = x, y, wrap_angle(yaw)
-    return out
+    mid = yaw - 0.5 * dyaw
+    x = np.cumsum(chord * np.cos(mid), axis=-1)
+    y = np.cumsum(chord * np.sin(mid), axis=-1)
+    return np.stack([x, y, wrap_angle(yaw)], axis=-1)
 
 
 def control_sampled_primitives(

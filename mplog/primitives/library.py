@@ -31,6 +31,19 @@ from mplog.robot import Robot
 LIBRARY_FORMAT_VERSION = 1
 
 
+def source_record(path: str | Path, primitives: Sequence[MotionPrimitive], metadata: dict[str, Any]) -> dict[str, Any]:
+    """Provenance of one primitives file: its path, the bag it was cut from, the MPs and their time span."""
+    starts = [mp.start_time for mp in primitives if np.isfinite(mp.start_time)]
+    ends = [mp.start_time + mp.duration for mp in primitives if np.isfinite(mp.start_time)]
+    return {
+        "primitives_file": str(path),
+        "bag": metadata.get("bag", ""),
+        "primitives": len(primitives),
+        "start_time": min(starts, default=float("nan")),
+        "end_time": max(ends, default=float("nan")),
+    }
+
+
 @dataclass(frozen=True)
 class Member:
     """One MP of a cluster, kept as a reference to its log rather than in full."""

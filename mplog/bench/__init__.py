@@ -1,0 +1,1 @@
+"""Benchmark workloads behind ``mplog bench``: generated inputs and the measurements made on them."""

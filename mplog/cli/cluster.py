@@ -1,0 +1,102 @@
+"""``mplog cluster``: motion primitives into a library, or new primitives into an existing library."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+from mplog.errors import InputError
+from mplog.primitives.cluster import METHODS, PRECLUSTERS, TWO_STAGE_ABOVE, ClusterSettings
+from mplog.primitives.features import FeatureScales
+from mplog.primitives.library import Library, source_record
+from mplog.primitives.primitive import MotionPrimitive, load_primitives
+
+
+def _load_all(paths: list[Path]) -> tuple[list[MotionPrimitive], list[dict[str, Any]]]:
+    primitives: list[MotionPrimitive] = []
+    sources = []
+    for path in paths:
+        prims, metadata = load_primitives(path)
+        primitives += prims
+        sources.append(source_record(path, prims, metadata))
+    return primitives, sources
+
+
+def _distances(library: Library) -> str:
+    d = library.member_distances()
+    return f"member-to-exemplar feature distance max {d.max():.2f}, mean {d.mean():.2f}"
+
+
+@app.command("cluster")
+def cluster(
+    primitives: Annotated[
+        list[Path], typer.Argument(help="primitives.json files (format mplog.primitives), one per log.")
+    ],
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", help="Library to write (default: library.json beside the first primitives)."),
+    ] = None,
+    update: Annotated[
+        Path | None, typer.Option("--update", help="Add the primitives to this library instead of clustering anew.")
+    ] = None,
+    preference: Annotated[
+        float | None,
+        typer.Option("--preference", help="Affinity propagation preference, <= 0; lower gives fewer clusters."),
+    ] = None,
+    clusters: Annotated[
+        int | None, typer.Option("--clusters", help="Aim at about this many clusters (searches the preference).")
+    ] = None,
+    method: Annotated[
+        str, typer.Option("--method", help=f"{', '.join(METHODS)}; auto: exact up to {TWO_STAGE_ABOVE} MPs.")
+    ] = "auto",
+    preclusters: Annotated[int, typer.Option("--preclusters", help="Pre-clustering groups (two-stage).")] = PRECLUSTERS,
+    scale: Annotated[
+        list[str] | None,
+        typer.Option("--scale", help="Feature scale NAME=VALUE: v (m/s), w (rad/s), xy (m), yaw (rad); 0.1 each."),
+    ] = None,
+    fit_distance: Annotated[
+        float | None,
+        typer.Option("--fit-distance", help="With --update: feature distance up to which a new MP joins a cluster."),
+    ] = None,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+) -> None:
+    """Cluster motion primitives into a library with affinity propagation (exact or two-stage)."""
+    from mplog.primitives.cluster import build_library, update_library
+    from mplog.robot import Robot
+
+    output = output or primitives[0].parent / "library.json"
+    if update is not None and output.resolve() == update.resolve():
+        raise InputError(f"--output {output} is the library given to --update; mplog never overwrites its inputs")
+    prims, sources = _load_all(primitives)
+    if update is not None:
+        library = Library.load(update)
+        report = update_library(library, prims, sources, fit_distance)
+        library.save(output)
+        typer.echo(
+            f"{len(prims)} new MPs: {report.joined} joined existing clusters (fit distance {report.fit_distance:.2f}), "
+            f"{report.in_new_clusters} formed {report.new_clusters} new clusters; {len(library)} clusters, "
+            f"{_distances(library)} -> {output}"
+        )
+        return
+    settings = ClusterSettings(
+        scales=FeatureScales().with_overrides(scale or []),
+        preference=preference,
+        clusters=clusters,
+        method=method,
+        preclusters=preclusters,
+        seed=seed,
+    )
+    library = build_library(prims, settings, Robot.load(robot), sources)
+    library.save(output)
+    made = library.provenance["history"][-1]
+    how = "exact affinity propagation" if made["method"] == "exact" else f"two-stage ({made['preclusters']} groups)"
+    converged = f"converged in {made['iterations']} iterations" if made["converged"] else "DID NOT CONVERGE"
+    typer.echo(
+        f"{len(prims)} MPs -> {len(library)} clusters ({how}, preference {made['preference']:.1f}, {converged}); "
+        f"{_distances(library)} -> {output}"
+    )

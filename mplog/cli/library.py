@@ -1,0 +1,124 @@
+"""``mplog library``: look at a library, make a designed one, export one to other planners."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+from mplog.primitives.export import FORMATS
+from mplog.primitives.kinematic import DEFAULT_SAMPLE_DT, DEFAULT_SAMPLES, DEFAULT_SPEEDS, DEFAULT_TURN_RATES
+from mplog.primitives.library import Library
+
+library_app = typer.Typer(help="Show, design and export motion primitive libraries.", no_args_is_help=True)
+app.add_typer(library_app, name="library")
+
+
+def _numbers(text: str, what: str) -> list[float]:
+    from mplog.errors import ConfigError
+
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ConfigError(f"{what} '{text}': give comma-separated numbers, e.g. -0.3,0,0.5,1.0") from None
+
+
+@library_app.command("show")
+def show(
+    library_file: Annotated[Path, typer.Argument(help="Library file (format mplog.library).")],
+    plot: Annotated[
+        Path | None, typer.Option("--plot", help="Also draw every exemplar's path from the origin to this PNG.")
+    ] = None,
+) -> None:
+    """A table of the clusters: id, commands, end pose, members, spread, votes, state."""
+    from rich.console import Console
+    from rich.table import Table
+
+    library = Library.load(library_file)
+    sources = library.provenance.get("sources", [])
+    table = Table(
+        title=f"{library_file}: {library.kind} library for {library.robot.name}, "
+        f"{library.member_count} MPs from {len(sources)} source(s)"
+    )
+    for name in ("id", "v mean (min..max) m/s", "w mean (min..max) rad/s", "end x, y m / yaw deg", "members"):
+        table.add_column(name, justify="right")
+    for name in ("spread xy m / yaw deg", "max dist", "votes", "state"):
+        table.add_column(name, justify="right")
+    for c in sorted(library.clusters, key=lambda c: c.id):
+        v, w = c.exemplar.commands[:, 0], c.exemplar.commands[:, 1]
+        x, y, yaw = c.exemplar.end_pose
+        sx, sy, syaw = c.spread
+        state = "candidate" if c.candidate else ("enabled" if c.enabled else "disabled")
+        table.add_row(
+            str(c.id),
+            f"{v.mean():+.2f} ({v.min():+.2f}..{v.max():+.2f})",
+            f"{w.mean():+.2f} ({w.min():+.2f}..{w.max():+.2f})",
+            f"{x:+.2f}, {y:+.2f} / {math.degrees(yaw):+.0f}",
+            str(len(c.members)),
+            f"{math.hypot(sx, sy):.3f} / {math.degrees(syaw):.1f}",
+            f"{c.max_distance:.2f}",
+            str(c.votes),
+            state,
+        )
+    Console().print(table)
+    enabled = len(library.enabled_exemplars())
+    line = f"{len(library)} clusters, {enabled} enabled, {len(library.candidates())} candidates"
+    if plot is not None:
+        from mplog.primitives.plot import plot_library
+
+        line += f"; plot -> {plot_library(library, plot)}"
+    typer.echo(line)
+
+
+@library_app.command("from-kinematics")
+def from_kinematics(
+    output: Annotated[Path, typer.Option("--output", "-o", help="Library file to write.")] = Path(
+        "designed_library.json"
+    ),
+    robot: str = options.ROBOT,
+    speeds: Annotated[
+        str, typer.Option("--speeds", help="Linear speeds of the grid, m/s, comma-separated.")
+    ] = ",".join(f"{v:g}" for v in DEFAULT_SPEEDS),
+    turn_rates: Annotated[
+        str, typer.Option("--turn-rates", help="Yaw rates of the grid, rad/s, comma-separated.")
+    ] = ",".join(f"{w:g}" for w in DEFAULT_TURN_RATES),
+    samples: Annotated[
+        int, typer.Option("--samples", help="Samples K per primitive, as extracted MPs.")
+    ] = DEFAULT_SAMPLES,
+    sample_dt: Annotated[float, typer.Option("--dt", help="Seconds per sample.")] = DEFAULT_SAMPLE_DT,
+) -> None:
+    """A designed library: control-sampled primitives of the nominal unicycle model over a v, w grid."""
+    from mplog.primitives.kinematic import designed_library
+    from mplog.robot import Robot
+
+    library = designed_library(
+        Robot.load(robot), _numbers(speeds, "--speeds"), _numbers(turn_rates, "--turn-rates"), samples, sample_dt
+    )
+    library.save(output)
+    typer.echo(f"{len(library)} control-sampled primitives ({samples} x {sample_dt:g} s) -> {output}")
+
+
+@library_app.command("export")
+def export(
+    library_file: Annotated[Path, typer.Argument(help="Library file (format mplog.library).")],
+    fmt: Annotated[str, typer.Option("--format", help=f"Target planner: {' or '.join(FORMATS)}.")],
+    output: Annotated[Path, typer.Option("--output", "-o", help="File to write (.json for nav2, .mprim for sbpl).")],
+    resolution: Annotated[
+        float, typer.Option("--resolution", help="Lattice grid resolution, m (your costmap's).")
+    ] = 0.05,
+    headings: Annotated[int, typer.Option("--headings", help="Lattice headings (a multiple of 8 for nav2).")] = 16,
+) -> None:
+    """Export the enabled exemplars as a Nav2 Smac State Lattice or SBPL .mprim primitives file."""
+    from mplog.primitives.export import export_library
+
+    report = export_library(Library.load(library_file), output, fmt, resolution, headings)
+    dropped = f", left out {len(report.dropped)} that snap to no motion" if report.dropped else ""
+    typer.echo(
+        f"{report.exemplars} exemplars x {report.headings} headings = {report.primitives} {fmt} primitives{dropped}; "
+        f"largest snapping error {report.max_position_error * 100:.1f} cm, "
+        f"{math.degrees(report.max_heading_error):.1f} deg -> {output}"
+    )
