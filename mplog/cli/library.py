@@ -34,7 +34,8 @@ def show(
         Path | None, typer.Option("--plot", help="Also draw every exemplar's path from the origin to this PNG.")
     ] = None,
 ) -> None:
-    """A table of the clusters: id, commands, end pose, members, spread, votes, state."""
+    """A table of the clusters: id, mean command, end pose, members, spread of their end poses, votes, state."""
+    from rich import box
     from rich.console import Console
     from rich.table import Table
 
@@ -42,30 +43,34 @@ def show(
     sources = library.provenance.get("sources", [])
     table = Table(
         title=f"{library_file}: {library.kind} library for {library.robot.name}, "
-        f"{library.member_count} MPs from {len(sources)} source(s)"
+        f"{library.member_count} MPs from {len(sources)} source(s)",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 0, 0, 1),
+        pad_edge=False,
     )
-    for name in ("id", "v mean (min..max) m/s", "w mean (min..max) rad/s", "end x, y m / yaw deg", "members"):
-        table.add_column(name, justify="right")
-    for name in ("spread xy m / yaw deg", "max dist", "votes", "state"):
+    headers = ("id", "v, w", "end x, y, yaw", "MPs", "spread", "max d", "votes", "state")
+    for name in headers:
         table.add_column(name, justify="right")
     for c in sorted(library.clusters, key=lambda c: c.id):
-        v, w = c.exemplar.commands[:, 0], c.exemplar.commands[:, 1]
+        v, w = c.exemplar.commands.mean(axis=0)
         x, y, yaw = c.exemplar.end_pose
         sx, sy, syaw = c.spread
-        state = "candidate" if c.candidate else ("enabled" if c.enabled else "disabled")
         table.add_row(
             str(c.id),
-            f"{v.mean():+.2f} ({v.min():+.2f}..{v.max():+.2f})",
-            f"{w.mean():+.2f} ({w.min():+.2f}..{w.max():+.2f})",
-            f"{x:+.2f}, {y:+.2f} / {math.degrees(yaw):+.0f}",
+            f"{v:+.2f} {w:+.2f}",
+            f"{x:+.2f} {y:+.2f} {math.degrees(yaw):+.0f}°",
             str(len(c.members)),
-            f"{math.hypot(sx, sy):.3f} / {math.degrees(syaw):.1f}",
+            f"{math.hypot(sx, sy):.3f} m {math.degrees(syaw):.1f}°",
             f"{c.max_distance:.2f}",
             str(c.votes),
-            state,
+            "candidate" if c.candidate else ("enabled" if c.enabled else "disabled"),
         )
     Console().print(table)
     enabled = len(library.enabled_exemplars())
+    typer.echo(
+        "v (m/s), w (rad/s): mean command; end pose in m and degrees; spread: RMS of the members' end poses about "
+        "the exemplar's; max d: feature distance of the farthest member"
+    )
     line = f"{len(library)} clusters, {enabled} enabled, {len(library.candidates())} candidates"
     if plot is not None:
         from mplog.primitives.plot import plot_library
