@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.text import Text
 
 from mplog import __version__
+from mplog.cli import bench as _bench  # noqa: F401  (registers mplog bench)
 from mplog.cli import cluster as _cluster  # noqa: F401  (registers mplog cluster)
 from mplog.cli import library as _library  # noqa: F401  (registers mplog library)
 from mplog.cli.app import app
