@@ -10,10 +10,12 @@ import typer
 from mplog.cli import options
 from mplog.cli.app import app
 from mplog.errors import InputError
-from mplog.primitives.cluster import METHODS, PRECLUSTERS, TWO_STAGE_ABOVE, ClusterSettings
+from mplog.primitives.cluster import METHODS, TWO_STAGE_ABOVE, ClusterSettings
 from mplog.primitives.features import FeatureScales
 from mplog.primitives.library import Library, source_record
 from mplog.primitives.primitive import MotionPrimitive, load_primitives
+
+_DEFAULTS = ClusterSettings()
 
 
 def _load_all(paths: list[Path]) -> tuple[list[MotionPrimitive], list[dict[str, Any]]]:
@@ -53,7 +55,15 @@ def cluster(
     method: Annotated[
         str, typer.Option("--method", help=f"{', '.join(METHODS)}; auto: exact up to {TWO_STAGE_ABOVE} MPs.")
     ] = "auto",
-    preclusters: Annotated[int, typer.Option("--preclusters", help="Pre-clustering groups (two-stage).")] = PRECLUSTERS,
+    preclusters: Annotated[
+        int, typer.Option("--preclusters", help="Pre-clustering groups (two-stage).")
+    ] = _DEFAULTS.preclusters,
+    damping: Annotated[
+        float, typer.Option("--damping", help="Affinity propagation damping, 0.5 to 1.")
+    ] = _DEFAULTS.damping,
+    max_iter: Annotated[
+        int, typer.Option("--max-iter", help="Affinity propagation iterations at most.")
+    ] = _DEFAULTS.max_iter,
     scale: Annotated[
         list[str] | None,
         typer.Option("--scale", help="Feature scale NAME=VALUE: v (m/s), w (rad/s), xy (m), yaw (rad); 0.1 each."),
@@ -89,6 +99,8 @@ def cluster(
         clusters=clusters,
         method=method,
         preclusters=preclusters,
+        damping=damping,
+        max_iter=max_iter,
         seed=seed,
     )
     library = build_library(prims, settings, Robot.load(robot), sources)

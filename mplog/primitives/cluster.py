@@ -38,10 +38,12 @@ from mplog.robot import Robot
 IntArray = NDArray[np.int64]
 
 METHODS = ("auto", "exact", "two-stage")
-TWO_STAGE_ABOVE = 3000
-"""MPs above which ``auto`` clusters in two stages (see bench: exact AP time and memory grow as N^2)."""
+TWO_STAGE_ABOVE = 2000
+"""MPs above which ``auto`` clusters in two stages. Chosen with ``mplog bench cluster``: exact AP took
+2.5 s and 261 MB at 2000 MPs but 32 s and 913 MB at 5000 (N x N growth), while two-stage was
+faster from 3000 MPs on and within 2% of exact's mean member distance at 5000."""
 PRECLUSTERS = 2000
-"""Groups of the pre-clustering in two-stage mode."""
+"""At most this many pre-clustering groups in two-stage mode (and at least four MPs per group on average)."""
 _PAIRS_FOR_MEDIAN = 200_000
 
 
@@ -58,9 +60,10 @@ class ClusterSettings:
     """``exact``, ``two-stage``, or ``auto`` (two-stage above ``two_stage_above`` MPs)."""
     two_stage_above: int = TWO_STAGE_ABOVE
     preclusters: int = PRECLUSTERS
-    damping: float = 0.7
+    damping: float = 0.9
+    """Measured: 0.7 failed to converge in 1000 iterations at 30,000 and 100,000 MPs; 0.9 converged."""
     max_iter: int = 1000
-    convergence_iter: int = 30
+    convergence_iter: int = 15
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -309,7 +312,7 @@ def _precluster(features: FloatArray, s: ClusterSettings) -> tuple[IntArray, Flo
     """Mini-batch k-means groups: the representative MP of each group, the group sizes and means."""
     from sklearn.cluster import MiniBatchKMeans
 
-    k = min(s.preclusters, len(features))
+    k = min(s.preclusters, max(2, len(features) // 4))
     with task(f"pre-clustering into {k} groups", total=None):
         km = MiniBatchKMeans(n_clusters=k, random_state=s.seed, batch_size=4096, n_init=1)
         groups = km.fit_predict(features)
