@@ -24,6 +24,7 @@ SBPL file: ``.mprim`` text (``resolution_m``, ``numberofangles``, ``totalnumbero
 primitive ``primID`` (0.. within each start angle), ``startangle_c``, ``endpose_c``,
 ``additionalactioncostmult`` (1: every exemplar takes the same time), ``intermediateposes`` and the
 poses, metres from the start cell's centre and radians, first the start pose, last the end pose).
+Poses are at most half a cell apart before snapping, so at most about a cell apart after it.
 """
 
 from __future__ import annotations
@@ -103,13 +104,20 @@ def _nearest_heading(headings: FloatArray, yaw: float) -> int:
     return int(np.argmin(np.abs(wrap_angle(headings - yaw))))
 
 
-def _densify(mp: MotionPrimitive, resolution: float, max_turn: float) -> FloatArray:
-    """The MP's poses from the origin, with poses added so no step exceeds a cell or ``max_turn``."""
+def _positive_angle(a: FloatArray) -> FloatArray:
+    """Angles in [0, 2 pi), as both planners' files hold them."""
+    out = np.mod(a, 2.0 * math.pi)
+    out[out >= 2.0 * math.pi] = 0.0  # np.mod of a tiny negative angle rounds to 2 pi
+    return out
+
+
+def _densify(mp: MotionPrimitive, step: float, max_turn: float) -> FloatArray:
+    """The MP's poses from the origin, with poses added so no step exceeds ``step`` metres or ``max_turn``."""
     pts = np.vstack([np.zeros(3), mp.path])
     pts[:, 2] = np.unwrap(pts[:, 2])
     out = [pts[:1]]
     for a, b in itertools.pairwise(pts):
-        steps = max(1, math.ceil(math.hypot(*(b[:2] - a[:2])) / resolution), math.ceil(abs(b[2] - a[2]) / max_turn))
+        steps = max(1, math.ceil(math.hypot(*(b[:2] - a[:2])) / step), math.ceil(abs(b[2] - a[2]) / max_turn))
         f = np.arange(1, steps + 1)[:, None] / steps
         out.append(a + f * (b - a))
     return np.vstack(out)
@@ -158,7 +166,8 @@ def lattice_primitives(
     by_exemplar = []
     dropped = []
     for cid, mp in exemplars:
-        local = _densify(mp, resolution, max_turn)
+        # Half a cell apart before snapping, so poses stay within a cell of each other after it.
+        local = _densify(mp, 0.5 * resolution, max_turn)
         snapped = [_snap(cid, local, i, headings, resolution) for i in range(len(headings))]
         if any(p.end_cell == (0, 0) and p.end_index == p.start_index for p in snapped):
             dropped.append(cid)
@@ -208,7 +217,10 @@ def nav2_document(prims: list[LatticePrimitive], headings: FloatArray, resolutio
                 "trajectory_length": 0.0 if rotation else round(length, 5),
                 "arc_length": round(length, 5) if arc else 0.0,
                 "straight_length": round(length, 5) if not (arc or rotation) else 0.0,
-                "poses": [[round(x, 5), round(y, 5), float(np.mod(yaw, 2.0 * math.pi))] for x, y, yaw in poses],
+                "poses": [
+                    [round(x, 5), round(y, 5), float(yaw)]
+                    for x, y, yaw in zip(*poses[:, :2].T, _positive_angle(poses[:, 2]), strict=True)
+                ],
                 "mplog_cluster_id": p.cluster_id,
             }
         )
@@ -240,7 +252,8 @@ def sbpl_text(prims: list[LatticePrimitive], headings: int, resolution: float) -
             "additionalactioncostmult: 1",
             f"intermediateposes: {len(p.poses)}",
         ]
-        lines += [f"{x:.4f} {y:.4f} {np.mod(yaw, 2.0 * math.pi):.4f}" for x, y, yaw in p.poses]
+        yaws = _positive_angle(p.poses[:, 2])
+        lines += [f"{x:.4f} {y:.4f} {yaw:.4f}" for (x, y), yaw in zip(p.poses[:, :2], yaws, strict=True)]
     return "\n".join(lines) + "\n"
 
 
