@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
@@ -99,6 +99,19 @@ class World:
         world._validate(where)
         return world
 
+    def to_dict(self) -> dict[str, Any]:
+        """The world as a TOML-like document (walls as plain boxes) that ``from_dict`` reads back, for bags
+        and reports to carry the exact truth."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "bounds": list(self.bounds),
+            "box": [{"center": list(b.center), "size": list(b.size), "yaw": b.yaw} for b in self.boxes],
+            "cylinder": [
+                {"center": list(c.center), "radius": c.radius, "height": c.height} for c in self.cylinders
+            ],
+        }
+
     def _validate(self, where: str) -> None:
         for b in self.boxes:
             if len(b.size) != 3 or min(b.size) <= 0:
@@ -140,19 +153,67 @@ class World:
     def ray_cast(self, origins: ArrayLike, directions: ArrayLike, max_range: float) -> FloatArray:
         """Distance along each ray (N, 3 origins and unit directions) to the first surface, the floor
         included; ``inf`` where nothing is hit within ``max_range``."""
-        o = np.asarray(origins, dtype=float).reshape(-1, 3)
+        return self._cast(origins, directions, max_range)[0]
+
+    def ray_hits(self, origins: ArrayLike, directions: ArrayLike, max_range: float) -> RayHits:
+        """Like ``ray_cast``, and also what each ray hit and the surface normal there (for lidar intensity)."""
+        ranges, surface, o, d = self._cast(origins, directions, max_range)
+        normal = np.zeros_like(d)
+        normal[surface == FLOOR, 2] = 1.0
+        n_boxes = len(self.boxes)
+        for k in np.unique(surface[surface > FLOOR]):
+            rays = np.flatnonzero(surface == k)
+            hit = o[rays] + ranges[rays, None] * d[rays]
+            if k <= n_boxes:
+                normal[rays] = _box_normal(hit, self.boxes[k - 1])
+            else:
+                normal[rays] = _cylinder_normal(hit, self.cylinders[k - 1 - n_boxes])
+        return RayHits(ranges, normal, surface)
+
+    def _cast(
+        self, origins: ArrayLike, directions: ArrayLike, max_range: float
+    ) -> tuple[FloatArray, NDArray[np.int64], FloatArray, FloatArray]:
+        """Ranges and surface ids of the first hits, with the rays as (N, 3) arrays."""
         d = np.asarray(directions, dtype=float).reshape(-1, 3)
+        o = np.asarray(origins, dtype=float).reshape(-1, 3)
         o = np.broadcast_to(o, d.shape) if o.shape[0] == 1 else o
         best = np.full(d.shape[0], np.inf)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            floor = np.where(d[:, 2] < 0, -o[:, 2] / d[:, 2], np.inf)
-            np.minimum(best, np.where(floor > 0, floor, np.inf), out=best)
-            for b in self.boxes:
-                np.minimum(best, _ray_box(o, d, b), out=best)
-            for cyl in self.cylinders:
-                np.minimum(best, _ray_cylinder(o, d, cyl), out=best)
-        best[best > max_range] = np.inf
-        return best
+        surface = np.full(d.shape[0], NOTHING, dtype=np.int64)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv_dz = 1.0 / d[:, 2]
+            floor = -o[:, 2] * inv_dz
+            _keep_nearer(best, surface, np.where((floor > 0) & (d[:, 2] < 0), floor, np.inf), FLOOR)
+            for k, b in enumerate(self.boxes, start=1):
+                _keep_nearer(best, surface, _ray_box(o, d, inv_dz, b), k)
+            for k, cyl in enumerate(self.cylinders, start=1 + len(self.boxes)):
+                _keep_nearer(best, surface, _ray_cylinder(o, d, inv_dz, cyl), k)
+        missed = best > max_range
+        best[missed] = np.inf
+        surface[missed] = NOTHING
+        return best, surface, o, d
+
+
+NOTHING = -1
+"""Surface id of a ray that hit nothing within range; ``FLOOR`` is 0, box ``i`` is ``1 + i`` and cylinder
+``j`` is ``1 + len(boxes) + j``."""
+FLOOR = 0
+
+
+@dataclass(frozen=True)
+class RayHits:
+    """First hits of rays: ``range`` (N,) (``inf`` for none), unit ``normal`` (N, 3) of the surface hit
+    (zero for none; box faces and cylinder sides point outwards, the floor and tops up) and ``surface``
+    (N,) ids as ``NOTHING``, ``FLOOR``, boxes, then cylinders."""
+
+    range: FloatArray
+    normal: FloatArray
+    surface: NDArray[np.int64]
+
+
+def _keep_nearer(best: FloatArray, surface: NDArray[np.int64], t: FloatArray, k: int) -> None:
+    nearer = t < best
+    best[nearer] = t[nearer]
+    surface[nearer] = k
 
 
 def _pair(value: Any) -> tuple[float, float]:
@@ -176,34 +237,60 @@ def _room_walls(room: dict[str, Any]) -> tuple[list[Box], tuple[float, float, fl
     return walls, bounds
 
 
-def _ray_box(o: FloatArray, d: FloatArray, box: Box) -> FloatArray:
-    """Entry distance of rays into an upright box (slab method in the box's frame)."""
-    c, s = np.cos(box.yaw), np.sin(box.yaw)
+def _ray_box(o: FloatArray, d: FloatArray, inv_dz: FloatArray, box: Box) -> FloatArray:
+    """Entry distance of rays into an upright box (slab method in the box's frame, one axis at a time)."""
+    hx, hy = 0.5 * box.size[0], 0.5 * box.size[1]
     ox, oy = o[:, 0] - box.center[0], o[:, 1] - box.center[1]
-    lo = np.stack([c * ox + s * oy, -s * ox + c * oy, o[:, 2]], axis=1)
-    ld = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1)
-    lower = np.array([-0.5 * box.size[0], -0.5 * box.size[1], 0.0])
-    upper = np.array([0.5 * box.size[0], 0.5 * box.size[1], box.size[2]])
-    t1 = (lower - lo) / ld
-    t2 = (upper - lo) / ld
-    t_near = np.nanmax(np.minimum(t1, t2), axis=1)
-    t_far = np.nanmin(np.maximum(t1, t2), axis=1)
-    hit = (t_near <= t_far) & (t_near > 0)
-    return np.where(hit, t_near, np.inf)
+    dx, dy = d[:, 0], d[:, 1]
+    if box.yaw != 0.0:
+        c, s = np.cos(box.yaw), np.sin(box.yaw)
+        ox, oy = c * ox + s * oy, c * oy - s * ox
+        dx, dy = c * dx + s * dy, c * dy - s * dx
+    t_near = np.full(o.shape[0], -np.inf)
+    t_far = np.full(o.shape[0], np.inf)
+    for lo, hi, start, inv in ((-hx, hx, ox, 1.0 / dx), (-hy, hy, oy, 1.0 / dy), (0.0, box.size[2], o[:, 2], inv_dz)):
+        t1 = (lo - start) * inv
+        t2 = (hi - start) * inv
+        # fmax/fmin skip the NaN of a ray lying exactly in a slab's face plane (0 * inf).
+        np.fmax(t_near, np.minimum(t1, t2), out=t_near)
+        np.fmin(t_far, np.maximum(t1, t2), out=t_far)
+    return np.where((t_near <= t_far) & (t_near > 0), t_near, np.inf)
 
 
-def _ray_cylinder(o: FloatArray, d: FloatArray, cyl: Cylinder) -> FloatArray:
+def _ray_cylinder(o: FloatArray, d: FloatArray, inv_dz: FloatArray, cyl: Cylinder) -> FloatArray:
     """Entry distance of rays into an upright cylinder: its side, or its top for rays from above."""
     ox, oy = o[:, 0] - cyl.center[0], o[:, 1] - cyl.center[1]
     a = d[:, 0] ** 2 + d[:, 1] ** 2
-    b = 2.0 * (ox * d[:, 0] + oy * d[:, 1])
+    b = ox * d[:, 0] + oy * d[:, 1]
     cc = ox * ox + oy * oy - cyl.radius**2
-    disc = b * b - 4.0 * a * cc
-    t_side = (-b - np.sqrt(np.where(disc >= 0, disc, np.nan))) / (2.0 * a)
+    disc = b * b - a * cc
+    t_side = (-b - np.sqrt(np.where(disc >= 0, disc, np.nan))) / a
     z_side = o[:, 2] + t_side * d[:, 2]
     side = np.where((t_side > 0) & (z_side >= 0) & (z_side <= cyl.height), t_side, np.inf)
-    t_top = (cyl.height - o[:, 2]) / d[:, 2]
+    t_top = (cyl.height - o[:, 2]) * inv_dz
     tx, ty = ox + t_top * d[:, 0], oy + t_top * d[:, 1]
     top_ok = (t_top > 0) & (o[:, 2] > cyl.height) & (tx * tx + ty * ty <= cyl.radius**2)
-    top = np.where(top_ok, t_top, np.inf)
-    return np.fmin(side, top)
+    return np.fmin(side, np.where(top_ok, t_top, np.inf))
+
+
+def _box_normal(hit: FloatArray, box: Box) -> FloatArray:
+    """Outward normals of an upright box at surface points (M, 3): the face the point lies closest to."""
+    c, s = np.cos(box.yaw), np.sin(box.yaw)
+    px, py = hit[:, 0] - box.center[0], hit[:, 1] - box.center[1]
+    lx, ly = c * px + s * py, c * py - s * px
+    gaps = np.stack(
+        [0.5 * box.size[0] - np.abs(lx), 0.5 * box.size[1] - np.abs(ly), np.abs(box.size[2] - hit[:, 2])], axis=1
+    )
+    face = np.argmin(gaps, axis=1)
+    nx = np.where(face == 0, np.sign(lx), 0.0)
+    ny = np.where(face == 1, np.sign(ly), 0.0)
+    return np.stack([c * nx - s * ny, s * nx + c * ny, (face == 2).astype(float)], axis=1)
+
+
+def _cylinder_normal(hit: FloatArray, cyl: Cylinder) -> FloatArray:
+    """Outward normals of an upright cylinder at surface points (M, 3): radial on the side, up on the top."""
+    rx, ry = hit[:, 0] - cyl.center[0], hit[:, 1] - cyl.center[1]
+    radial = np.hypot(rx, ry)
+    top = np.abs(hit[:, 2] - cyl.height) < np.abs(radial - cyl.radius)
+    scale = np.where(top, 0.0, 1.0 / np.maximum(radial, 1e-12))
+    return np.stack([rx * scale, ry * scale, top.astype(float)], axis=1)

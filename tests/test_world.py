@@ -70,3 +70,28 @@ def test_bad_world_is_a_config_error(tmp_path):
     f.write_text("name = 'x'\n[[box]]\ncenter = [0, 0]\n")
     with pytest.raises(ConfigError, match="incomplete"):
         World.load(f)
+
+
+def test_to_dict_round_trips_through_from_dict():
+    lab = World.load("lab")
+    again = World.from_dict(lab.to_dict())
+    assert again == lab
+
+
+def test_ray_hits_report_surface_and_outward_normals():
+    w = room_world(
+        cylinder=[{"center": [1.0, 0.0], "radius": 0.25, "height": 0.3}],
+        box=[{"center": [-1.0, 0.0], "size": [0.4, 0.4, 1.0], "yaw": np.pi / 4}],
+    )
+    o = np.array([[0.0, 0.0, 0.2]])
+    dirs = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, 0, -1.0], [0, 0, 1.0]])
+    hits = w.ray_hits(o, dirs, 10.0)
+    assert np.allclose(hits.range[:4], w.ray_cast(o, dirs, 10.0)[:4])
+    n_boxes = len(w.boxes)
+    assert list(hits.surface) == [1 + n_boxes, n_boxes, 3, 0, -1]
+    assert np.allclose(hits.normal[0], [-1, 0, 0]), "cylinder side faces the ray"
+    assert np.allclose(hits.normal[1], [np.sqrt(0.5), np.sqrt(0.5), 0]), "rotated box face"
+    assert np.allclose(hits.normal[2], [0, -1, 0]), "inner face of the +y wall"
+    assert np.allclose(hits.normal[3], [0, 0, 1]) and np.allclose(hits.normal[4], 0)
+    top = w.ray_hits(np.array([[1.0, 0.1, 1.0]]), np.array([[0, 0, -1.0]]), 10.0)
+    assert top.range[0] == pytest.approx(0.7) and np.allclose(top.normal[0], [0, 0, 1])
