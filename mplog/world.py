@@ -107,9 +107,7 @@ class World:
             "description": self.description,
             "bounds": list(self.bounds),
             "box": [{"center": list(b.center), "size": list(b.size), "yaw": b.yaw} for b in self.boxes],
-            "cylinder": [
-                {"center": list(c.center), "radius": c.radius, "height": c.height} for c in self.cylinders
-            ],
+            "cylinder": [{"center": list(c.center), "radius": c.radius, "height": c.height} for c in self.cylinders],
         }
 
     def _validate(self, where: str) -> None:
