@@ -111,3 +111,24 @@ def se2_to_se3(pose: ArrayLike, z: float = 0.0) -> FloatArray:
     out[..., 2, 2] = out[..., 3, 3] = 1.0
     out[..., 0, 3], out[..., 1, 3], out[..., 2, 3] = pose[..., 0], pose[..., 1], z
     return out
+
+
+def se3_interpolate(t: ArrayLike, poses: ArrayLike, t_query: ArrayLike) -> FloatArray:
+    """Transforms ``(M, 4, 4)`` at times ``t_query`` between samples ``poses`` ``(N, 4, 4)`` taken at
+    non-decreasing times ``t`` ``(N,)``: translation linearly, rotation along the shortest arc (slerp);
+    clamped to the first and last sample outside their span."""
+    t = np.asarray(t, dtype=float)
+    poses = np.asarray(poses, dtype=float)
+    tq = np.atleast_1d(np.asarray(t_query, dtype=float))
+    if t.shape[0] == 1:
+        return np.broadcast_to(poses[0], (tq.shape[0], 4, 4)).copy()
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, t.shape[0] - 2)
+    span = t[i + 1] - t[i]
+    alpha = np.clip((tq - t[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+    r0 = Rotation.from_matrix(poses[i, :3, :3])
+    delta = (r0.inv() * Rotation.from_matrix(poses[i + 1, :3, :3])).as_rotvec()
+    out = np.zeros((tq.shape[0], 4, 4))
+    out[:, :3, :3] = (r0 * Rotation.from_rotvec(delta * alpha[:, None])).as_matrix()
+    out[:, :3, 3] = poses[i, :3, 3] + alpha[:, None] * (poses[i + 1, :3, 3] - poses[i, :3, 3])
+    out[:, 3, 3] = 1.0
+    return out

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -9,6 +10,7 @@ from mplog.geometry import (
     se2_relative,
     se2_to_se3,
     se3_from_xyz_rpy,
+    se3_interpolate,
     se3_to_se2,
     se3_to_translation_quaternion,
     wrap_angle,
@@ -55,3 +57,18 @@ def test_se3_to_se2_ignores_tilt():
     t = se3_from_xyz_rpy([1, 2, 0.3], [0.05, -0.04, 1.2])
     pose = se3_to_se2(t)
     assert np.allclose(pose[:2], [1, 2]) and abs(pose[2] - 1.2) < 0.01
+
+
+def test_se3_interpolate_slerps_rotation_and_lerps_translation():
+    t = np.array([0.0, 1.0, 3.0])
+    xyz = [[0, 0, 0], [1, 2, 0], [1, 2, 4]]
+    rpy = [[0, 0, 0], [0, 0, 1.0], [0.4, 0, 1.0]]
+    poses = np.stack([se3_from_xyz_rpy(p, r) for p, r in zip(xyz, rpy, strict=True)])
+    out = se3_interpolate(t, poses, [0.25, 1.0, 2.0, -1.0, 9.0])
+    assert np.allclose(out[0, :3, 3], [0.25, 0.5, 0.0])
+    assert np.allclose(se3_to_se2(out[0]), [0.25, 0.5, 0.25])
+    assert np.allclose(out[1], poses[1]) and np.allclose(out[3], poses[0]) and np.allclose(out[4], poses[2])
+    assert np.allclose(out[2, :3, 3], [1, 2, 2])
+    roll = np.arctan2(out[2, 2, 1], out[2, 2, 2])
+    assert roll == pytest.approx(0.2)
+    assert np.allclose(out[:, :3, :3] @ np.swapaxes(out[:, :3, :3], 1, 2), np.eye(3))
