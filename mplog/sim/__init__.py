@@ -1,0 +1,1 @@
+"""Simulation: the DART robot with faults, the simulated VLP-16, scripted teleop and log synthesis."""
