@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 FloatArray = NDArray[np.float64]
 
@@ -111,3 +111,24 @@ def se2_to_se3(pose: ArrayLike, z: float = 0.0) -> FloatArray:
     out[..., 2, 2] = out[..., 3, 3] = 1.0
     out[..., 0, 3], out[..., 1, 3], out[..., 2, 3] = pose[..., 0], pose[..., 1], z
     return out
+
+
+def se3_interpolate(times: ArrayLike, transforms: ArrayLike, t: ArrayLike) -> FloatArray:
+    """Transforms ``(..., 4, 4)`` at times ``t``: translation linear, rotation slerped, clamped to the span.
+
+    ``times`` (N,) must increase; ``transforms`` is (N, 4, 4), one per time.
+    """
+    times = np.asarray(times, dtype=float)
+    transforms = np.asarray(transforms, dtype=float)
+    t = np.asarray(t, dtype=float)
+    flat = np.clip(t.reshape(-1), times[0], times[-1])
+    out = np.zeros((flat.shape[0], 4, 4))
+    out[:, 3, 3] = 1.0
+    for axis in range(3):
+        out[:, axis, 3] = np.interp(flat, times, transforms[:, axis, 3])
+    if times.shape[0] == 1:
+        out[:, :3, :3] = transforms[0, :3, :3]
+    else:
+        slerp = Slerp(times, Rotation.from_matrix(transforms[:, :3, :3]))
+        out[:, :3, :3] = slerp(flat).as_matrix()
+    return out.reshape((*t.shape, 4, 4))

@@ -1,0 +1,297 @@
+"""The robot in DART: a four-wheel skid steer on a flat floor among the world's obstacles.
+
+The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
+the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
+driven by SERVO actuators, whose velocity limits carry the wheel speed caps and whose force limits
+carry the torque limit. Twist commands go through the robot's own controller
+(``mplog.sim.controller``), which knows nothing of the faults. Only the chassis collides with
+obstacles, so the collision the record reports is the footprint the planners use touching something.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import dartpy as dart
+import numpy as np
+
+from mplog.errors import InputError
+from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
+from mplog.robot import Robot
+from mplog.sim.controller import TwistController
+from mplog.sim.faults import WHEELS, Faults
+from mplog.sim.record import SimRecord
+from mplog.timeseries import Commands
+from mplog.world import World
+
+GRAVITY = 9.81
+_WHEEL_SIGNS = {"fl": (1, 1), "fr": (1, -1), "rl": (-1, 1), "rr": (-1, -1)}
+_SPAWN_GAP = 0.001
+"""Metres between the lowest wheel and the floor when the robot is placed; it drops onto the floor."""
+_SETTLE_TIME = 0.2
+"""Seconds the robot stands still after a reset before the clock starts, so runs start at rest."""
+
+
+class SkidSteerSim:
+    """A seeded-free, deterministic DART simulation of one robot, driven by twist commands.
+
+    ``time_step`` is DART's step (s); the record holds one sample every ``record_interval`` seconds
+    (a multiple of the step). Poses are base_link in the world frame; the clock starts at 0 at reset.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        world: World | None = None,
+        faults: Faults | None = None,
+        time_step: float = 0.002,
+        start: Sequence[float] = (0.0, 0.0, 0.0),
+        record_interval: float = 0.01,
+    ) -> None:
+        if not (math.isfinite(time_step) and 0 < time_step <= 0.02):
+            raise InputError(f"sim time step {time_step} s is outside (0, 0.02]")
+        every = record_interval / time_step
+        if not (record_interval > 0 and round(every) >= 1 and abs(every - round(every)) < 1e-6):
+            raise InputError(f"record interval {record_interval} s must be a multiple of the {time_step} s time step")
+        self.robot = robot
+        self.world = world
+        self.faults = faults or Faults()
+        self.time_step = float(time_step)
+        self.record_interval = float(record_interval)
+        self.start = _check_start(start)
+        self._record_every = round(every)
+        self._controller = TwistController(robot)
+        self._build()
+        self.reset(self.start)
+
+    # -- building the DART world -------------------------------------------------------------------
+
+    def _build(self) -> None:
+        r, f = self.robot, self.faults
+        self._dart = dart.simulation.World()
+        self._dart.setGravity([0.0, 0.0, -GRAVITY])
+        self._dart.setTimeStep(self.time_step)
+
+        # The floor and the obstacles are bodies of one fixed skeleton, so they never collide with each other.
+        env = dart.dynamics.Skeleton("environment")
+        _, floor = env.createWeldJointAndBodyNodePair()
+        floor.setName("floor")
+        _add_shape(floor, dart.dynamics.BoxShape([1000.0, 1000.0, 1.0]), (0.0, 0.0, -0.5), 0.0, f.friction)
+        self._obstacles = None
+        if self.world is not None and (self.world.boxes or self.world.cylinders):
+            _, obstacles = env.createWeldJointAndBodyNodePair(floor)
+            obstacles.setName("obstacles")
+            for b in self.world.boxes:
+                shape = dart.dynamics.BoxShape(list(b.size))
+                _add_shape(obstacles, shape, (*b.center, 0.5 * b.size[2]), b.yaw, f.friction)
+            for c in self.world.cylinders:
+                shape = dart.dynamics.CylinderShape(c.radius, c.height)
+                _add_shape(obstacles, shape, (*c.center, 0.5 * c.height), 0.0, f.friction)
+            self._obstacles = obstacles
+        self._dart.addSkeleton(env)
+
+        skel = dart.dynamics.Skeleton("robot")
+        self._base_joint, chassis = skel.createFreeJointAndBodyNodePair()
+        chassis.setName("base_link")
+        _add_shape(chassis, dart.dynamics.BoxShape([r.length, r.width, r.height]), (0.0, 0.0, 0.0), 0.0, f.friction)
+        chassis.setInertia(_chassis_inertia(r, f))
+        self._chassis = chassis
+
+        self._joints = []
+        self._wheels = []
+        radius_scales = f.wheel_radius_scales
+        caps = f.wheel_speed_caps
+        torque = r.max_wheel_torque * f.torque_scale
+        for i, wheel in enumerate(WHEELS):
+            sx, sy = _WHEEL_SIGNS[wheel]
+            props = dart.dynamics.RevoluteJointProperties()
+            props.mName = f"{wheel}_wheel_joint"
+            props.mAxis = [0.0, 1.0, 0.0]  # +y: a positive speed rolls the robot forward
+            mount = dart.math.Isometry3()
+            mount.set_translation([0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height])
+            props.mT_ParentBodyToJoint = mount
+            joint, body = skel.createRevoluteJointAndBodyNodePair(chassis, props)
+            body.setName(f"{wheel}_wheel")
+            radius = r.wheel_radius * radius_scales[i]
+            _add_shape(body, dart.dynamics.SphereShape(radius), (0.0, 0.0, 0.0), 0.0, f.friction)
+            body.setInertia(_wheel_inertia(r.wheel_mass, radius))
+            joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
+            joint.setForceUpperLimit(0, torque)
+            joint.setForceLowerLimit(0, -torque)
+            cap = r.max_wheel_speed if caps[i] is None else min(caps[i], r.max_wheel_speed)
+            joint.setVelocityUpperLimit(0, cap)
+            joint.setVelocityLowerLimit(0, -cap)
+            self._joints.append(joint)
+            self._wheels.append(body)
+        self._dart.addSkeleton(skel)
+        self._robot_skel = skel
+
+        if self._obstacles is not None:
+            # Sphere wheels stick out of the footprint sideways; the chassis box is the footprint.
+            blacklist = self._dart.getConstraintSolver().getCollisionOption().collisionFilter
+            for body in self._wheels:
+                blacklist.addBodyNodePairToBlackList(body, self._obstacles)
+
+    # -- state ----------------------------------------------------------------------------------
+
+    def reset(self, start: Sequence[float] | None = None) -> None:
+        """Put the robot at rest at ``start`` (x, y, yaw; default the constructor's) and restart the clock."""
+        if start is not None:
+            self.start = _check_start(start)
+        x, y, yaw = self.start
+        r = self.robot
+        lowest = max(self.faults.wheel_radius_scales) * r.wheel_radius
+        z = r.chassis_height - r.wheel_radius + lowest + _SPAWN_GAP
+        self._robot_skel.resetPositions()
+        self._robot_skel.resetVelocities()
+        self._base_joint.setTransform(dart.math.Isometry3(se2_to_se3([x, y, yaw], z)))
+        self._controller.reset()
+        for joint in self._joints:
+            joint.setCommand(0, 0.0)
+        for _ in range(round(_SETTLE_TIME / self.time_step)):
+            self._dart.step(False)
+        self._dart.setTime(0.0)
+        self._steps = 0
+        self._samples: list[tuple[float, FloatArray, list[float], list[float], bool]] = []
+        self._cached_record: SimRecord | None = None
+        self._last_cmd = [0.0] * 4
+        self._hit = False
+        self._sample()
+
+    @property
+    def time(self) -> float:
+        """Simulated seconds since the last reset."""
+        return self._steps * self.time_step
+
+    @property
+    def pose_se3(self) -> FloatArray:
+        """base_link in the world frame, 4 x 4."""
+        return np.array(self._chassis.getWorldTransform().matrix())
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """x, y, yaw of base_link in the world."""
+        x, y, yaw = se3_to_se2(self.pose_se3)
+        return float(x), float(y), float(yaw)
+
+    @property
+    def wheel_speeds(self) -> FloatArray:
+        """Actual wheel speeds (4,) in rad/s, order fl fr rl rr."""
+        return np.array([joint.getVelocity(0) for joint in self._joints])
+
+    @property
+    def record(self) -> SimRecord:
+        """Everything recorded since the last reset."""
+        if self._cached_record is None:
+            self._cached_record = _to_record(self._samples)
+        return self._cached_record
+
+    # -- driving --------------------------------------------------------------------------------
+
+    def step(self, v: float, w: float, duration: float) -> SimRecord:
+        """Hold one twist set point (m/s, rad/s) for ``duration`` seconds (rounded to whole steps).
+
+        Returns the samples of this call, starting with the one at (or just before) its start.
+        """
+        if not (math.isfinite(v) and math.isfinite(w)):
+            raise InputError(f"sim command v={v}, w={w} is not finite")
+        n = self._steps_for(duration)
+        return self._run(np.broadcast_to(np.array([v, w], dtype=float), (n, 2)))
+
+    def drive(self, commands: Commands, until: float) -> SimRecord:
+        """Replay ``commands`` (times on the sim clock, zero-order hold, zero before the first) up to ``until``.
+
+        Returns the samples of this call, starting with the one at (or just before) its start.
+        """
+        n = self._steps_for(until - self.time)
+        # The command in force during each step is the one at the step's start; the nanosecond guards
+        # against a command stamped exactly on a step boundary landing one step late through rounding.
+        step_starts = (self._steps + np.arange(n)) * self.time_step + 1e-9
+        return self._run(commands.at(step_starts))
+
+    def _steps_for(self, duration: float) -> int:
+        if not (math.isfinite(duration) and duration > 0):
+            raise InputError(f"sim: cannot drive for {duration} s; give a positive duration (or a later end time)")
+        n = round(duration / self.time_step)
+        if n < 1:
+            raise InputError(f"sim: {duration} s is shorter than one {self.time_step} s time step")
+        return n
+
+    def _run(self, targets: FloatArray) -> SimRecord:
+        first = len(self._samples) - 1
+        wheel_cmds = self._controller.wheel_commands(targets, self.time_step).tolist()
+        joints, step, every = self._joints, self._dart.step, self._record_every
+        last = self._last_cmd
+        for cmd in wheel_cmds:
+            if cmd != last:
+                for joint, speed in zip(joints, cmd, strict=True):
+                    joint.setCommand(0, speed)
+                last = cmd
+            step(False)
+            self._steps += 1
+            if self._obstacles is not None and not self._hit:
+                self._hit = self._dart.getLastCollisionResult().inCollision(self._obstacles)
+            if self._steps % every == 0:
+                self._last_cmd = last
+                self._sample()
+        self._last_cmd = last
+        return _to_record(self._samples[first:])
+
+    def _sample(self) -> None:
+        self._samples.append(
+            (
+                self.time,
+                np.array(self._chassis.getWorldTransform().matrix()),
+                list(self._last_cmd),
+                [joint.getVelocity(0) for joint in self._joints],
+                self._hit,
+            )
+        )
+        self._hit = False
+        self._cached_record = None
+
+
+def _to_record(samples: list[tuple[float, FloatArray, list[float], list[float], bool]]) -> SimRecord:
+    t, pose, cmd, actual, hit = zip(*samples, strict=True)
+    return SimRecord(np.array(t), np.stack(pose), np.array(cmd), np.array(actual), np.array(hit))
+
+
+def _check_start(start: Sequence[float]) -> tuple[float, float, float]:
+    try:
+        x, y, yaw = (float(s) for s in start)
+    except (TypeError, ValueError):
+        raise InputError(f"sim start pose {start!r} is not three numbers x, y, yaw") from None
+    if not all(math.isfinite(s) for s in (x, y, yaw)):
+        raise InputError(f"sim start pose {start!r} is not finite")
+    return x, y, yaw
+
+
+def _add_shape(body, shape, xyz: Sequence[float], yaw: float, friction: float) -> None:
+    """A colliding shape on ``body`` at ``xyz`` (m) turned by ``yaw`` about z, with a friction coefficient."""
+    node = body.createShapeNode(shape)
+    node.setRelativeTransform(dart.math.Isometry3(se2_to_se3([xyz[0], xyz[1], yaw], xyz[2])))
+    node.createCollisionAspect()
+    node.createDynamicsAspect().setFrictionCoeff(friction)
+
+
+def _chassis_inertia(robot: Robot, faults: Faults) -> dart.dynamics.Inertia:
+    """A uniform box of the robot's mass centred at base_link, plus the payload as a point mass."""
+    m, p = robot.mass, faults.payload_kg
+    lx, ly, lz = robot.length, robot.width, robot.height
+    box = (m / 12.0) * np.diag([ly * ly + lz * lz, lx * lx + lz * lz, lx * lx + ly * ly])
+    offset = np.asarray(faults.payload_offset)
+    total = m + p
+    com = p * offset / total
+
+    def shifted(mass: float, d: FloatArray) -> FloatArray:
+        return mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+
+    inertia = box + shifted(m, -com) + shifted(p, offset - com)
+    return dart.dynamics.Inertia(total, com, inertia)
+
+
+def _wheel_inertia(mass: float, radius: float) -> dart.dynamics.Inertia:
+    """A thin disc of the wheel's mass: spin about y, tumble about x and z."""
+    spin, tumble = 0.5 * mass * radius * radius, 0.25 * mass * radius * radius
+    return dart.dynamics.Inertia(mass, [0.0, 0.0, 0.0], np.diag([tumble, spin, tumble]))
