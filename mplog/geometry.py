@@ -113,22 +113,25 @@ def se2_to_se3(pose: ArrayLike, z: float = 0.0) -> FloatArray:
     return out
 
 
-def se3_interpolate(t: ArrayLike, poses: ArrayLike, t_query: ArrayLike) -> FloatArray:
-    """Transforms ``(M, 4, 4)`` at times ``t_query`` between samples ``poses`` ``(N, 4, 4)`` taken at
-    non-decreasing times ``t`` ``(N,)``: translation linearly, rotation along the shortest arc (slerp);
-    clamped to the first and last sample outside their span."""
+def se3_interpolate(times: ArrayLike, transforms: ArrayLike, t: ArrayLike) -> FloatArray:
+    """Transforms ``(..., 4, 4)`` at times ``t``: translation linear, rotation slerped, clamped to the span.
+
+    ``times`` (N,) must not decrease; ``transforms`` is (N, 4, 4), one per time. Only the two samples
+    around each query are touched, so sampling a long record costs no more than sampling a short one.
+    """
+    times = np.asarray(times, dtype=float)
+    transforms = np.asarray(transforms, dtype=float)
     t = np.asarray(t, dtype=float)
-    poses = np.asarray(poses, dtype=float)
-    tq = np.atleast_1d(np.asarray(t_query, dtype=float))
-    if t.shape[0] == 1:
-        return np.broadcast_to(poses[0], (tq.shape[0], 4, 4)).copy()
-    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, t.shape[0] - 2)
-    span = t[i + 1] - t[i]
-    alpha = np.clip((tq - t[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
-    r0 = Rotation.from_matrix(poses[i, :3, :3])
-    delta = (r0.inv() * Rotation.from_matrix(poses[i + 1, :3, :3])).as_rotvec()
-    out = np.zeros((tq.shape[0], 4, 4))
+    flat = t.reshape(-1)
+    if times.shape[0] == 1:
+        return np.broadcast_to(transforms[0], (*t.shape, 4, 4)).copy()
+    i = np.clip(np.searchsorted(times, flat, side="right") - 1, 0, times.shape[0] - 2)
+    span = times[i + 1] - times[i]
+    alpha = np.clip((flat - times[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+    r0 = Rotation.from_matrix(transforms[i, :3, :3])
+    delta = (r0.inv() * Rotation.from_matrix(transforms[i + 1, :3, :3])).as_rotvec()
+    out = np.zeros((flat.shape[0], 4, 4))
     out[:, :3, :3] = (r0 * Rotation.from_rotvec(delta * alpha[:, None])).as_matrix()
-    out[:, :3, 3] = poses[i, :3, 3] + alpha[:, None] * (poses[i + 1, :3, 3] - poses[i, :3, 3])
+    out[:, :3, 3] = transforms[i, :3, 3] + alpha[:, None] * (transforms[i + 1, :3, 3] - transforms[i, :3, 3])
     out[:, 3, 3] = 1.0
-    return out
+    return out.reshape((*t.shape, 4, 4))
