@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 import dartpy as dart
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from mplog.errors import InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
@@ -153,11 +154,11 @@ class SkidSteerSim:
             self._dart.step(False)
         self._dart.setTime(0.0)
         self._steps = 0
-        self._samples: list[tuple[float, FloatArray, list[float], list[float], bool]] = []
-        self._cached_record: SimRecord | None = None
         self._last_cmd = [0.0] * 4
         self._hit = False
-        self._sample()
+        skel = self._robot_skel
+        self._samples = [(0.0, skel.getPositions(), self._last_cmd, skel.getVelocities(), False)]
+        self._cached_record: SimRecord | None = None
 
     @property
     def time(self) -> float:
@@ -221,40 +222,38 @@ class SkidSteerSim:
     def _run(self, targets: FloatArray) -> SimRecord:
         first = len(self._samples) - 1
         wheel_cmds = self._controller.wheel_commands(targets, self.time_step).tolist()
-        joints, step, every = self._joints, self._dart.step, self._record_every
-        last = self._last_cmd
+        # The loop runs once per DART step: keep it to local names and cheap calls.
+        joints, step, every, dt = self._joints, self._dart.step, self._record_every, self.time_step
+        skel, samples = self._robot_skel, self._samples
+        obstacles = self._obstacles
+        collisions = self._dart.getLastCollisionResult
+        steps, last, hit = self._steps, self._last_cmd, self._hit
         for cmd in wheel_cmds:
             if cmd != last:
                 for joint, speed in zip(joints, cmd, strict=True):
                     joint.setCommand(0, speed)
                 last = cmd
             step(False)
-            self._steps += 1
-            if self._obstacles is not None and not self._hit:
-                self._hit = self._dart.getLastCollisionResult().inCollision(self._obstacles)
-            if self._steps % every == 0:
-                self._last_cmd = last
-                self._sample()
-        self._last_cmd = last
-        return _to_record(self._samples[first:])
-
-    def _sample(self) -> None:
-        self._samples.append(
-            (
-                self.time,
-                np.array(self._chassis.getWorldTransform().matrix()),
-                list(self._last_cmd),
-                [joint.getVelocity(0) for joint in self._joints],
-                self._hit,
-            )
-        )
-        self._hit = False
+            steps += 1
+            if obstacles is not None and not hit:
+                hit = collisions().inCollision(obstacles)
+            if steps % every == 0:
+                samples.append((steps * dt, skel.getPositions(), last, skel.getVelocities(), hit))
+                hit = False
+        self._steps, self._last_cmd, self._hit = steps, last, hit
         self._cached_record = None
+        return _to_record(samples[first:])
 
 
-def _to_record(samples: list[tuple[float, FloatArray, list[float], list[float], bool]]) -> SimRecord:
-    t, pose, cmd, actual, hit = zip(*samples, strict=True)
-    return SimRecord(np.array(t), np.stack(pose), np.array(cmd), np.array(actual), np.array(hit))
+def _to_record(samples: list[tuple[float, FloatArray, list[float], FloatArray, bool]]) -> SimRecord:
+    """Skeleton states (positions: free joint rotation vector, translation, wheel angles) as a record."""
+    t, positions, cmd, velocities, hit = zip(*samples, strict=True)
+    positions = np.stack(positions)
+    pose = np.zeros((len(t), 4, 4))
+    pose[:, :3, :3] = Rotation.from_rotvec(positions[:, :3]).as_matrix()
+    pose[:, :3, 3] = positions[:, 3:6]
+    pose[:, 3, 3] = 1.0
+    return SimRecord(np.array(t), pose, np.array(cmd), np.stack(velocities)[:, 6:10], np.array(hit))
 
 
 def _check_start(start: Sequence[float]) -> tuple[float, float, float]:
