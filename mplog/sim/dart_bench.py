@@ -1,0 +1,103 @@
+"""How fast the DART simulator runs, and how much its answer depends on the time step.
+
+Behind ``mplog bench sim``: one fixed script of varied commands (runs at several speeds, arcs both
+ways, in-place turns, stops, the same played backwards so the robot stays near its start) is driven
+at each time step; the run at the chosen step gives the real-time factor, the smallest step is the
+reference the others are compared against.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from mplog.geometry import wrap_angle
+from mplog.progress import task
+from mplog.robot import Robot
+from mplog.sim.dart_robot import SkidSteerSim
+from mplog.sim.faults import Faults
+from mplog.sim.record import SimRecord
+from mplog.timeseries import Commands
+from mplog.world import World
+
+_OUTBOUND = ((0.5, 0.0, 2.0), (0.8, 0.8, 2.0), (0.0, 1.5, 1.5), (1.0, -0.5, 1.5), (0.3, 0.0, 1.0), (0.0, 0.0, 1.0))
+"""(v m/s, w rad/s, seconds) segments; the script plays them, then their reverse backwards, then a pause."""
+
+
+def benchmark_commands(duration: float) -> Commands:
+    """The varied command script, repeated to cover ``duration`` seconds."""
+    cycle = [*_OUTBOUND, *((-v, -w, d) for v, w, d in reversed(_OUTBOUND[:-1])), (0.0, 0.0, 1.0)]
+    t, v, w, now = [], [], [], 0.0
+    while now < duration:
+        for sv, sw, sd in cycle:
+            t.append(now)
+            v.append(sv)
+            w.append(sw)
+            now += sd
+    return Commands(np.array(t), np.array(v), np.array(w))
+
+
+@dataclass(frozen=True)
+class StepRun:
+    """One run of the script at one time step, compared with the reference (smallest) step."""
+
+    time_step: float
+    wall_seconds: float
+    real_time_factor: float
+    max_position_diff: float
+    """Largest distance (m) between this run's and the reference run's base_link, over the run."""
+    final_position_diff: float
+    max_yaw_diff: float
+    """Largest heading difference (rad) from the reference run."""
+
+
+@dataclass(frozen=True)
+class SimBenchmark:
+    duration: float
+    time_step: float
+    reference_step: float
+    runs: tuple[StepRun, ...]
+    collided: bool
+    path_length: float
+
+    @property
+    def main(self) -> StepRun:
+        """The run at the chosen time step."""
+        return next(r for r in self.runs if r.time_step == self.time_step)
+
+
+def benchmark_sim(
+    robot: Robot,
+    world: World | None,
+    faults: Faults | None = None,
+    duration: float = 60.0,
+    time_step: float = 0.002,
+    compare_steps: tuple[float, ...] = (0.001, 0.002, 0.005),
+) -> SimBenchmark:
+    """Drive the script for ``duration`` s at each step; time the DART part (building the world excluded)."""
+    commands = benchmark_commands(duration)
+    steps = sorted({*compare_steps, time_step})
+    records: dict[float, SimRecord] = {}
+    walls: dict[float, float] = {}
+    with task("bench sim", total=len(steps) * duration) as advance:
+        for dt in steps:
+            sim = SkidSteerSim(robot, world, faults, time_step=dt)
+            wall = 0.0
+            for end in np.append(np.arange(1.0, duration, 1.0), duration):
+                began, t0 = sim.time, time.perf_counter()
+                sim.drive(commands, until=float(end))
+                wall += time.perf_counter() - t0
+                advance(sim.time - began)
+            records[dt], walls[dt] = sim.record, wall
+    reference = records[steps[0]]
+    runs = []
+    for dt in steps:
+        rec = records[dt]
+        n = min(len(rec), len(reference))
+        gap = np.hypot(*(rec.poses[:n, :2] - reference.poses[:n, :2]).T)
+        yaw = np.abs(wrap_angle(rec.poses[:n, 2] - reference.poses[:n, 2]))
+        runs.append(StepRun(dt, walls[dt], duration / walls[dt], float(gap.max()), float(gap[-1]), float(yaw.max())))
+    main = records[time_step]
+    return SimBenchmark(duration, time_step, steps[0], tuple(runs), main.collided, main.to_trajectory().path_length())
