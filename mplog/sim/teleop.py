@@ -73,7 +73,7 @@ class ScriptedTeleop:
         self,
         world: World,
         robot: Robot,
-        seed: int,
+        seed: int | np.random.SeedSequence,
         rate_hz: float = 20.0,
         margin: float = 0.3,
         horizon: float = 2.0,

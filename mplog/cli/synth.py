@@ -1,0 +1,76 @@
+"""``mplog synth``: synthesize a log (a bag) of the simulated robot driving in a world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+
+DURATION = typer.Option(
+    None,
+    "--duration",
+    help="Simulated seconds to record. Default: 60 with the scripted teleop, the last row's time with --commands.",
+)
+COMMANDS = typer.Option(
+    None, "--commands", help="A CSV command script (header t,v,w) to replay instead of the scripted teleop."
+)
+AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees (0.2 is the VLP-16 at 10 Hz).")
+FORMAT = typer.Option(
+    None,
+    "--format",
+    help="Bag format: mcap (rosbag2 MCAP), db3 (rosbag2 sqlite3) or bag1 (ROS 1). Default: from --output.",
+)
+STAMPED = typer.Option(False, "--stamped", help="Write /cmd_vel as geometry_msgs/msg/TwistStamped instead of Twist.")
+OUTPUT = typer.Option(
+    None,
+    "--output",
+    "-o",
+    help="The bag file to write (.mcap, .db3 or .bag). Default: synth.mcap (or synth.db3, synth.bag).",
+)
+
+
+@app.command()
+def synth(
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    duration: float = DURATION,
+    seed: int = options.SEED,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    commands: Path = COMMANDS,
+    azimuth_step: float = AZIMUTH_STEP,
+    fmt: str = FORMAT,
+    stamped: bool = STAMPED,
+    output: Path = OUTPUT,
+) -> None:
+    """Drive the simulated robot (scripted teleop or a command script) and write the bag its sensors would give."""
+    from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
+    from mplog.io.commands_csv import read_commands_csv
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    output = output if output is not None else Path(f"synth{BAG_FORMATS[fmt or 'mcap']}")
+    fmt = bag_format_for(output, fmt)
+    script = read_commands_csv(commands) if commands is not None else None
+    if duration is None:
+        duration = float(script.t[-1]) if script is not None else 60.0
+    settings = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load(robot),
+        duration=duration,
+        seed=seed,
+        faults=options.faults_from_options(faults_file, fault),
+        commands=script,
+        commands_source=str(commands or ""),
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+        stamped=stamped,
+    )
+    with task("synth (simulated s)", total=settings.duration, unit="s") as advance:
+        summary = synthesize(settings, output, fmt, on_progress=advance)
+    typer.echo(summary.describe())

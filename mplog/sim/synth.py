@@ -1,0 +1,323 @@
+"""Log synthesis: drive the DART robot in a world and write the bag a real robot would have recorded.
+
+One scan period (0.1 s) at a time, the driver (scripted teleop, or a command file) sets the twist at
+20 Hz from the pose the simulator reports, the simulator moves the robot, the simulated VLP-16 fires its
+revolution from the poses of that period, and every message of the period goes to the bag writer in time
+order. Nothing accumulates but the simulator's own record, so a 200 s bag at full resolution (about
+1.3 GB) streams through in constant memory.
+
+Bag contents (``TOPICS``; every header stamp equals the message's bag timestamp):
+
+- ``/cmd_vel`` geometry_msgs/msg/Twist at 20 Hz (TwistStamped, frame ``base_link``, with ``stamped``);
+- ``/velodyne_points`` sensor_msgs/msg/PointCloud2 at 10 Hz, frame ``velodyne``, stamped at the scan
+  start, fields ``x y z intensity ring time`` as the velodyne driver writes them (``mplog.sim.lidar``);
+- ``/ground_truth`` nav_msgs/msg/Odometry at 50 Hz: base_link in ``map`` (the world frame) with its
+  twist in base_link;
+- ``/joint_states`` sensor_msgs/msg/JointState at 50 Hz: the four wheels' actual angle and speed;
+- ``/mplog/wheel_commands`` sensor_msgs/msg/JointState at 50 Hz: the wheel speeds the robot's own
+  controller commanded (what a capped or soft wheel fails to deliver);
+- ``/tf_static`` tf2_msgs/msg/TFMessage, latched: base_link -> velodyne;
+- ``/mplog/truth`` std_msgs/msg/String, latched: a versioned JSON document (``mplog.truth``) with the
+  world, the robot, the faults, the seed, the driver, the lidar settings and the mplog version.
+
+Time in the bag starts at ``START_NS`` (a fixed instant, so the same arguments give the same bytes, and
+far from zero, which ROS tools read as "no stamp"); inside, time is seconds since the start.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from mplog.errors import InputError
+from mplog.geometry import FloatArray, se3_interpolate
+from mplog.io.bag_writer import BagWriter
+from mplog.io.jsonfile import dumps_document
+from mplog.robot import Robot
+from mplog.sim.dart_robot import SkidSteerSim
+from mplog.sim.faults import Faults
+from mplog.sim.lidar import Vlp16
+from mplog.sim.record import SimRecord
+from mplog.sim.teleop import Driver, ScriptedCommands, ScriptedTeleop
+from mplog.timeseries import Commands
+from mplog.world import World
+
+START_NS = 1_700_000_000 * 1_000_000_000
+"""Bag time of the simulation's t = 0 (2023-11-14T22:13:20Z)."""
+CMD_RATE = 20.0
+STATE_RATE = 50.0
+"""Rate of /ground_truth, /joint_states and /mplog/wheel_commands."""
+
+CMD_VEL = "/cmd_vel"
+POINTS = "/velodyne_points"
+GROUND_TRUTH = "/ground_truth"
+JOINT_STATES = "/joint_states"
+WHEEL_COMMANDS = "/mplog/wheel_commands"
+TF_STATIC = "/tf_static"
+TRUTH = "/mplog/truth"
+WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
+"""Jackal's wheel joint names, in the simulator's wheel order fl fr rl rr."""
+MAP_FRAME, BASE_FRAME, LIDAR_FRAME = "map", "base_link", "velodyne"
+
+
+@dataclass(frozen=True)
+class SynthSettings:
+    """Everything a synthesized log depends on; the same settings give the same bag."""
+
+    world: World
+    robot: Robot
+    duration: float
+    seed: int = 0
+    faults: Faults = field(default_factory=Faults)
+    commands: Commands | None = None
+    """A command script to replay; None lets the scripted teleop drive."""
+    commands_source: str = ""
+    """Where the script came from (recorded in the truth document)."""
+    lidar: Vlp16 = field(default_factory=Vlp16)
+    stamped: bool = False
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.duration) and self.duration >= self.lidar.period):
+            raise InputError(f"duration {self.duration} s is too short: give at least one scan ({self.lidar.period} s)")
+
+    def topics(self) -> dict[str, str]:
+        """Topic names and message types of the bag."""
+        return {
+            TRUTH: "std_msgs/msg/String",
+            TF_STATIC: "tf2_msgs/msg/TFMessage",
+            CMD_VEL: "geometry_msgs/msg/TwistStamped" if self.stamped else "geometry_msgs/msg/Twist",
+            POINTS: "sensor_msgs/msg/PointCloud2",
+            GROUND_TRUTH: "nav_msgs/msg/Odometry",
+            JOINT_STATES: "sensor_msgs/msg/JointState",
+            WHEEL_COMMANDS: "sensor_msgs/msg/JointState",
+        }
+
+    def truth(self) -> dict[str, Any]:
+        """The body of the ``mplog.truth`` document the bag carries."""
+        lidar = self.lidar
+        return {
+            "world": self.world.to_dict(),
+            "robot": self.robot.to_dict(),
+            "faults": self.faults.to_dict(),
+            "faults_summary": self.faults.describe(),
+            "seed": self.seed,
+            "duration": self.duration,
+            "start": list(self.start),
+            "driver": "commands" if self.commands is not None else "teleop",
+            "commands_source": self.commands_source,
+            "lidar": {
+                "model": "VLP-16",
+                "azimuth_step_deg": lidar.azimuth_step_deg,
+                "rotation_hz": lidar.rotation_hz,
+                "max_range": lidar.max_range,
+                "min_range": lidar.min_range,
+                "range_noise": lidar.range_noise,
+            },
+            "frames": {"world": MAP_FRAME, "base": BASE_FRAME, "lidar": LIDAR_FRAME},
+            "start_ns": START_NS,
+        }
+
+
+@dataclass
+class SynthSummary:
+    """What a synthesis wrote and how long its parts took (wall seconds)."""
+
+    output: Path
+    format: str
+    duration: float
+    counts: dict[str, int]
+    size_bytes: int
+    wall_time: float
+    timings: dict[str, float]
+    """Wall seconds in ``sim`` (DART), ``driver`` (teleop), ``lidar`` (ray casting) and ``write``
+    (building, serialising and writing messages)."""
+    collision_samples: int
+    path_length: float
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.duration / self.wall_time if self.wall_time > 0 else float("inf")
+
+    def describe(self) -> str:
+        """One line for people: what was written, how big, how fast."""
+        counts = ", ".join(f"{topic} {n}" for topic, n in self.counts.items())
+        hits = f"{self.collision_samples} collision samples" if self.collision_samples else "no collision"
+        return (
+            f"wrote {self.output} ({self.format}, {self.size_bytes / 1e6:.1f} MB): {self.duration:g} s simulated in "
+            f"{self.wall_time:.1f} s ({self.real_time_factor:.2f}x real time); messages: {counts}; "
+            f"path {self.path_length:.1f} m, {hits}"
+        )
+
+
+def bag_ns(t: float) -> int:
+    """Bag time (int64 ns) of a simulation time in seconds."""
+    return START_NS + round(t * 1e9)
+
+
+def synthesize(
+    settings: SynthSettings,
+    output: str | Path,
+    fmt: str | None = None,
+    on_progress: Callable[[float], None] | None = None,
+) -> SynthSummary:
+    """Simulate ``settings`` and write the bag to ``output`` (format from ``fmt`` or the suffix)."""
+    wall_start = time.perf_counter()
+    timings = {"sim": 0.0, "driver": 0.0, "lidar": 0.0, "write": 0.0}
+    s = settings
+    teleop_seed, lidar_seed = np.random.SeedSequence(s.seed).spawn(2)
+    driver: Driver = (
+        ScriptedCommands(s.commands) if s.commands is not None else ScriptedTeleop(s.world, s.robot, seed=teleop_seed)
+    )
+    lidar_rng = np.random.default_rng(lidar_seed)
+    sim = SkidSteerSim(s.robot, s.world, s.faults, start=s.start)
+    extrinsic = s.robot.lidar_extrinsic
+    period = s.lidar.period
+    ticks_per_scan = round(period * CMD_RATE)
+    states_per_scan = round(period * STATE_RATE)
+    scans = int(np.floor(s.duration / period + 1e-9))
+    collisions = 0
+    path_length = 0.0
+    output = Path(output)
+    with BagWriter(output, fmt) as bag:
+        for topic, msgtype in s.topics().items():
+            bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
+        _write_latched(bag, s, extrinsic)
+        states = _StateWindow(sim.record)
+        for k in range(scans):
+            t0 = k * period
+            commands: list[tuple[float, float, float]] = []
+            for j in range(ticks_per_scan):
+                t = t0 + j / CMD_RATE
+                tic = time.perf_counter()
+                v, w = driver.command(t, sim.pose)
+                toc = time.perf_counter()
+                chunk = sim.step(v, w, 1.0 / CMD_RATE)
+                timings["driver"] += toc - tic
+                timings["sim"] += time.perf_counter() - toc
+                commands.append((t, v, w))
+                states.extend(chunk)
+                collisions += int(chunk.collision[1:].sum())
+            tic = time.perf_counter()
+            points = s.lidar.scan(s.world, lambda tq: states.pose_at(tq) @ extrinsic, t0, lidar_rng)
+            toc = time.perf_counter()
+            timings["lidar"] += toc - tic
+            t_states = t0 + np.arange(states_per_scan) / STATE_RATE
+            path_length += states.path_length(t0, t0 + period)
+            _write_period(bag, s, commands, t0, points, t_states, states)
+            states.forget_before(t0 + period - 2.0 / STATE_RATE)
+            timings["write"] += time.perf_counter() - toc
+            if on_progress is not None:
+                on_progress(period)
+    return SynthSummary(
+        output=output,
+        format=bag.format,
+        duration=scans * period,
+        counts=bag.counts,
+        size_bytes=output.stat().st_size,
+        wall_time=time.perf_counter() - wall_start,
+        timings=timings,
+        collision_samples=collisions,
+        path_length=path_length,
+    )
+
+
+def _write_latched(bag: BagWriter, s: SynthSettings, extrinsic: FloatArray) -> None:
+    m, t_ns = bag.messages, bag_ns(0.0)
+    bag.write(TRUTH, t_ns, m.string(dumps_document("truth", 1, s.truth())))
+    bag.write(TF_STATIC, t_ns, m.tf_message([m.transform_stamped(t_ns, BASE_FRAME, LIDAR_FRAME, extrinsic)]))
+
+
+def _write_period(
+    bag: BagWriter,
+    s: SynthSettings,
+    commands: list[tuple[float, float, float]],
+    t0: float,
+    points: np.ndarray,
+    t_states: FloatArray,
+    states: _StateWindow,
+) -> None:
+    """Every message of one scan period, in time order (commands before states before the scan at a tie)."""
+    m = bag.messages
+    out: list[tuple[float, int, str, Callable[[int], object]]] = []
+    for t, v, w in commands:
+        if s.stamped:
+            out.append((t, 0, CMD_VEL, lambda ns, v=v, w=w: m.twist_stamped(ns, BASE_FRAME, v, w)))
+        else:
+            out.append((t, 0, CMD_VEL, lambda ns, v=v, w=w: m.twist(v, w)))
+    poses, linear, angular = states.pose_twist_at(t_states)
+    angles, speeds, wheel_cmds = states.wheels_at(t_states)
+    for i, t in enumerate(t_states):
+        out.append(
+            (t, 1, GROUND_TRUTH, lambda ns, i=i: m.odometry(ns, MAP_FRAME, BASE_FRAME, poses[i], linear[i], angular[i]))
+        )
+        out.append((t, 2, JOINT_STATES, lambda ns, i=i: m.joint_state(ns, WHEEL_JOINTS, angles[i], speeds[i])))
+        out.append((t, 3, WHEEL_COMMANDS, lambda ns, i=i: m.joint_state(ns, WHEEL_JOINTS, [], wheel_cmds[i])))
+    out.append((t0, 4, POINTS, lambda ns: m.pointcloud2(ns, LIDAR_FRAME, points)))
+    for t, _, topic, build in sorted(out, key=lambda e: (e[0], e[1])):
+        ns = bag_ns(t)
+        bag.write(topic, ns, build(ns))
+
+
+class _StateWindow:
+    """The last few tenths of a second of the simulator's record, with wheel angles integrated from the
+    start, for sampling poses, twists and wheel states at any time inside it."""
+
+    def __init__(self, first: SimRecord) -> None:
+        self.t = first.t[-1:].copy()
+        self.pose = first.pose_se3[-1:].copy()
+        self.wheel = first.wheel_actual[-1:].copy()
+        self.wheel_cmd = first.wheel_cmd[-1:].copy()
+        self.angle = np.zeros((1, 4))
+
+    def extend(self, chunk: SimRecord) -> None:
+        """Append a chunk whose first sample is the window's last one."""
+        new = chunk.t > self.t[-1] + 1e-12
+        t, wheel = chunk.t[new], chunk.wheel_actual[new]
+        dt = np.diff(np.concatenate([self.t[-1:], t]))
+        mean_speed = 0.5 * (np.concatenate([self.wheel[-1:], wheel[:-1]]) + wheel)
+        angle = self.angle[-1] + np.cumsum(mean_speed * dt[:, None], axis=0)
+        self.t = np.concatenate([self.t, t])
+        self.pose = np.concatenate([self.pose, chunk.pose_se3[new]])
+        self.wheel = np.concatenate([self.wheel, wheel])
+        self.wheel_cmd = np.concatenate([self.wheel_cmd, chunk.wheel_cmd[new]])
+        self.angle = np.concatenate([self.angle, angle])
+
+    def forget_before(self, t: float) -> None:
+        keep = self.t >= t - 1e-9
+        keep[-1] = True
+        self.t, self.pose, self.wheel, self.wheel_cmd, self.angle = (
+            a[keep] for a in (self.t, self.pose, self.wheel, self.wheel_cmd, self.angle)
+        )
+
+    def pose_at(self, t: FloatArray) -> FloatArray:
+        return se3_interpolate(self.t, self.pose, t)
+
+    def pose_twist_at(self, t: FloatArray, h: float = 0.01) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Poses (n, 4, 4) and body-frame linear and angular velocities (n, 3) by central differences."""
+        before, now, after = (self.pose_at(t + d) for d in (-h, 0.0, h))
+        span = 2.0 * h
+        world_velocity = (after[:, :3, 3] - before[:, :3, 3]) / span
+        linear = np.einsum("nji,nj->ni", now[:, :3, :3], world_velocity)
+        turn = np.einsum("nji,njk->nik", before[:, :3, :3], after[:, :3, :3])
+        angular = Rotation.from_matrix(turn).as_rotvec() / span
+        return now, linear, angular
+
+    def wheels_at(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Wheel angles (rad), actual and commanded speeds (rad/s), each (n, 4), at times ``t``."""
+
+        def sample(values: FloatArray) -> FloatArray:
+            return np.stack([np.interp(t, self.t, values[:, i]) for i in range(4)], axis=-1)
+
+        return sample(self.angle), sample(self.wheel), sample(self.wheel_cmd)
+
+    def path_length(self, t0: float, t1: float) -> float:
+        inside = (self.t >= t0 - 1e-9) & (self.t <= t1 + 1e-9)
+        xy = self.pose[inside, :2, 3]
+        return float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
