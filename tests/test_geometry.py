@@ -72,3 +72,19 @@ def test_se3_interpolate_slerps_rotation_and_lerps_translation():
     roll = np.arctan2(out[2, 2, 1], out[2, 2, 2])
     assert roll == pytest.approx(0.2)
     assert np.allclose(out[:, :3, :3] @ np.swapaxes(out[:, :3, :3], 1, 2), np.eye(3))
+
+
+def test_se3_interpolate_matches_scipy_slerp_on_random_rotations():
+    from scipy.spatial.transform import Rotation, Slerp
+
+    rng = np.random.default_rng(0)
+    times = np.cumsum(rng.uniform(0.01, 0.1, 12))
+    rotations = Rotation.random(12, random_state=1)
+    transforms = np.zeros((12, 4, 4))
+    transforms[:, :3, :3] = rotations.as_matrix()
+    transforms[:, :3, 3] = rng.normal(size=(12, 3))
+    transforms[:, 3, 3] = 1.0
+    query = rng.uniform(times[0], times[-1], 200)
+    out = se3_interpolate(times, transforms, query)
+    assert np.allclose(out[:, :3, :3], Slerp(times, rotations)(query).as_matrix(), atol=1e-9)
+    assert se3_interpolate(times, transforms, 0.5 * (times[3] + times[4])).shape == (4, 4)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -109,33 +110,33 @@ class Vlp16:
         stagger = np.arange(16) * (LASER_STAGGER / FIRING_CYCLE)
         return (np.arange(self.columns)[:, None] + stagger[None, :]) * self.column_period
 
+    @cached_property
+    def _beams(self) -> tuple[FloatArray, FloatArray, NDArray[np.uint16]]:
+        """Firing times (columns, 16), unit beam directions in the sensor frame (columns, 16, 3) and rings."""
+        times = self.firing_times()
+        azimuth = -2.0 * np.pi * self.rotation_hz * times  # clockwise
+        elevation = np.broadcast_to(np.deg2rad(LASER_ELEVATIONS_DEG), times.shape)
+        local = np.stack(
+            [np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth), np.sin(elevation)], axis=-1
+        )
+        return times, local, np.tile(RING_OF_LASER, times.shape[0])
+
     def scan(self, world: World, sensor_pose_at: PoseAt, t_start: float, rng: np.random.Generator) -> NDArray:
         """One revolution starting at ``t_start``: points (POINT_DTYPE) in firing order, in the sensor frame
         at each firing."""
-        times = self.firing_times()
-        columns = times.shape[0]
-        azimuth = -2.0 * np.pi * self.rotation_hz * times  # clockwise
-        elevation = np.deg2rad(LASER_ELEVATIONS_DEG)[None, :]
-        local = np.stack(
-            [
-                np.cos(elevation) * np.cos(azimuth),
-                np.cos(elevation) * np.sin(azimuth),
-                np.broadcast_to(np.sin(elevation), azimuth.shape),
-            ],
-            axis=-1,
-        )
+        times, local, rings = self._beams
         poses = sensor_pose_at(t_start + times[:, 0])
-        directions = np.einsum("cij,clj->cli", poses[:, :3, :3], local).reshape(-1, 3)
+        directions = np.matmul(local, np.swapaxes(poses[:, :3, :3], 1, 2)).reshape(-1, 3)
         origins = np.repeat(poses[:, :3, 3], 16, axis=0)
         hits = world.ray_hits(origins, directions, self.max_range)
-        keep = np.isfinite(hits.range) & (hits.range >= self.min_range)
-        ranges = hits.range[keep] + rng.normal(0.0, self.range_noise, int(keep.sum()))
-        points = np.empty(int(keep.sum()), dtype=POINT_DTYPE)
+        keep = np.flatnonzero(np.isfinite(hits.range) & (hits.range >= self.min_range))
+        ranges = hits.range[keep] + rng.normal(0.0, self.range_noise, keep.shape[0])
+        points = np.empty(keep.shape[0], dtype=POINT_DTYPE)
         xyz = local.reshape(-1, 3)[keep] * ranges[:, None]
         points["x"], points["y"], points["z"] = xyz[:, 0], xyz[:, 1], xyz[:, 2]
-        cos_incidence = np.abs(np.einsum("ij,ij->i", directions[keep], hits.normal[keep]))
+        cos_incidence = np.abs(np.sum(directions[keep] * hits.normal[keep], axis=1))
         points["intensity"] = np.rint(100.0 * self._albedo(world, hits.surface[keep]) * cos_incidence)
-        points["ring"] = np.tile(RING_OF_LASER, columns)[keep]
+        points["ring"] = rings[keep]
         points["time"] = times.reshape(-1)[keep]
         return points
 
