@@ -77,3 +77,67 @@ def bench_sim(
         f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
         f"faults: {faults.describe()}"
     )
+
+
+SYNTH_TARGET_RTF = 1.0
+"""Issue 2: synthesizing a log at the default lidar resolution runs faster than real time."""
+SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
+SYNTH_AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees.")
+SYNTH_FORMAT = typer.Option("mcap", "--format", help="Bag format to write: mcap, db3 or bag1.")
+SYNTH_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_synth).")
+
+
+@bench.command("synth")
+def bench_synth(
+    duration: float = SYNTH_DURATION,
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+    azimuth_step: float = SYNTH_AZIMUTH_STEP,
+    fmt: str = SYNTH_FORMAT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    output: Path = SYNTH_OUTPUT,
+) -> None:
+    """Wall time of `mplog synth` against the simulated time, split into DART, teleop, ray casting and writing.
+
+    The bag goes to a temporary folder and is deleted afterwards.
+    """
+    import tempfile
+
+    from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    fmt = bag_format_for(f"bench{BAG_FORMATS.get(fmt, '')}", fmt)
+    settings = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load(robot),
+        duration=duration,
+        seed=seed,
+        faults=options.faults_from_options(faults_file, fault),
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+    )
+    with (
+        tempfile.TemporaryDirectory(prefix="mplog-bench-synth-") as folder,
+        task("bench synth (simulated s)", total=settings.duration, unit="s") as advance,
+    ):
+        s = synthesize(settings, Path(folder) / f"bench{BAG_FORMATS[fmt]}", fmt, on_progress=advance)
+    split = {"DART": s.timings["sim"], "teleop": s.timings["driver"], "ray casting": s.timings["lidar"]}
+    split["messages + writing"] = s.timings["write"]
+    split["other"] = s.wall_time - sum(split.values())
+    scans = s.counts["/velodyne_points"]
+    if output is not None:
+        write_document(output, "bench_synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
+    verdict = "met" if s.real_time_factor > SYNTH_TARGET_RTF else "MISSED"
+    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in split.items())
+    typer.echo(
+        f"synth: {s.duration:g} s simulated in {s.wall_time:.1f} s = {s.real_time_factor:.2f}x real time "
+        f"(target > {SYNTH_TARGET_RTF:g}x: {verdict}); DART alone {s.duration / s.timings['sim']:.0f}x real time; "
+        f"split: {parts}; per scan {1e3 * s.timings['lidar'] / scans:.1f} ms ray casting, "
+        f"{1e3 * s.timings['write'] / scans:.1f} ms writing; bag {s.size_bytes / 1e6:.0f} MB ({s.format})"
+    )
