@@ -220,3 +220,24 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
     assert code == 2
     assert message in stderr and stderr.count("\n") == 1 and "Traceback" not in stderr
     assert not out.exists() and not list(tmp_path.glob(".*.part"))
+
+
+def test_builtin_square_script_reads():
+    from mplog.io.commands_csv import read_commands_csv
+    from mplog.resources import data_dir
+
+    square = read_commands_csv(data_dir() / "commands" / "square.csv")
+    assert square.t[-1] == pytest.approx(19.0) and set(np.unique(square.w)) == {-1.0, 0.0}
+
+
+def test_demo_writes_a_log_and_says_so(tmp_path, capsys):
+    code, stdout, _ = run_mplog(capsys, "demo", "--duration", "0.5", "--output", str(tmp_path / "demo"))
+    assert code == 0
+    assert (tmp_path / "demo" / "healthy.mcap").is_file()
+    assert "healthy.mcap" in stdout and "1. synthesized" in stdout
+
+
+def test_bench_synth_prints_the_split(capsys):
+    code, stdout, _ = run_mplog(capsys, "bench", "synth", "--duration", "0.5", "--azimuth-step", "10")
+    assert code == 0
+    assert "x real time" in stdout and "ray casting" in stdout and "DART alone" in stdout

@@ -15,6 +15,7 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    demo,  # noqa: F401
     synth,  # noqa: F401
 )
 from mplog.cli.app import app
