@@ -8,6 +8,7 @@ reference the others are compared against.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -79,11 +80,12 @@ def benchmark_sim(
     """Drive the script for ``duration`` s at each step; time the DART part (building the world excluded)."""
     commands = benchmark_commands(duration)
     steps = sorted({*compare_steps, time_step})
+    interval = _common_record_interval(steps)
     records: dict[float, SimRecord] = {}
     walls: dict[float, float] = {}
     with task("bench sim", total=len(steps) * duration) as advance:
         for dt in steps:
-            sim = SkidSteerSim(robot, world, faults, time_step=dt)
+            sim = SkidSteerSim(robot, world, faults, time_step=dt, record_interval=interval)
             wall = 0.0
             for end in np.append(np.arange(1.0, duration, 1.0), duration):
                 began, t0 = sim.time, time.perf_counter()
@@ -101,3 +103,11 @@ def benchmark_sim(
         runs.append(StepRun(dt, walls[dt], duration / walls[dt], float(gap.max()), float(gap[-1]), float(yaw.max())))
     main = records[time_step]
     return SimBenchmark(duration, time_step, steps[0], tuple(runs), main.collided, main.to_trajectory().path_length())
+
+
+def _common_record_interval(steps: list[float], at_least: float = 0.01) -> float:
+    """The shortest multiple of every step (counted in microseconds) that is at least ``at_least``,
+    so that runs at different steps are sampled at the same times."""
+    micros = [max(1, round(s * 1e6)) for s in steps]
+    common = math.lcm(*micros)
+    return common * math.ceil(at_least * 1e6 / common) * 1e-6

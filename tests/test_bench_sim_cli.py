@@ -1,0 +1,38 @@
+import subprocess
+import sys
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from mplog.cli import app
+from mplog.io.jsonfile import read_document
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_bench_sim_prints_real_time_factor_and_step_differences(tmp_path):
+    out = tmp_path / "bench.json"
+    result = CliRunner().invoke(
+        app, ["bench", "sim", "--duration", "2", "--compare", "0.002,0.004", "--world", "open", "--output", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    lines = result.output.strip().splitlines()
+    assert lines[0].startswith("time step 2 ms:") and "vs 2 ms: max position difference 0.00 cm" in lines[0]
+    assert lines[1].startswith("time step 4 ms:")
+    assert lines[-1].startswith("DART sim: 2 s simulated") and "x real time (target 50x:" in lines[-1]
+    doc = read_document(out, "bench_sim", 1)
+    assert doc["time_step"] == 0.002 and len(doc["runs"]) == 2 and doc["faults"]["left_speed_cap"] is None
+
+
+def test_bad_fault_on_the_command_line_is_one_line_and_exit_2():
+    proc = subprocess.run(
+        [sys.executable, "-m", "mplog", "bench", "sim", "--duration", "1", "--fault", "left_cap=5"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1
+    assert "unknown fault 'left_cap': valid names are left_speed_cap" in proc.stderr
+    assert "Traceback" not in proc.stderr
