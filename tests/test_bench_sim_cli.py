@@ -2,6 +2,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from mplog.cli import app
@@ -36,3 +37,12 @@ def test_bad_fault_on_the_command_line_is_one_line_and_exit_2():
     assert proc.stderr.count("\n") == 1
     assert "unknown fault 'left_cap': valid names are left_speed_cap" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_bench_friction_prints_one_row_per_coefficient():
+    result = CliRunner().invoke(app, ["bench", "friction", "--frictions", "0.5,0.8"])
+    assert result.exit_code == 0, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 4 and lines[1].split()[0] == "0.50" and lines[2].split()[0] == "0.80"
+    # Below about 0.6 a start from rest is traction-limited: its acceleration is close to friction * g.
+    assert float(lines[1].split()[3]) == pytest.approx(0.5 * 9.81, rel=0.05)

@@ -42,16 +42,12 @@ def bench_sim(
     output: Path = OUTPUT,
 ) -> None:
     """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
-    from mplog.errors import InputError
     from mplog.io.jsonfile import write_document
     from mplog.robot import Robot
     from mplog.sim.dart_bench import benchmark_sim
     from mplog.world import World
 
-    try:
-        steps = tuple(float(s) for s in compare.split(",") if s.strip())
-    except ValueError:
-        raise InputError(f"--compare {compare!r}: expected comma-separated time steps in seconds") from None
+    steps = _floats(compare, "--compare")
     faults = options.faults_from_options(faults_file, fault)
     result = benchmark_sim(
         Robot.load(robot),
@@ -77,3 +73,42 @@ def bench_sim(
         f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
         f"faults: {faults.describe()}"
     )
+
+
+FRICTIONS = typer.Option(
+    "0.3,0.5,0.6,0.8,1.0,1.2", "--frictions", help="Comma-separated ground-wheel friction coefficients to try."
+)
+PAYLOAD = typer.Option(10.0, "--payload-kg", help="Payload (kg, at base_link) for the loaded columns.")
+
+
+@bench.command("friction")
+def bench_friction(
+    frictions: str = FRICTIONS,
+    payload_kg: float = PAYLOAD,
+    robot: str = options.ROBOT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+) -> None:
+    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence)."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import friction_sweep
+
+    mus = _floats(frictions, "--frictions")
+    rows = friction_sweep(Robot.load(robot), mus, payload_kg, options.faults_from_options(faults_file, fault))
+    loaded = f"+{payload_kg:g} kg"
+    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
+    for r in rows:
+        typer.echo(
+            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        )
+    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
+
+
+def _floats(text: str, option: str) -> tuple[float, ...]:
+    from mplog.errors import InputError
+
+    try:
+        return tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -111,3 +111,50 @@ def _common_record_interval(steps: list[float], at_least: float = 0.01) -> float
     micros = [max(1, round(s * 1e6)) for s in steps]
     common = math.lcm(*micros)
     return common * math.ceil(at_least * 1e6 / common) * 1e-6
+
+
+def in_place_yaw_ratio(robot: Robot, faults: Faults | None = None, w: float = 1.0, seconds: float = 3.0) -> float:
+    """Yaw turned on the spot over what the ideal unicycle turns for the same command, from rest."""
+    sim = SkidSteerSim(robot, None, faults)
+    rec = sim.step(0.0, w, seconds)
+    return float(np.unwrap(rec.poses[:, 2])[-1] / (w * seconds))
+
+
+def start_acceleration(robot: Robot, faults: Faults | None = None, v: float = 1.0) -> float:
+    """Mean acceleration (m/s^2) from rest to 90% of a forward command ``v``, from a 2 ms record."""
+    sim = SkidSteerSim(robot, None, faults, record_interval=0.002)
+    rec = sim.step(v, 0.0, 1.0)
+    speed = np.diff(rec.poses[:, 0]) / np.diff(rec.t)
+    reached = np.flatnonzero(speed >= 0.9 * v)
+    return float(0.9 * v / rec.t[1 + reached[0]]) if reached.size else float("nan")
+
+
+@dataclass(frozen=True)
+class FrictionRow:
+    friction: float
+    yaw_ratio: float
+    yaw_ratio_payload: float
+    acceleration: float
+    acceleration_payload: float
+
+
+def friction_sweep(
+    robot: Robot, frictions: tuple[float, ...], payload_kg: float = 10.0, base: Faults | None = None
+) -> list[FrictionRow]:
+    """In-place yaw ratio and start acceleration, healthy and with a payload, at each friction coefficient."""
+    base = base or Faults()
+    rows = []
+    with task("bench friction", total=len(frictions)) as advance:
+        for mu in frictions:
+            plain, loaded = replace(base, friction=mu), replace(base, friction=mu, payload_kg=payload_kg)
+            rows.append(
+                FrictionRow(
+                    mu,
+                    in_place_yaw_ratio(robot, plain),
+                    in_place_yaw_ratio(robot, loaded),
+                    start_acceleration(robot, plain),
+                    start_acceleration(robot, loaded),
+                )
+            )
+            advance()
+    return rows

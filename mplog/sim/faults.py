@@ -24,7 +24,8 @@ WHEELS = ("fl", "fr", "rl", "rr")
 """Wheel order everywhere in the simulator: front left, front right, rear left, rear right."""
 
 NOMINAL_FRICTION = 0.8
-"""Ground-wheel friction coefficient of a healthy robot on the lab floor (see README, "Faults")."""
+"""Ground-wheel friction of a healthy robot: where neither traction nor torque limits a healthy Jackal
+in the DART sim (``mplog bench friction``; README, "Simulator and faults")."""
 
 _CAPS = ("left_speed_cap", "right_speed_cap")
 _NO_CAP = ("none", "off")
