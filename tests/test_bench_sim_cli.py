@@ -20,7 +20,7 @@ def test_bench_sim_prints_real_time_factor_and_step_differences(tmp_path):
     lines = result.output.strip().splitlines()
     assert lines[0].startswith("time step 2 ms:") and "vs 2 ms: max position difference 0.00 cm" in lines[0]
     assert lines[1].startswith("time step 4 ms:")
-    assert lines[-1].startswith("DART sim: 2 s simulated") and "x real time (target 50x:" in lines[-1]
+    assert lines[-1].startswith("DART sim: 2 s simulated") and "x by CPU time (target 50x by CPU time:" in lines[-1]
     doc = read_document(out, "bench_sim", 1)
     assert doc["time_step"] == 0.002 and len(doc["runs"]) == 2 and doc["faults"]["left_speed_cap"] is None
 

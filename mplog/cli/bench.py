@@ -58,10 +58,11 @@ def bench_sim(
         compare_steps=steps,
     )
     main = result.main
-    verdict = "met" if main.real_time_factor >= SIM_TARGET_RTF else "MISSED"
+    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
     for run in result.runs:
         typer.echo(
-            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time; vs "
+            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
+            f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
             f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
             f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
         )
@@ -69,7 +70,8 @@ def bench_sim(
         write_document(output, "bench_sim", 1, {"faults": faults.to_dict(), **asdict(result)})
     typer.echo(
         f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
-        f"{main.real_time_factor:.1f}x real time (target {SIM_TARGET_RTF:g}x: {verdict}); "
+        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
+        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
         f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
         f"faults: {faults.describe()}"
     )

@@ -47,6 +47,10 @@ class StepRun:
     time_step: float
     wall_seconds: float
     real_time_factor: float
+    """Simulated over wall-clock seconds: what a user waits, shared with whatever else the machine runs."""
+    cpu_seconds: float
+    cpu_real_time_factor: float
+    """Simulated over this process's CPU seconds: the simulator's own cost, steady under other load."""
     max_position_diff: float
     """Largest distance (m) between this run's and the reference run's base_link, over the run."""
     final_position_diff: float
@@ -83,16 +87,18 @@ def benchmark_sim(
     interval = _common_record_interval(steps)
     records: dict[float, SimRecord] = {}
     walls: dict[float, float] = {}
+    cpus: dict[float, float] = {}
     with task("bench sim", total=len(steps) * duration) as advance:
         for dt in steps:
             sim = SkidSteerSim(robot, world, faults, time_step=dt, record_interval=interval)
-            wall = 0.0
+            wall = cpu = 0.0
             for end in np.append(np.arange(1.0, duration, 1.0), duration):
-                began, t0 = sim.time, time.perf_counter()
+                began, t0, c0 = sim.time, time.perf_counter(), time.process_time()
                 sim.drive(commands, until=float(end))
                 wall += time.perf_counter() - t0
+                cpu += time.process_time() - c0
                 advance(sim.time - began)
-            records[dt], walls[dt] = sim.record, wall
+            records[dt], walls[dt], cpus[dt] = sim.record, wall, cpu
     reference = records[steps[0]]
     runs = []
     for dt in steps:
@@ -100,7 +106,10 @@ def benchmark_sim(
         n = min(len(rec), len(reference))
         gap = np.hypot(*(rec.poses[:n, :2] - reference.poses[:n, :2]).T)
         yaw = np.abs(wrap_angle(rec.poses[:n, 2] - reference.poses[:n, 2]))
-        runs.append(StepRun(dt, walls[dt], duration / walls[dt], float(gap.max()), float(gap[-1]), float(yaw.max())))
+        wall, cpu = walls[dt], max(cpus[dt], 1e-9)
+        runs.append(
+            StepRun(dt, wall, duration / wall, cpu, duration / cpu, float(gap.max()), float(gap[-1]), float(yaw.max()))
+        )
     main = records[time_step]
     return SimBenchmark(duration, time_step, steps[0], tuple(runs), main.collided, main.to_trajectory().path_length())
 
