@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 FloatArray = NDArray[np.float64]
 
@@ -116,19 +116,22 @@ def se2_to_se3(pose: ArrayLike, z: float = 0.0) -> FloatArray:
 def se3_interpolate(times: ArrayLike, transforms: ArrayLike, t: ArrayLike) -> FloatArray:
     """Transforms ``(..., 4, 4)`` at times ``t``: translation linear, rotation slerped, clamped to the span.
 
-    ``times`` (N,) must increase; ``transforms`` is (N, 4, 4), one per time.
+    ``times`` (N,) must increase; ``transforms`` is (N, 4, 4), one per time. Only the samples that
+    bracket the queries are touched, so many small queries into a long record stay cheap.
     """
     times = np.asarray(times, dtype=float)
     transforms = np.asarray(transforms, dtype=float)
     t = np.asarray(t, dtype=float)
     flat = np.clip(t.reshape(-1), times[0], times[-1])
+    hi = np.minimum(np.searchsorted(times, flat, side="right"), times.shape[0] - 1)
+    lo = np.maximum(hi - 1, 0)
+    span = times[hi] - times[lo]
+    alpha = np.divide(flat - times[lo], span, out=np.zeros_like(flat), where=span > 0)[:, None]
+    a, b = transforms[lo], transforms[hi]
     out = np.zeros((flat.shape[0], 4, 4))
     out[:, 3, 3] = 1.0
-    for axis in range(3):
-        out[:, axis, 3] = np.interp(flat, times, transforms[:, axis, 3])
-    if times.shape[0] == 1:
-        out[:, :3, :3] = transforms[0, :3, :3]
-    else:
-        slerp = Slerp(times, Rotation.from_matrix(transforms[:, :3, :3]))
-        out[:, :3, :3] = slerp(flat).as_matrix()
+    out[:, :3, 3] = (1.0 - alpha) * a[:, :3, 3] + alpha * b[:, :3, 3]
+    ra = Rotation.from_matrix(a[:, :3, :3])
+    step = (ra.inv() * Rotation.from_matrix(b[:, :3, :3])).as_rotvec()
+    out[:, :3, :3] = (ra * Rotation.from_rotvec(alpha * step)).as_matrix()
     return out.reshape((*t.shape, 4, 4))

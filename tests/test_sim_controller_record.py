@@ -67,3 +67,9 @@ def test_record_shapes_are_checked():
     rec = _record()
     with pytest.raises(InputError, match="wheel_cmd has shape"):
         SimRecord(rec.t, rec.pose_se3, rec.wheel_cmd[:, :2], rec.wheel_actual, rec.collision)
+
+
+def test_interpolation_of_a_single_sample_holds_it():
+    one = se2_to_se3(np.array([[1.0, 2.0, 0.5]]))
+    out = se3_interpolate([0.0], one, [-1.0, 0.0, 2.0])
+    assert out.shape == (3, 4, 4) and np.allclose(out, one[0])
