@@ -173,3 +173,5 @@ def test_bad_arguments_are_input_errors():
         SkidSteerSim(JACKAL, time_step=0.5)
     with pytest.raises(InputError, match="start pose"):
         SkidSteerSim(JACKAL, start=(0.0, 1.0))
+    with pytest.raises(InputError, match="inside an obstacle"):
+        SkidSteerSim(JACKAL, World.load("lab"), start=(4.3, 0.5, 0.0))

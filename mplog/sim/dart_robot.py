@@ -18,7 +18,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mplog.errors import InputError
-from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
+from mplog.geometry import FloatArray, se2_to_se3, se2_transform_points, se3_to_se2
 from mplog.robot import Robot
 from mplog.sim.controller import TwistController
 from mplog.sim.faults import WHEELS, Faults
@@ -35,7 +35,8 @@ _SETTLE_TIME = 0.2
 
 
 class SkidSteerSim:
-    """A seeded-free, deterministic DART simulation of one robot, driven by twist commands.
+    """A DART simulation of one robot driven by twist commands; it draws nothing at random, so the same
+    inputs give the same record.
 
     ``time_step`` is DART's step (s); the record holds one sample every ``record_interval`` seconds
     (a multiple of the step). Poses are base_link in the world frame; the clock starts at 0 at reset.
@@ -142,6 +143,11 @@ class SkidSteerSim:
             self.start = _check_start(start)
         x, y, yaw = self.start
         r = self.robot
+        if self.world is not None:
+            hl, hw = 0.5 * r.length, 0.5 * r.width
+            grid = np.stack(np.meshgrid(np.linspace(-hl, hl, 5), np.linspace(-hw, hw, 5)), axis=-1).reshape(-1, 2)
+            if self.world.overlaps_square(se2_transform_points(self.start, grid), 0.0).any():
+                raise InputError(f"sim start pose ({x:g}, {y:g}, {yaw:g}) puts the robot inside an obstacle")
         lowest = max(self.faults.wheel_radius_scales) * r.wheel_radius
         z = r.chassis_height - r.wheel_radius + lowest + _SPAWN_GAP
         self._robot_skel.resetPositions()
