@@ -42,16 +42,12 @@ def bench_sim(
     output: Path = OUTPUT,
 ) -> None:
     """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
-    from mplog.errors import InputError
     from mplog.io.jsonfile import write_document
     from mplog.robot import Robot
     from mplog.sim.dart_bench import benchmark_sim
     from mplog.world import World
 
-    try:
-        steps = tuple(float(s) for s in compare.split(",") if s.strip())
-    except ValueError:
-        raise InputError(f"--compare {compare!r}: expected comma-separated time steps in seconds") from None
+    steps = _floats(compare, "--compare")
     faults = options.faults_from_options(faults_file, fault)
     result = benchmark_sim(
         Robot.load(robot),
@@ -62,10 +58,11 @@ def bench_sim(
         compare_steps=steps,
     )
     main = result.main
-    verdict = "met" if main.real_time_factor >= SIM_TARGET_RTF else "MISSED"
+    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
     for run in result.runs:
         typer.echo(
-            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time; vs "
+            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
+            f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
             f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
             f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
         )
@@ -73,7 +70,8 @@ def bench_sim(
         write_document(output, "bench_sim", 1, {"faults": faults.to_dict(), **asdict(result)})
     typer.echo(
         f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
-        f"{main.real_time_factor:.1f}x real time (target {SIM_TARGET_RTF:g}x: {verdict}); "
+        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
+        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
         f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
         f"faults: {faults.describe()}"
     )
@@ -141,3 +139,42 @@ def bench_synth(
         f"split: {parts}; per scan {1e3 * s.timings['lidar'] / scans:.1f} ms ray casting, "
         f"{1e3 * s.timings['write'] / scans:.1f} ms writing; bag {s.size_bytes / 1e6:.0f} MB ({s.format})"
     )
+
+
+FRICTIONS = typer.Option(
+    "0.3,0.5,0.6,0.8,1.0,1.2", "--frictions", help="Comma-separated ground-wheel friction coefficients to try."
+)
+PAYLOAD = typer.Option(10.0, "--payload-kg", help="Payload (kg, at base_link) for the loaded columns.")
+
+
+@bench.command("friction")
+def bench_friction(
+    frictions: str = FRICTIONS,
+    payload_kg: float = PAYLOAD,
+    robot: str = options.ROBOT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+) -> None:
+    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence)."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import friction_sweep
+
+    mus = _floats(frictions, "--frictions")
+    rows = friction_sweep(Robot.load(robot), mus, payload_kg, options.faults_from_options(faults_file, fault))
+    loaded = f"+{payload_kg:g} kg"
+    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
+    for r in rows:
+        typer.echo(
+            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        )
+    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
+
+
+def _floats(text: str, option: str) -> tuple[float, ...]:
+    from mplog.errors import InputError
+
+    try:
+        return tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None

@@ -8,8 +8,9 @@ reference the others are compared against.
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -46,6 +47,10 @@ class StepRun:
     time_step: float
     wall_seconds: float
     real_time_factor: float
+    """Simulated over wall-clock seconds: what a user waits, shared with whatever else the machine runs."""
+    cpu_seconds: float
+    cpu_real_time_factor: float
+    """Simulated over this process's CPU seconds: the simulator's own cost, steady under other load."""
     max_position_diff: float
     """Largest distance (m) between this run's and the reference run's base_link, over the run."""
     final_position_diff: float
@@ -79,18 +84,21 @@ def benchmark_sim(
     """Drive the script for ``duration`` s at each step; time the DART part (building the world excluded)."""
     commands = benchmark_commands(duration)
     steps = sorted({*compare_steps, time_step})
+    interval = _common_record_interval(steps)
     records: dict[float, SimRecord] = {}
     walls: dict[float, float] = {}
+    cpus: dict[float, float] = {}
     with task("bench sim", total=len(steps) * duration) as advance:
         for dt in steps:
-            sim = SkidSteerSim(robot, world, faults, time_step=dt)
-            wall = 0.0
+            sim = SkidSteerSim(robot, world, faults, time_step=dt, record_interval=interval)
+            wall = cpu = 0.0
             for end in np.append(np.arange(1.0, duration, 1.0), duration):
-                began, t0 = sim.time, time.perf_counter()
+                began, t0, c0 = sim.time, time.perf_counter(), time.process_time()
                 sim.drive(commands, until=float(end))
                 wall += time.perf_counter() - t0
+                cpu += time.process_time() - c0
                 advance(sim.time - began)
-            records[dt], walls[dt] = sim.record, wall
+            records[dt], walls[dt], cpus[dt] = sim.record, wall, cpu
     reference = records[steps[0]]
     runs = []
     for dt in steps:
@@ -98,6 +106,64 @@ def benchmark_sim(
         n = min(len(rec), len(reference))
         gap = np.hypot(*(rec.poses[:n, :2] - reference.poses[:n, :2]).T)
         yaw = np.abs(wrap_angle(rec.poses[:n, 2] - reference.poses[:n, 2]))
-        runs.append(StepRun(dt, walls[dt], duration / walls[dt], float(gap.max()), float(gap[-1]), float(yaw.max())))
+        wall, cpu = walls[dt], max(cpus[dt], 1e-9)
+        runs.append(
+            StepRun(dt, wall, duration / wall, cpu, duration / cpu, float(gap.max()), float(gap[-1]), float(yaw.max()))
+        )
     main = records[time_step]
     return SimBenchmark(duration, time_step, steps[0], tuple(runs), main.collided, main.to_trajectory().path_length())
+
+
+def _common_record_interval(steps: list[float], at_least: float = 0.01) -> float:
+    """The shortest multiple of every step (counted in microseconds) that is at least ``at_least``,
+    so that runs at different steps are sampled at the same times."""
+    micros = [max(1, round(s * 1e6)) for s in steps]
+    common = math.lcm(*micros)
+    return common * math.ceil(at_least * 1e6 / common) * 1e-6
+
+
+def in_place_yaw_ratio(robot: Robot, faults: Faults | None = None, w: float = 1.0, seconds: float = 3.0) -> float:
+    """Yaw turned on the spot over what the ideal unicycle turns for the same command, from rest."""
+    sim = SkidSteerSim(robot, None, faults)
+    rec = sim.step(0.0, w, seconds)
+    return float(np.unwrap(rec.poses[:, 2])[-1] / (w * seconds))
+
+
+def start_acceleration(robot: Robot, faults: Faults | None = None, v: float = 1.0) -> float:
+    """Mean acceleration (m/s^2) from rest to 90% of a forward command ``v``, from a 2 ms record."""
+    sim = SkidSteerSim(robot, None, faults, record_interval=0.002)
+    rec = sim.step(v, 0.0, 1.0)
+    speed = np.diff(rec.poses[:, 0]) / np.diff(rec.t)
+    reached = np.flatnonzero(speed >= 0.9 * v)
+    return float(0.9 * v / rec.t[1 + reached[0]]) if reached.size else float("nan")
+
+
+@dataclass(frozen=True)
+class FrictionRow:
+    friction: float
+    yaw_ratio: float
+    yaw_ratio_payload: float
+    acceleration: float
+    acceleration_payload: float
+
+
+def friction_sweep(
+    robot: Robot, frictions: tuple[float, ...], payload_kg: float = 10.0, base: Faults | None = None
+) -> list[FrictionRow]:
+    """In-place yaw ratio and start acceleration, healthy and with a payload, at each friction coefficient."""
+    base = base or Faults()
+    rows = []
+    with task("bench friction", total=len(frictions)) as advance:
+        for mu in frictions:
+            plain, loaded = replace(base, friction=mu), replace(base, friction=mu, payload_kg=payload_kg)
+            rows.append(
+                FrictionRow(
+                    mu,
+                    in_place_yaw_ratio(robot, plain),
+                    in_place_yaw_ratio(robot, loaded),
+                    start_acceleration(robot, plain),
+                    start_acceleration(robot, loaded),
+                )
+            )
+            advance()
+    return rows
