@@ -99,3 +99,17 @@ def test_bad_command_files_are_one_line_errors(tmp_path, text, message):
 def test_missing_command_file(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         read_commands_csv(tmp_path / "none.csv")
+
+
+def test_teleop_keeps_the_simulated_robot_clear_of_obstacles():
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    lab, jackal = World.load("lab"), Robot.load()
+    sim = SkidSteerSim(jackal, lab)
+    teleop = ScriptedTeleop(lab, jackal, seed=5)
+    for k in range(round(60 / DT)):
+        sim.step(*teleop.command(k * DT, sim.pose), DT)
+    record = sim.record
+    assert not record.collided
+    assert _ClearanceMap(lab).at(record.poses[:, :2]).min() > jackal.footprint_radius + 0.1
+    assert record.to_trajectory().path_length() > 10.0
