@@ -209,6 +209,7 @@ def test_faults_are_recorded(tmp_path, capsys):
         (["--format", "db3"], "does not end in .db3"),
         (["--duration", "0.01"], "too short"),
         (["--azimuth-step", "0"], "azimuth step"),
+        (["--seed", "-3"], "negative"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, args, message):
@@ -241,3 +242,10 @@ def test_bench_synth_prints_the_split(capsys):
     code, stdout, _ = run_mplog(capsys, "bench", "synth", "--duration", "0.5", "--azimuth-step", "10")
     assert code == 0
     assert "x real time" in stdout and "ray casting" in stdout and "DART alone" in stdout
+
+
+def test_output_that_is_a_folder_is_refused(tmp_path, capsys):
+    folder = tmp_path / "taken.mcap"
+    folder.mkdir()
+    code, _, stderr = run_mplog(capsys, "synth", "--duration", "0.5", "-o", str(folder))
+    assert code == 2 and "is a folder" in stderr

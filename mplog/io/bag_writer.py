@@ -99,8 +99,13 @@ class BagWriter:
         self._writer: Any = None
 
     def __enter__(self) -> BagWriter:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent))
+        if self.path.is_dir():
+            raise InputError(f"output {self.path} is a folder; give a file name ending in {BAG_FORMATS[self.format]}")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent))
+        except OSError as exc:
+            raise InputError(f"cannot write the bag into {self.path.parent}: {exc.strerror}") from None
         if self.ros1:
             self._writer = Writer1(self._tmpdir / self.path.name)
         else:

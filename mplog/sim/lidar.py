@@ -82,8 +82,8 @@ class Vlp16:
     """1-sigma of the range noise in metres (the datasheet gives +-3 cm typical accuracy)."""
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.azimuth_step_deg) and 0.0 < self.azimuth_step_deg <= 90.0):
-            raise ConfigError(f"azimuth step must be between 0 and 90 degrees, got {self.azimuth_step_deg}")
+        if not (np.isfinite(self.azimuth_step_deg) and 0.05 <= self.azimuth_step_deg <= 90.0):
+            raise ConfigError(f"azimuth step must be between 0.05 and 90 degrees, got {self.azimuth_step_deg}")
         if not (np.isfinite(self.rotation_hz) and self.rotation_hz > 0):
             raise ConfigError(f"lidar rotation rate must be positive, got {self.rotation_hz} Hz")
         if not (0.0 <= self.min_range < self.max_range < np.inf):

@@ -84,6 +84,8 @@ class SynthSettings:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise InputError(f"seed {self.seed} is negative; give a seed of 0 or more")
         if not (np.isfinite(self.duration) and self.duration >= self.lidar.period):
             raise InputError(f"duration {self.duration} s is too short: give at least one scan ({self.lidar.period} s)")
 
