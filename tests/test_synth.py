@@ -207,6 +207,7 @@ def test_faults_are_recorded(tmp_path, capsys):
         (["--commands", "{bad_csv}"], "does not increase"),
         (["--commands", "{missing}"], "does not exist"),
         (["--format", "db3"], "does not end in .db3"),
+        (["--format", "zip"], "unknown bag format"),
         (["--duration", "0.01"], "too short"),
         (["--azimuth-step", "0"], "azimuth step"),
         (["--seed", "-3"], "negative"),
