@@ -75,7 +75,6 @@ class _Topic:
     connection: Any
     msgtype: str
     count: int = 0
-    nbytes: int = 0
 
 
 class BagWriter:
@@ -152,7 +151,6 @@ class BagWriter:
             data = self.typestore.serialize_cdr(message, entry.msgtype)
         self._writer.write(entry.connection, int(t_ns), data)
         entry.count += 1
-        entry.nbytes += len(data)
         return len(data)
 
     @property
