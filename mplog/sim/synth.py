@@ -245,26 +245,23 @@ def _write_period(
     t_states: FloatArray,
     states: _StateWindow,
 ) -> None:
-    """Every message of one scan period, in time order (commands before states before the scan at a tie)."""
+    """Every message of one scan period, in time order (at a tie: command, states, scan)."""
     m = bag.messages
-    out: list[tuple[float, int, str, Callable[[int], object]]] = []
+    out: list[tuple[int, int, str, object]] = []
     for t, v, w in commands:
-        if s.stamped:
-            out.append((t, 0, CMD_VEL, lambda ns, v=v, w=w: m.twist_stamped(ns, BASE_FRAME, v, w)))
-        else:
-            out.append((t, 0, CMD_VEL, lambda ns, v=v, w=w: m.twist(v, w)))
+        ns = bag_ns(t)
+        out.append((ns, 0, CMD_VEL, m.twist_stamped(ns, BASE_FRAME, v, w) if s.stamped else m.twist(v, w)))
     poses, linear, angular = states.pose_twist_at(t_states)
     angles, speeds, wheel_cmds = states.wheels_at(t_states)
     for i, t in enumerate(t_states):
-        out.append(
-            (t, 1, GROUND_TRUTH, lambda ns, i=i: m.odometry(ns, MAP_FRAME, BASE_FRAME, poses[i], linear[i], angular[i]))
-        )
-        out.append((t, 2, JOINT_STATES, lambda ns, i=i: m.joint_state(ns, WHEEL_JOINTS, angles[i], speeds[i])))
-        out.append((t, 3, WHEEL_COMMANDS, lambda ns, i=i: m.joint_state(ns, WHEEL_JOINTS, [], wheel_cmds[i])))
-    out.append((t0, 4, POINTS, lambda ns: m.pointcloud2(ns, LIDAR_FRAME, points)))
-    for t, _, topic, build in sorted(out, key=lambda e: (e[0], e[1])):
         ns = bag_ns(t)
-        bag.write(topic, ns, build(ns))
+        out.append((ns, 1, GROUND_TRUTH, m.odometry(ns, MAP_FRAME, BASE_FRAME, poses[i], linear[i], angular[i])))
+        out.append((ns, 2, JOINT_STATES, m.joint_state(ns, WHEEL_JOINTS, angles[i], speeds[i])))
+        out.append((ns, 3, WHEEL_COMMANDS, m.joint_state(ns, WHEEL_JOINTS, [], wheel_cmds[i])))
+    ns = bag_ns(t0)
+    out.append((ns, 4, POINTS, m.pointcloud2(ns, LIDAR_FRAME, points)))
+    for ns, _, topic, message in sorted(out, key=lambda e: (e[0], e[1])):
+        bag.write(topic, ns, message)
 
 
 class _StateWindow:
