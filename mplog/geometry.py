@@ -116,22 +116,35 @@ def se2_to_se3(pose: ArrayLike, z: float = 0.0) -> FloatArray:
 def se3_interpolate(times: ArrayLike, transforms: ArrayLike, t: ArrayLike) -> FloatArray:
     """Transforms ``(..., 4, 4)`` at times ``t``: translation linear, rotation slerped, clamped to the span.
 
-    ``times`` (N,) must increase; ``transforms`` is (N, 4, 4), one per time. Only the samples that
-    bracket the queries are touched, so many small queries into a long record stay cheap.
+    ``times`` (N,) must not decrease; ``transforms`` is (N, 4, 4), one per time. Only the segments the
+    queries fall in are touched, so sampling a long record costs no more than sampling a short one.
     """
     times = np.asarray(times, dtype=float)
     transforms = np.asarray(transforms, dtype=float)
     t = np.asarray(t, dtype=float)
-    flat = np.clip(t.reshape(-1), times[0], times[-1])
-    hi = np.minimum(np.searchsorted(times, flat, side="right"), times.shape[0] - 1)
-    lo = np.maximum(hi - 1, 0)
-    span = times[hi] - times[lo]
-    alpha = np.divide(flat - times[lo], span, out=np.zeros_like(flat), where=span > 0)[:, None]
-    a, b = transforms[lo], transforms[hi]
+    flat = t.reshape(-1)
+    if times.shape[0] == 1:
+        return np.broadcast_to(transforms[0], (*t.shape, 4, 4)).copy()
+    i = np.clip(np.searchsorted(times, flat, side="right") - 1, 0, times.shape[0] - 2)
+    span = times[i + 1] - times[i]
+    alpha = np.clip((flat - times[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+    segments, which = np.unique(i, return_inverse=True)
+    r0 = transforms[segments, :3, :3]
+    turn = Rotation.from_matrix(np.swapaxes(r0, 1, 2) @ transforms[segments + 1, :3, :3]).as_rotvec()
     out = np.zeros((flat.shape[0], 4, 4))
+    out[:, :3, :3] = r0[which] @ _rotvec_to_matrix(turn[which] * alpha[:, None])
+    out[:, :3, 3] = transforms[i, :3, 3] + alpha[:, None] * (transforms[i + 1, :3, 3] - transforms[i, :3, 3])
     out[:, 3, 3] = 1.0
-    out[:, :3, 3] = (1.0 - alpha) * a[:, :3, 3] + alpha * b[:, :3, 3]
-    ra = Rotation.from_matrix(a[:, :3, :3])
-    step = (ra.inv() * Rotation.from_matrix(b[:, :3, :3])).as_rotvec()
-    out[:, :3, :3] = (ra * Rotation.from_rotvec(alpha * step)).as_matrix()
     return out.reshape((*t.shape, 4, 4))
+
+
+def _rotvec_to_matrix(v: FloatArray) -> FloatArray:
+    """Rotation matrices (M, 3, 3) of rotation vectors (M, 3) by Rodrigues' formula (cheaper than scipy's
+    for many small rotations)."""
+    theta = np.linalg.norm(v, axis=1)
+    k = v / np.where(theta > 1e-12, theta, 1.0)[:, None]
+    c, s = np.cos(theta)[:, None, None], np.sin(theta)[:, None, None]
+    skew = np.zeros((v.shape[0], 3, 3))
+    skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    skew[:, 1, 0], skew[:, 2, 0], skew[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    return c * np.eye(3) + s * skew + (1.0 - c) * (k[:, :, None] * k[:, None, :])
