@@ -46,3 +46,18 @@ def test_bench_friction_prints_one_row_per_coefficient():
     assert len(lines) == 4 and lines[1].split()[0] == "0.50" and lines[2].split()[0] == "0.80"
     # Below about 0.6 a start from rest is traction-limited: its acceleration is close to friction * g.
     assert float(lines[1].split()[3]) == pytest.approx(0.5 * 9.81, rel=0.05)
+
+
+def test_bench_takes_a_robot_file(tmp_path):
+    text = (REPO / "data" / "robots" / "jackal.toml").read_text()
+    strong = tmp_path / "strong.toml"
+    strong.write_text(text.replace("max_wheel_torque = 5.0", "max_wheel_torque = 10.0"))
+    result = CliRunner().invoke(app, ["bench", "friction", "--frictions", "0.8", "--robot", str(strong)])
+    assert result.exit_code == 0, result.output
+    # With twice the torque a 10 kg payload no longer costs acceleration (the start is traction-limited).
+    _, _, _, healthy, loaded = result.output.splitlines()[1].split()
+    assert float(loaded) == pytest.approx(float(healthy), rel=0.02)
+    broken = tmp_path / "broken.toml"
+    broken.write_text(text.replace("max_wheel_torque = 5.0", "max_wheel_torque = -1.0"))
+    result = CliRunner().invoke(app, ["bench", "sim", "--duration", "1", "--robot", str(broken)])
+    assert result.exit_code != 0 and "max_wheel_torque must be a positive number" in str(result.exception)
