@@ -55,28 +55,25 @@ class Faults:
 
     def __post_init__(self) -> None:
         for name in _CAPS:
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, _number(name, value, positive=True))
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _positive(name, getattr(self, name)))
         for wheel in WHEELS:
             name = f"wheel_radius_scale_{wheel}"
-            value = _number(name, getattr(self, name), positive=True)
+            value = _positive(name, getattr(self, name))
             if not 0.5 <= value <= 1.5:
-                raise ConfigError(f"fault {name}: {value} is outside 0.5..1.5 (a scale of the nominal wheel radius)")
+                raise ConfigError(f"fault {name}: {value:g} is outside 0.5..1.5 (a scale of the nominal wheel radius)")
             object.__setattr__(self, name, value)
-        object.__setattr__(self, "payload_kg", _number("payload_kg", self.payload_kg, positive=False))
-        object.__setattr__(self, "torque_scale", _number("torque_scale", self.torque_scale, positive=True))
-        object.__setattr__(self, "friction", _number("friction", self.friction, positive=True))
-        offset = self.payload_offset
-        if isinstance(offset, str):
-            offset = offset.replace(",", " ").split()
-        try:
-            offset = tuple(_number("payload_offset", v, positive=False, signed=True) for v in offset)
-        except TypeError:
-            offset = ()
-        if len(offset) != 3:
-            raise ConfigError(f"fault payload_offset: expected three numbers 'x y z' (m, base_link), got {offset!r}")
-        object.__setattr__(self, "payload_offset", offset)
+        payload = _number("payload_kg", self.payload_kg)
+        if payload < 0:
+            raise ConfigError(f"fault payload_kg: {payload:g} must not be negative")
+        object.__setattr__(self, "payload_kg", payload)
+        object.__setattr__(self, "torque_scale", _positive("torque_scale", self.torque_scale))
+        object.__setattr__(self, "friction", _positive("friction", self.friction))
+        given = self.payload_offset
+        parts = given.replace(",", " ").split() if isinstance(given, str) else given
+        if not isinstance(parts, (list, tuple)) or len(parts) != 3:
+            raise ConfigError(f"fault payload_offset: expected three numbers 'x y z' (m, base_link), got {given!r}")
+        object.__setattr__(self, "payload_offset", tuple(_number("payload_offset", v) for v in parts))
 
     @property
     def wheel_radius_scales(self) -> tuple[float, float, float, float]:
@@ -160,8 +157,8 @@ class Faults:
         return ", ".join(parts) if parts else "healthy"
 
 
-def _number(name: str, value: Any, positive: bool, signed: bool = False) -> float:
-    """A finite float from a number or a string; ``positive`` wants > 0, else >= 0 unless ``signed``."""
+def _number(name: str, value: Any) -> float:
+    """A finite float from a number or a numeric string (not a bool), or a one-line ConfigError."""
     try:
         if isinstance(value, bool):
             raise ValueError
@@ -170,8 +167,11 @@ def _number(name: str, value: Any, positive: bool, signed: bool = False) -> floa
         raise ConfigError(f"fault {name}: {value!r} is not a number") from None
     if not math.isfinite(number):
         raise ConfigError(f"fault {name}: {value!r} is not a finite number")
-    if positive and number <= 0:
+    return number
+
+
+def _positive(name: str, value: Any) -> float:
+    number = _number(name, value)
+    if number <= 0:
         raise ConfigError(f"fault {name}: {number:g} must be greater than 0")
-    if not positive and not signed and number < 0:
-        raise ConfigError(f"fault {name}: {number:g} must not be negative")
     return number
