@@ -33,6 +33,8 @@ class ClusterBench:
     mean_distance: float
     max_distance: float
     converged: bool
+    iterations: int
+    """Affinity propagation iterations."""
     preclusters: int
 
 
@@ -66,6 +68,7 @@ def run_here(n: int, method: str, seed: int = 0, preclusters: int | None = None)
         mean_distance=made["mean_distance"],
         max_distance=made["max_distance"],
         converged=made["converged"],
+        iterations=made["iterations"],
         preclusters=made["preclusters"],
     )
 

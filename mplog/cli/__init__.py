@@ -13,9 +13,13 @@ from rich.console import Console
 from rich.text import Text
 
 from mplog import __version__
-from mplog.cli import bench as _bench  # noqa: F401  (registers mplog bench)
-from mplog.cli import cluster as _cluster  # noqa: F401  (registers mplog cluster)
-from mplog.cli import library as _library  # noqa: F401  (registers mplog library)
+from mplog.cli import (
+    bench,  # noqa: F401  (registers its commands)
+    cluster,  # noqa: F401
+    demo,  # noqa: F401
+    library,  # noqa: F401
+    synth,  # noqa: F401
+)
 from mplog.cli.app import app
 from mplog.errors import MplogError
 

@@ -1,35 +1,197 @@
-"""``mplog bench``: benchmarks that print what they measured on this machine."""
+"""``mplog bench ...``: benchmarks that print measured speeds (speed targets live here, not in unit tests)."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
-from typing import Annotated
 
 import typer
 
+from mplog.cli import options
 from mplog.cli.app import app
 
-bench_app = typer.Typer(help="Benchmarks: measure speed and memory on this machine.", no_args_is_help=True)
-app.add_typer(bench_app, name="bench")
+bench = typer.Typer(
+    help="Benchmarks: run a fixed workload and print what was measured.",
+    no_args_is_help=True,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+app.add_typer(bench, name="bench")
 
-_CLUSTER_SIZES = [500, 1000, 2000, 5000, 10000, 30000, 100000]
+SIM_TARGET_RTF = 50.0
+"""Issue 2: the DART part alone runs at least 50 times faster than real time."""
 
 
-@bench_app.command("cluster")
+DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of varied commands per run.")
+TIME_STEP = typer.Option(0.002, "--time-step", help="DART time step (s) whose speed is reported.")
+COMPARE = typer.Option(
+    "0.001,0.002,0.005", "--compare", help="Comma-separated time steps (s) whose trajectories are compared."
+)
+BENCH_WORLD = typer.Option("lab", "--world", help="World: lab, open, a world .toml file, or 'none' (a bare floor).")
+OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_sim).")
+
+
+@bench.command("sim")
+def bench_sim(
+    duration: float = DURATION,
+    time_step: float = TIME_STEP,
+    compare: str = COMPARE,
+    robot: str = options.ROBOT,
+    world: str = BENCH_WORLD,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    output: Path = OUTPUT,
+) -> None:
+    """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
+    from mplog.io.jsonfile import write_document
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import benchmark_sim
+    from mplog.world import World
+
+    steps = _floats(compare, "--compare")
+    faults = options.faults_from_options(faults_file, fault)
+    result = benchmark_sim(
+        Robot.load(robot),
+        None if world == "none" else World.load(world),
+        faults,
+        duration=duration,
+        time_step=time_step,
+        compare_steps=steps,
+    )
+    main = result.main
+    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
+    for run in result.runs:
+        typer.echo(
+            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
+            f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
+            f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
+            f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
+        )
+    if output is not None:
+        write_document(output, "bench_sim", 1, {"faults": faults.to_dict(), **asdict(result)})
+    typer.echo(
+        f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
+        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
+        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
+        f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
+        f"faults: {faults.describe()}"
+    )
+
+
+SYNTH_TARGET_RTF = 1.0
+"""Issue 2: synthesizing a log at the default lidar resolution runs faster than real time."""
+SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
+SYNTH_AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees.")
+SYNTH_FORMAT = typer.Option("mcap", "--format", help="Bag format to write: mcap, db3 or bag1.")
+SYNTH_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_synth).")
+
+
+@bench.command("synth")
+def bench_synth(
+    duration: float = SYNTH_DURATION,
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+    azimuth_step: float = SYNTH_AZIMUTH_STEP,
+    fmt: str = SYNTH_FORMAT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    output: Path = SYNTH_OUTPUT,
+) -> None:
+    """Wall time of `mplog synth` against the simulated time, split into DART, teleop, ray casting and writing.
+
+    The bag goes to a temporary folder and is deleted afterwards.
+    """
+    import tempfile
+
+    from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    fmt = bag_format_for(f"bench{BAG_FORMATS.get(fmt, '')}", fmt)
+    settings = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load(robot),
+        duration=duration,
+        seed=seed,
+        faults=options.faults_from_options(faults_file, fault),
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+    )
+    with (
+        tempfile.TemporaryDirectory(prefix="mplog-bench-synth-") as folder,
+        task("bench synth (simulated s)", total=settings.duration, unit="s") as advance,
+    ):
+        s = synthesize(settings, Path(folder) / f"bench{BAG_FORMATS[fmt]}", fmt, on_progress=advance)
+    split = {"DART": s.timings["sim"], "teleop": s.timings["driver"], "ray casting": s.timings["lidar"]}
+    split["messages + writing"] = s.timings["write"]
+    split["other"] = s.wall_time - sum(split.values())
+    scans = s.counts["/velodyne_points"]
+    if output is not None:
+        write_document(output, "bench_synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
+    verdict = "met" if s.real_time_factor > SYNTH_TARGET_RTF else "MISSED"
+    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in split.items())
+    typer.echo(
+        f"synth: {s.duration:g} s simulated in {s.wall_time:.1f} s = {s.real_time_factor:.2f}x real time "
+        f"(target > {SYNTH_TARGET_RTF:g}x: {verdict}); DART alone {s.duration / s.timings['sim']:.0f}x real time; "
+        f"split: {parts}; per scan {1e3 * s.timings['lidar'] / scans:.1f} ms ray casting, "
+        f"{1e3 * s.timings['write'] / scans:.1f} ms writing; bag {s.size_bytes / 1e6:.0f} MB ({s.format})"
+    )
+
+
+FRICTIONS = typer.Option(
+    "0.3,0.5,0.6,0.8,1.0,1.2", "--frictions", help="Comma-separated ground-wheel friction coefficients to try."
+)
+PAYLOAD = typer.Option(10.0, "--payload-kg", help="Payload (kg, at base_link) for the loaded columns.")
+
+
+@bench.command("friction")
+def bench_friction(
+    frictions: str = FRICTIONS,
+    payload_kg: float = PAYLOAD,
+    robot: str = options.ROBOT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+) -> None:
+    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence)."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import friction_sweep
+
+    mus = _floats(frictions, "--frictions")
+    rows = friction_sweep(Robot.load(robot), mus, payload_kg, options.faults_from_options(faults_file, fault))
+    loaded = f"+{payload_kg:g} kg"
+    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
+    for r in rows:
+        typer.echo(
+            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        )
+    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
+
+
+CLUSTER_TARGET_SECONDS = 60.0
+CLUSTER_TARGET_PEAK_MB = 2048.0
+CLUSTER_TARGET_LOSS = 0.10
+"""Issue 4: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
+CLUSTER_SIZES = typer.Option(
+    None, "--n", help="Numbers of MPs to cluster, repeatable [default: 500 1000 2000 5000 10000 30000 100000]."
+)
+CLUSTER_EXACT_UP_TO = typer.Option(5000, "--exact-up-to", help="Run exact affinity propagation for N up to this.")
+CLUSTER_TWO_STAGE_FROM = typer.Option(3000, "--two-stage-from", help="Run two-stage clustering for N from this.")
+CLUSTER_OUTPUT = typer.Option(None, "--output", help="Also write the results as versioned JSON (mplog.bench_cluster).")
+
+
+@bench.command("cluster")
 def bench_cluster(
-    n: Annotated[list[int] | None, typer.Option("--n", help="Numbers of MPs to cluster (repeat the option).")] = None,
-    exact_up_to: Annotated[
-        int, typer.Option("--exact-up-to", help="Run exact affinity propagation for N up to this.")
-    ] = 5000,
-    two_stage_from: Annotated[
-        int, typer.Option("--two-stage-from", help="Run two-stage clustering for N from this.")
-    ] = 3000,
-    seed: Annotated[int, typer.Option("--seed", help="Seed of the generated teleop MPs.")] = 0,
-    json_out: Annotated[Path | None, typer.Option("--json", help="Also write the results as JSON here.")] = None,
+    n: list[int] = CLUSTER_SIZES,
+    exact_up_to: int = CLUSTER_EXACT_UP_TO,
+    two_stage_from: int = CLUSTER_TWO_STAGE_FROM,
+    seed: int = options.SEED,
+    output: Path = CLUSTER_OUTPUT,
 ) -> None:
     """Time and peak memory of clustering N teleop-like MPs, exact and two-stage, one process per run."""
-    from dataclasses import asdict
-
     from rich import box
     from rich.console import Console
     from rich.table import Table
@@ -38,7 +200,7 @@ def bench_cluster(
     from mplog.io.jsonfile import write_document
     from mplog.progress import task
 
-    sizes = sorted(set(n or _CLUSTER_SIZES))
+    sizes = sorted(set(n or [500, 1000, 2000, 5000, 10000, 30000, 100000]))
     runs = [(k, "exact") for k in sizes if k <= exact_up_to] + [(k, "two-stage") for k in sizes if k >= two_stage_from]
     results = []
     with task("bench cluster", total=len(runs)) as advance:
@@ -46,12 +208,12 @@ def bench_cluster(
             results.append(measure(k, method, seed))
             advance()
     table = Table(
-        title="mplog bench cluster: build_library on generated teleop MPs, one process per run",
+        title="build_library on generated teleop MPs, one process per run",
         box=box.SIMPLE_HEAD,
         padding=(0, 0, 0, 1),
         pad_edge=False,
     )
-    for name in ("N", "method", "groups", "time s", "peak MB", "before MB", "clusters", "mean d", "max d", "conv"):
+    for name in ("N", "method", "groups", "time s", "peak MB", "before MB", "clusters", "AP iter", "mean d", "max d"):
         table.add_column(name, justify="right")
     for r in results:
         table.add_row(
@@ -62,25 +224,42 @@ def bench_cluster(
             f"{r.peak_mb:.0f}",
             f"{r.baseline_mb:.0f}",
             str(r.clusters),
+            f"{r.iterations}" + ("" if r.converged else "*"),
             f"{r.mean_distance:.3f}",
             f"{r.max_distance:.2f}",
-            "yes" if r.converged else "NO",
         )
     Console().print(table)
+    typer.echo(
+        "before MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
+        "MPs to their exemplar; * affinity propagation did not converge"
+    )
+    if output is not None:
+        write_document(output, "bench_cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
     by = {(r.n, r.method): r for r in results}
     for k in sizes:
         if (k, "exact") in by and (k, "two-stage") in by:
             e, t = by[(k, "exact")], by[(k, "two-stage")]
-            change = 100.0 * (t.mean_distance / e.mean_distance - 1.0)
+            change = t.mean_distance / e.mean_distance - 1.0
+            verdict = "met" if abs(change) <= CLUSTER_TARGET_LOSS else "MISSED"
             typer.echo(
-                f"N={k}: two-stage mean distance {change:+.1f}% against exact (target within 10%), "
-                f"{t.clusters} vs {e.clusters} clusters, {e.seconds / t.seconds:.1f}x faster"
+                f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
+                f"{100 * CLUSTER_TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
+                f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
             )
-    if json_out is not None:
-        write_document(json_out, "bench", 1, {"benchmark": "cluster", "results": [asdict(r) for r in results]})
-    largest = max((r for r in results if r.method == "two-stage"), key=lambda r: r.n, default=None)
-    if largest is not None:
-        typer.echo(
-            f"largest two-stage run: {largest.n} MPs in {largest.seconds:.1f} s (target < 60 s), "
-            f"peak {largest.peak_mb:.0f} MB (target < 2048 MB)"
-        )
+    largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
+    fast = largest.seconds < CLUSTER_TARGET_SECONDS
+    small = largest.peak_mb < CLUSTER_TARGET_PEAK_MB
+    typer.echo(
+        f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
+        f"(target < {CLUSTER_TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
+        f"(target < {CLUSTER_TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
+    )
+
+
+def _floats(text: str, option: str) -> tuple[float, ...]:
+    from mplog.errors import InputError
+
+    try:
+        return tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
