@@ -213,7 +213,7 @@ def bench_cluster(
         padding=(0, 0, 0, 1),
         pad_edge=False,
     )
-    for name in ("N", "method", "groups", "time s", "peak MB", "before MB", "clusters", "AP iter", "mean d", "max d"):
+    for name in ("N", "method", "groups", "time s", "peak MB", "pre MB", "clusters", "AP it", "mean d", "max d"):
         table.add_column(name, justify="right")
     for r in results:
         table.add_row(
@@ -230,7 +230,7 @@ def bench_cluster(
         )
     Console().print(table)
     typer.echo(
-        "before MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
+        "pre MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
         "MPs to their exemplar; * affinity propagation did not converge"
     )
     if output is not None:
