@@ -132,6 +132,8 @@ def test_edge_cases():
         ClusterSettings(method="kmeans")
     with pytest.raises(ConfigError, match="preference"):
         ClusterSettings(preference=3.0)
+    with pytest.raises(ConfigError, match="use --method two-stage"):
+        cluster_features(np.zeros((200_000, 1)), ClusterSettings(method="exact"))
 
 
 def test_update_keeps_votes_flags_and_ids(teleop_200s):

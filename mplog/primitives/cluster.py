@@ -19,6 +19,7 @@ Finally every MP is assigned to its nearest exemplar.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
@@ -245,9 +246,21 @@ def _median_similarity(features: FloatArray, seed: int) -> float:
 
 
 def _choose_method(n: int, s: ClusterSettings) -> str:
-    if s.method != "auto":
-        return s.method
-    return "two-stage" if n > s.two_stage_above else "exact"
+    if s.method == "auto":
+        return "two-stage" if n > s.two_stage_above else "exact"
+    if s.method == "exact":
+        # Measured: exact AP peaks at about four N x N float64 matrices (773 MB over the baseline at 5000 MPs).
+        needed = 4 * 8 * n * n
+        try:
+            physical = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError, AttributeError):
+            physical = None
+        if physical and needed > 0.8 * physical:
+            raise ConfigError(
+                f"exact affinity propagation on {n} MPs needs about {needed / 2**30:.0f} GB, more than this machine "
+                f"has ({physical / 2**30:.0f} GB); use --method two-stage"
+            )
+    return s.method
 
 
 def _run(similarity: FloatArray, diagonal: FloatArray, s: ClusterSettings) -> tuple[float, _APResult, int]:
