@@ -15,7 +15,9 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    cluster,  # noqa: F401
     demo,  # noqa: F401
+    library,  # noqa: F401
     synth,  # noqa: F401
 )
 from mplog.cli.app import app

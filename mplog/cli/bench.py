@@ -171,6 +171,91 @@ def bench_friction(
     typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
 
 
+CLUSTER_TARGET_SECONDS = 60.0
+CLUSTER_TARGET_PEAK_MB = 2048.0
+CLUSTER_TARGET_LOSS = 0.10
+"""Issue 4: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
+CLUSTER_SIZES = typer.Option(
+    None, "--n", help="Numbers of MPs to cluster, repeatable [default: 500 1000 2000 5000 10000 30000 100000]."
+)
+CLUSTER_EXACT_UP_TO = typer.Option(5000, "--exact-up-to", help="Run exact affinity propagation for N up to this.")
+CLUSTER_TWO_STAGE_FROM = typer.Option(3000, "--two-stage-from", help="Run two-stage clustering for N from this.")
+CLUSTER_OUTPUT = typer.Option(None, "--output", help="Also write the results as versioned JSON (mplog.bench_cluster).")
+
+
+@bench.command("cluster")
+def bench_cluster(
+    n: list[int] = CLUSTER_SIZES,
+    exact_up_to: int = CLUSTER_EXACT_UP_TO,
+    two_stage_from: int = CLUSTER_TWO_STAGE_FROM,
+    seed: int = options.SEED,
+    output: Path = CLUSTER_OUTPUT,
+) -> None:
+    """Time and peak memory of clustering N teleop-like MPs, exact and two-stage, one process per run."""
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    from mplog.bench.cluster import measure
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+
+    sizes = sorted(set(n or [500, 1000, 2000, 5000, 10000, 30000, 100000]))
+    runs = [(k, "exact") for k in sizes if k <= exact_up_to] + [(k, "two-stage") for k in sizes if k >= two_stage_from]
+    results = []
+    with task("bench cluster", total=len(runs)) as advance:
+        for k, method in runs:
+            results.append(measure(k, method, seed))
+            advance()
+    table = Table(
+        title="build_library on generated teleop MPs, one process per run",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 0, 0, 1),
+        pad_edge=False,
+    )
+    for name in ("N", "method", "groups", "time s", "peak MB", "pre MB", "clusters", "AP it", "mean d", "max d"):
+        table.add_column(name, justify="right")
+    for r in results:
+        table.add_row(
+            str(r.n),
+            r.method,
+            str(r.preclusters or "-"),
+            f"{r.seconds:.2f}",
+            f"{r.peak_mb:.0f}",
+            f"{r.baseline_mb:.0f}",
+            str(r.clusters),
+            f"{r.iterations}" + ("" if r.converged else "*"),
+            f"{r.mean_distance:.3f}",
+            f"{r.max_distance:.2f}",
+        )
+    Console().print(table)
+    typer.echo(
+        "pre MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
+        "MPs to their exemplar; * affinity propagation did not converge"
+    )
+    if output is not None:
+        write_document(output, "bench_cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
+    by = {(r.n, r.method): r for r in results}
+    for k in sizes:
+        if (k, "exact") in by and (k, "two-stage") in by:
+            e, t = by[(k, "exact")], by[(k, "two-stage")]
+            change = t.mean_distance / e.mean_distance - 1.0
+            verdict = "met" if abs(change) <= CLUSTER_TARGET_LOSS else "MISSED"
+            typer.echo(
+                f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
+                f"{100 * CLUSTER_TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
+                f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
+            )
+    largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
+    fast = largest.seconds < CLUSTER_TARGET_SECONDS
+    small = largest.peak_mb < CLUSTER_TARGET_PEAK_MB
+    typer.echo(
+        f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
+        f"(target < {CLUSTER_TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
+        f"(target < {CLUSTER_TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
+    )
+
+
 def _floats(text: str, option: str) -> tuple[float, ...]:
     from mplog.errors import InputError
 
