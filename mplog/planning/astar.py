@@ -1,0 +1,372 @@
+"""A* over the motion-primitive search space (the paper's Algorithm 2).
+
+A state is a continuous pose (x, y, yaw). Its successors are every enabled primitive of the library,
+transformed to the pose, whose whole path passes the costmap's collision check. Edges cost the
+primitive's path length (the paper), or its duration, plus an optional penalty per radian turned. The
+closed set is kept on cells (x, y cell of ``xy_cell`` metres, ``yaw_bins`` heading bins), as in LaValle's
+*Planning Algorithms*: the first state expanded in a cell stands for the whole cell, which keeps the
+search finite where primitives reach nearly the same pose along many routes.
+
+Heuristic: the straight-line distance to the goal region, ``max(0, distance - xy_tolerance)``, times the
+least cost any primitive pays per metre of displacement (``PrimitiveSet.cost_per_metre``). It never
+exceeds the true cost and is consistent, so on a lattice (primitives whose ends land on cell
+representatives) A* returns exactly the cost Dijkstra (``heuristic="none"``) returns; with continuous
+states the answer is optimal up to the cell discretisation. ``heuristic="grid"`` takes the larger of that
+and the distance field of the costmap from the goal cell (8-connected, shortened by one cell diagonal and
+by the most an 8-connected distance overstates a straight line, 8.24%): far fewer expansions around
+obstacles, but it is not guaranteed admissible. The beta penalty grid (``penalty.py``) is added to either,
+as the paper does, to steer the search away from places where executions failed.
+
+The goal is reached when an expanded state lies within ``xy_tolerance`` of the goal and, if the goal has
+a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
+expansion transforms every primitive's end pose and collision samples at once.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mplog.errors import ConfigError, InputError, PlanningError
+from mplog.geometry import FloatArray, se2_compose, wrap_angle
+from mplog.planning.costmap import Costmap
+from mplog.planning.grid_search import distance_field
+from mplog.planning.penalty import PenaltyGrid
+from mplog.planning.plan import Plan, PlanStep
+from mplog.planning.primitive_set import CostMode, PrimitiveSet
+from mplog.primitives.primitive import MotionPrimitive
+
+HeuristicKind = Literal["euclidean", "grid", "none"]
+OCTILE_OVERSTATEMENT = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
+"""The most an 8-connected grid distance exceeds the straight line it stands for (at 22.5 degrees)."""
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    xy_cell: float = 0.1
+    """Side of the closed set's x, y cells, metres."""
+    yaw_bins: int = 72
+    """Number of heading bins of the closed set."""
+    xy_tolerance: float = 0.25
+    """The goal is reached within this distance, metres."""
+    yaw_tolerance: float = 0.35
+    """...and within this heading error, radians, when the goal has a heading."""
+    cost: CostMode = "length"
+    """Edge cost: ``length`` (metres, the paper) or ``time`` (seconds)."""
+    turn_penalty: float = 0.0
+    """Added cost per radian turned (in the unit of ``cost``)."""
+    heuristic: HeuristicKind = "euclidean"
+    """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
+    max_expansions: int = 200_000
+    time_limit: float = 10.0
+    """Seconds of search before giving up."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.xy_cell > 0, f"xy cell must be positive, got {self.xy_cell}"),
+            (self.yaw_bins >= 1, f"yaw bins must be at least 1, got {self.yaw_bins}"),
+            (self.xy_tolerance >= 0, f"xy tolerance must be zero or positive, got {self.xy_tolerance}"),
+            (self.yaw_tolerance >= 0, f"yaw tolerance must be zero or positive, got {self.yaw_tolerance}"),
+            (self.heuristic in ("euclidean", "grid", "none"), f"unknown heuristic '{self.heuristic}'"),
+            (self.max_expansions >= 1, f"max expansions must be at least 1, got {self.max_expansions}"),
+            (self.time_limit > 0, f"time limit must be positive, got {self.time_limit}"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ConfigError(message)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class _Nodes:
+    """Search nodes in growing arrays: pose, cost so far, parent node and the primitive that led here."""
+
+    def __init__(self, capacity: int = 4096) -> None:
+        self.pose = np.empty((capacity, 3))
+        self.g = np.empty(capacity)
+        self.parent = np.empty(capacity, dtype=np.int64)
+        self.prim = np.empty(capacity, dtype=np.int64)
+        self.count = 0
+
+    def add(self, pose: FloatArray, g: FloatArray, parent: int, prim: FloatArray) -> int:
+        """Append ``len(g)`` nodes; returns the id of the first."""
+        n, first = len(g), self.count
+        if first + n > len(self.g):
+            size = max(2 * len(self.g), first + n)
+            for name in ("pose", "g", "parent", "prim"):
+                old = getattr(self, name)
+                new = np.empty((size, *old.shape[1:]), dtype=old.dtype)
+                new[:first] = old[:first]
+                setattr(self, name, new)
+        self.pose[first : first + n] = pose
+        self.g[first : first + n] = g
+        self.parent[first : first + n] = parent
+        self.prim[first : first + n] = prim
+        self.count += n
+        return first
+
+
+class MotionPlanner:
+    """Plans with one primitive set on one costmap; build once, call ``plan`` for every start and goal."""
+
+    def __init__(
+        self,
+        primitives: Sequence[tuple[int, MotionPrimitive]] | PrimitiveSet,
+        costmap: Costmap,
+        settings: PlannerSettings | None = None,
+    ) -> None:
+        self.costmap = costmap
+        self.settings = settings or PlannerSettings()
+        if isinstance(primitives, PrimitiveSet):
+            self.primitives = primitives
+        else:
+            self.primitives = PrimitiveSet.from_pairs(primitives, costmap.sample_spacing)
+        self.costs = self.primitives.costs(self.settings.cost, self.settings.turn_penalty)
+        self.cost_per_metre = self.primitives.cost_per_metre(self.costs)
+        grid = costmap.grid
+        # Traversability padded with blocked cells far enough that no collision sample of a successor of
+        # an on-map state falls off the array, so lookups need no bounds checks.
+        self._pad = math.ceil(self.primitives.reach / grid.resolution) + 2
+        padded = np.pad(costmap.traversable, self._pad, constant_values=False)
+        self._free = padded.ravel()
+        self._width = padded.shape[1]
+        self._origin = (grid.origin[0] - self._pad * grid.resolution, grid.origin[1] - self._pad * grid.resolution)
+        xmin, xmax, ymin, ymax = grid.extent
+        self._extent = (xmin, xmax, ymin, ymax)
+        self._cells = (
+            math.ceil((xmax - xmin) / self.settings.xy_cell),
+            math.ceil((ymax - ymin) / self.settings.xy_cell),
+            self.settings.yaw_bins,
+        )
+        px, py = self.primitives.points[..., 0], self.primitives.points[..., 1]
+        self._px, self._py = px, py
+
+    def plan(
+        self,
+        start: ArrayLike,
+        goal: ArrayLike,
+        penalty: PenaltyGrid | None = None,
+    ) -> Plan:
+        """The cheapest primitive sequence from ``start`` (x, y, yaw) to ``goal`` (x, y or x, y, yaw).
+
+        Raises ``PlanningError`` saying why when there is none: start or goal off the map or blocked,
+        goal unreachable with this library, or a search limit hit (with how close the search came).
+        """
+        t0 = time.perf_counter()
+        s = self.settings
+        start_pose, goal_xy, goal_yaw = _parse_request(start, goal)
+        self._check_endpoint("start", start_pose[:2])
+        self._check_endpoint("goal", goal_xy)
+        heuristic = self._heuristic(goal_xy, penalty)
+        nodes = _Nodes()
+        root = nodes.add(start_pose[None, :], np.zeros(1), -1, np.full(1, -1))
+        nx, ny, nb = self._cells
+        state = np.zeros(nx * ny * nb, dtype=np.int8)  # 0 unseen, 1 open, 2 closed (calloc: lazily paged)
+        best = np.zeros(nx * ny * nb)
+        heap: list[tuple[float, float, int]] = [(float(heuristic(start_pose[None, :2])[0]), 0.0, root)]
+        ends, costs = self.primitives.ends, self.costs
+        xmin, xmax, ymin, ymax = self._extent
+        inv_res = 1.0 / self.costmap.resolution
+        ox, oy = self._origin
+        inv_cell, bin_scale = 1.0 / s.xy_cell, nb / (2.0 * math.pi)
+        tol2 = s.xy_tolerance**2
+        expansions, closest, closest_xy = 0, math.inf, start_pose[:2]
+        goal_node = -1
+        while heap:
+            _, _, n = heapq.heappop(heap)
+            x, y, yaw = nodes.pose[n]
+            key = self._key(x, y, yaw)
+            if state[key] == 2:
+                continue
+            state[key] = 2
+            expansions += 1
+            d2 = (x - goal_xy[0]) ** 2 + (y - goal_xy[1]) ** 2
+            if d2 < closest:
+                closest, closest_xy = d2, (x, y)
+            if d2 <= tol2 and (goal_yaw is None or abs(float(wrap_angle(yaw - goal_yaw))) <= s.yaw_tolerance):
+                goal_node = n
+                break
+            if expansions >= s.max_expansions:
+                self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
+            if expansions % 64 == 0 and time.perf_counter() - t0 > s.time_limit:
+                self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+            c, sn = math.cos(yaw), math.sin(yaw)
+            ex = x + c * ends[:, 0] - sn * ends[:, 1]
+            ey = y + sn * ends[:, 0] + c * ends[:, 1]
+            on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
+            eyaw = (yaw + ends[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
+            kx = np.clip(((ex - xmin) * inv_cell).astype(np.int64), 0, nx - 1)
+            ky = np.clip(((ey - ymin) * inv_cell).astype(np.int64), 0, ny - 1)
+            kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
+            keys = (kx * ny + ky) * nb + kb
+            g2 = nodes.g[n] + costs
+            seen = state[keys]
+            idx = np.flatnonzero(on_map & ((seen == 0) | ((seen == 1) & (g2 < best[keys]))))
+            if idx.size == 0:
+                continue
+            wx = x + c * self._px[idx] - sn * self._py[idx]
+            wy = y + sn * self._px[idx] + c * self._py[idx]
+            cells = ((wy - oy) * inv_res).astype(np.int64) * self._width + ((wx - ox) * inv_res).astype(np.int64)
+            idx = idx[self._free[cells].all(axis=1)]
+            if idx.size == 0:
+                continue
+            poses = np.column_stack([ex[idx], ey[idx], eyaw[idx]])
+            first = nodes.add(poses, g2[idx], n, idx)
+            f = (g2[idx] + heuristic(poses[:, :2])).tolist()
+            for j, (k, gj, fj) in enumerate(zip(keys[idx].tolist(), g2[idx].tolist(), f, strict=True)):
+                if state[k] == 2 or (state[k] == 1 and gj >= best[k]) or not math.isfinite(fj):
+                    continue
+                state[k] = 1
+                best[k] = gj
+                heapq.heappush(heap, (fj, -gj, first + j))
+        if goal_node < 0:
+            self._fail_exhausted(expansions, closest, closest_xy, goal_xy)
+        return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
+
+    def _key(self, x: float, y: float, yaw: float) -> int:
+        """Closed-set index of a pose's cell."""
+        nx, ny, nb = self._cells
+        xmin, _, ymin, _ = self._extent
+        inv_cell = 1.0 / self.settings.xy_cell
+        kx = min(max(int((x - xmin) * inv_cell), 0), nx - 1)
+        ky = min(max(int((y - ymin) * inv_cell), 0), ny - 1)
+        kb = int(np.rint((yaw + math.pi) * (nb / (2.0 * math.pi)))) % nb
+        return (kx * ny + ky) * nb + kb
+
+    def _heuristic(self, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> Callable[[FloatArray], FloatArray]:
+        """A function of map-frame points (n, 2) -> (n,) estimated cost to the goal region."""
+        s = self.settings
+        scale = self.cost_per_metre if math.isfinite(self.cost_per_metre) else 0.0
+        tol = s.xy_tolerance
+        grid = self.costmap.grid
+        field = None
+        if s.heuristic == "grid":
+            raw = distance_field(self.costmap.traversable, tuple(grid.cell_of(goal_xy)), grid.resolution)
+            field = np.maximum((raw - grid.resolution * math.sqrt(2.0)) / OCTILE_OVERSTATEMENT - tol, 0.0)
+            if self.costmap.sample_spacing > grid.resolution:
+                # Samples further apart than a cell can hop over cells: the field's "unreachable" proves nothing.
+                field[~np.isfinite(field)] = 0.0
+
+        def estimate(xy: FloatArray) -> FloatArray:
+            if s.heuristic == "none":
+                h = np.zeros(len(xy))
+            else:
+                h = np.maximum(np.hypot(xy[:, 0] - goal_xy[0], xy[:, 1] - goal_xy[1]) - tol, 0.0)
+            if field is not None:
+                rc = grid.cell_of(xy)
+                h = np.maximum(h, field[rc[:, 0], rc[:, 1]])
+            if penalty is not None:
+                h = h + penalty.value_at(xy)
+            return scale * h
+
+        return estimate
+
+    def _check_endpoint(self, name: str, xy: FloatArray) -> None:
+        cm = self.costmap
+        if not bool(cm.grid.contains(xy)):
+            xmin, xmax, ymin, ymax = cm.grid.extent
+            raise PlanningError(
+                f"{name} ({xy[0]:.2f}, {xy[1]:.2f}) is off the map, which covers x {xmin:.2f}..{xmax:.2f} and "
+                f"y {ymin:.2f}..{ymax:.2f} m"
+            )
+        if not bool(cm.is_traversable(xy)):
+            clearance = float(cm.clearance_at(xy))
+            what = "inside an obstacle" if clearance == 0 else "too close to an obstacle"
+            raise PlanningError(
+                f"{name} ({xy[0]:.2f}, {xy[1]:.2f}) is {what}: {clearance:.2f} m clear, the robot needs "
+                f"{cm.required_clearance:.2f} m (radius {cm.robot_radius:.2f} m + {cm.margin:.2f} m check margin)"
+            )
+
+    def _fail_limit(
+        self, limit: str, expansions: int, closest2: float, closest_xy: tuple[float, float], goal_xy: FloatArray
+    ) -> None:
+        raise PlanningError(
+            f"no plan to ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) within {limit}: stopped after {expansions} expansions; "
+            f"closest approach {math.sqrt(closest2):.2f} m at ({closest_xy[0]:.2f}, {closest_xy[1]:.2f}); raise the "
+            "limit or use --heuristic grid"
+        )
+
+    def _fail_exhausted(
+        self, expansions: int, closest2: float, closest_xy: tuple[float, float], goal_xy: FloatArray
+    ) -> None:
+        hints = []
+        cm = self.costmap
+        field = distance_field(cm.traversable, tuple(cm.grid.cell_of(goal_xy)), cm.resolution)
+        if not np.isfinite(field[tuple(cm.grid.cell_of(closest_xy))]):
+            hints.append(
+                f"no collision-free corridor joins start and goal for a robot of radius {cm.robot_radius:.2f} m"
+            )
+        turns = self.primitives.ends[:, 2]
+        if not np.any(turns > 1e-3):
+            hints.append("the library has no primitive that turns left")
+        if not np.any(turns < -1e-3):
+            hints.append("the library has no primitive that turns right")
+        reason = "; ".join(hints) if hints else "every reachable state was expanded"
+        raise PlanningError(
+            f"goal ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) cannot be reached with this library of "
+            f"{len(self.primitives)} primitives ({reason}): search exhausted after {expansions} expansions; closest "
+            f"approach {math.sqrt(closest2):.2f} m at ({closest_xy[0]:.2f}, {closest_xy[1]:.2f})"
+        )
+
+    def _build_plan(
+        self,
+        nodes: _Nodes,
+        goal_node: int,
+        start_pose: FloatArray,
+        goal_xy: FloatArray,
+        goal_yaw: float | None,
+        expansions: int,
+        elapsed: float,
+    ) -> Plan:
+        chain = []
+        n = goal_node
+        while nodes.parent[n] >= 0:
+            chain.append(n)
+            n = int(nodes.parent[n])
+        steps = []
+        for n in reversed(chain):
+            i = int(nodes.prim[n])
+            prim = self.primitives.primitives[i]
+            begin = nodes.pose[int(nodes.parent[n])]
+            steps.append(
+                PlanStep(
+                    cluster_id=int(self.primitives.ids[i]),
+                    start_pose=begin,
+                    end_pose=nodes.pose[n],
+                    commands=prim.commands,
+                    dt=prim.dt,
+                    path=se2_compose(begin, prim.path),
+                    length=float(self.primitives.lengths[i]),
+                )
+            )
+        return Plan(
+            start=start_pose,
+            goal=(float(goal_xy[0]), float(goal_xy[1]), goal_yaw),
+            steps=tuple(steps),
+            cost=float(nodes.g[goal_node]),
+            expansions=expansions,
+            planning_time=elapsed,
+            settings=self.settings.to_dict(),
+        )
+
+
+def _parse_request(start: ArrayLike, goal: ArrayLike) -> tuple[FloatArray, FloatArray, float | None]:
+    start_pose = np.asarray(start, dtype=float).reshape(-1)
+    goal_arr = np.asarray(goal, dtype=float).reshape(-1)
+    if start_pose.shape != (3,):
+        raise InputError(f"start must be x y yaw, got {start_pose.tolist()}")
+    if goal_arr.shape not in ((2,), (3,)):
+        raise InputError(f"goal must be x y or x y yaw, got {goal_arr.tolist()}")
+    if not (np.all(np.isfinite(start_pose)) and np.all(np.isfinite(goal_arr))):
+        raise InputError("start and goal must be finite numbers")
+    start_pose[2] = float(wrap_angle(start_pose[2]))
+    goal_yaw = float(wrap_angle(goal_arr[2])) if goal_arr.shape == (3,) else None
+    return start_pose, goal_arr[:2], goal_yaw

@@ -1,0 +1,123 @@
+"""Where the robot may stand: an occupancy grid turned into a clearance map for a round footprint.
+
+Collision model: the robot is the disk around base_link that holds its footprint
+(``Robot.footprint_radius``), so a pose is free when no obstacle cell lies within that radius, whatever
+the heading. A skid steer turns in place, which sweeps exactly that disk, so the model costs nothing in
+the motions a planner most needs; it is conservative for the long sides of the body in narrow passages.
+
+The check is a lookup in a Euclidean distance transform (``clearance``, metres from each cell centre to
+the nearest obstacle cell centre; off-map counts as obstacle). It is made exact in the one direction
+that matters, *never cut a corner*, by a margin: a point anywhere in a cell is at least
+``clearance - resolution * sqrt(2)`` from every obstacle square (half a cell diagonal from the point to
+its cell centre, half a diagonal from an obstacle centre to its square), and a point between two path
+samples ``sample_spacing`` apart is at most ``sample_spacing / 2`` nearer to an obstacle than the nearer
+sample. So a path whose samples all lie in cells with ``clearance >= robot_radius + margin`` (margin =
+``resolution * sqrt(2) + sample_spacing / 2``) keeps the whole disk off every obstacle square along the
+straight segments between its samples, however thin the obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_edt
+
+from mplog.errors import ConfigError
+from mplog.geometry import FloatArray
+from mplog.grid import UNKNOWN, OccupancyGrid
+from mplog.world import World
+
+UnknownPolicy = Literal["blocked", "free"]
+
+
+@dataclass(frozen=True)
+class Costmap:
+    grid: OccupancyGrid
+    """The occupancy grid the costmap was made from."""
+    robot_radius: float
+    """Radius of the disk that holds the robot's footprint, metres."""
+    sample_spacing: float
+    """Largest distance between two path samples the collision check relies on, metres."""
+    unknown: UnknownPolicy
+    """Whether unknown cells are obstacles (``blocked``) or free space (``free``)."""
+    obstacle: NDArray[np.bool_]
+    """(rows, cols) cells the robot's body must not touch."""
+    clearance: FloatArray
+    """(rows, cols) metres from each cell centre to the nearest obstacle cell centre (off-map included)."""
+    traversable: NDArray[np.bool_]
+    """(rows, cols) cells where the robot's centre may be: ``clearance >= required_clearance``."""
+
+    @classmethod
+    def from_grid(
+        cls,
+        grid: OccupancyGrid,
+        robot_radius: float,
+        *,
+        unknown: UnknownPolicy = "blocked",
+        occupied_threshold: int = 50,
+        sample_spacing: float | None = None,
+    ) -> Costmap:
+        """A costmap for a round robot of ``robot_radius`` on ``grid``.
+
+        Cells with a value of ``occupied_threshold`` or more are obstacles; unknown cells follow
+        ``unknown``. ``sample_spacing`` defaults to half a cell.
+        """
+        if not (math.isfinite(robot_radius) and robot_radius > 0):
+            raise ConfigError(f"robot radius must be a positive number of metres, got {robot_radius}")
+        if unknown not in ("blocked", "free"):
+            raise ConfigError(f"unknown cells must be 'blocked' or 'free', got '{unknown}'")
+        spacing = 0.5 * grid.resolution if sample_spacing is None else float(sample_spacing)
+        if not (math.isfinite(spacing) and spacing > 0):
+            raise ConfigError(f"sample spacing must be a positive number of metres, got {sample_spacing}")
+        obstacle = grid.data >= occupied_threshold
+        if unknown == "blocked":
+            obstacle |= grid.data == UNKNOWN
+        # A border of obstacle cells stands for everything off the map.
+        padded = np.pad(obstacle, 1, constant_values=True)
+        clearance = distance_transform_edt(~padded)[1:-1, 1:-1] * grid.resolution
+        required = robot_radius + _margin(grid.resolution, spacing)
+        return cls(grid, float(robot_radius), spacing, unknown, obstacle, clearance, clearance >= required)
+
+    @classmethod
+    def from_world(cls, world: World, robot_radius: float, resolution: float = 0.05) -> Costmap:
+        """The costmap of a world's ground-truth occupancy grid."""
+        return cls.from_grid(world.occupancy_grid(resolution), robot_radius)
+
+    @property
+    def resolution(self) -> float:
+        return self.grid.resolution
+
+    @property
+    def margin(self) -> float:
+        """Clearance beyond the robot radius that makes the sampled check exact (see the module docstring)."""
+        return _margin(self.grid.resolution, self.sample_spacing)
+
+    @property
+    def required_clearance(self) -> float:
+        """Clearance a cell needs for the robot's centre to stand in it, metres."""
+        return self.robot_radius + self.margin
+
+    def clearance_at(self, xy: ArrayLike) -> FloatArray:
+        """Clearance (metres) of the cells holding map-frame points (..., 2); 0 off the map."""
+        rc, inside = self._cells(xy)
+        return np.where(inside, self.clearance[rc[..., 0], rc[..., 1]], 0.0)
+
+    def is_traversable(self, xy: ArrayLike) -> NDArray[np.bool_]:
+        """Whether the robot's centre may stand at map-frame points (..., 2); False off the map."""
+        rc, inside = self._cells(xy)
+        return inside & self.traversable[rc[..., 0], rc[..., 1]]
+
+    def _cells(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        rc = self.grid.cell_of(xy)
+        inside = self.grid.contains(xy)
+        rows, cols = self.grid.shape
+        clipped = np.stack([np.clip(rc[..., 0], 0, rows - 1), np.clip(rc[..., 1], 0, cols - 1)], axis=-1)
+        return clipped, inside
+
+
+def _margin(resolution: float, sample_spacing: float) -> float:
+    return resolution * math.sqrt(2.0) + 0.5 * sample_spacing
