@@ -42,3 +42,39 @@ def with_cells(grid: OccupancyGrid, cells: list[tuple[int, int]], value: int = O
     for r, c in cells:
         data[r, c] = value
     return OccupancyGrid(data, grid.resolution, grid.origin)
+
+
+def distance_to_world(world, xy: np.ndarray) -> np.ndarray:
+    """Exact distance (metres) from points (N, 2) to the nearest box or cylinder of a world; 0 inside one."""
+    xy = np.asarray(xy, dtype=float)
+    best = np.full(len(xy), np.inf)
+    for b in world.boxes:
+        c, s = np.cos(b.yaw), np.sin(b.yaw)
+        dx, dy = xy[:, 0] - b.center[0], xy[:, 1] - b.center[1]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy
+        ox = np.maximum(np.abs(lx) - 0.5 * b.size[0], 0.0)
+        oy = np.maximum(np.abs(ly) - 0.5 * b.size[1], 0.0)
+        best = np.minimum(best, np.hypot(ox, oy))
+    for cyl in world.cylinders:
+        d = np.hypot(xy[:, 0] - cyl.center[0], xy[:, 1] - cyl.center[1]) - cyl.radius
+        best = np.minimum(best, np.maximum(d, 0.0))
+    return best
+
+
+def distance_to_cells(grid: OccupancyGrid, xy: np.ndarray, threshold: int = 50) -> np.ndarray:
+    """Exact distance (metres) from points (N, 2) to the nearest occupied cell square of a grid."""
+    rc = np.argwhere(grid.data >= threshold)
+    lo = np.column_stack([grid.origin[0] + rc[:, 1] * grid.resolution, grid.origin[1] + rc[:, 0] * grid.resolution])
+    hi = lo + grid.resolution
+    xy = np.asarray(xy, dtype=float)[:, None, :]
+    gap = np.maximum(np.maximum(lo[None] - xy, xy - hi[None]), 0.0)
+    return np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+
+
+def densify(poses: np.ndarray, step: float = 0.005) -> np.ndarray:
+    """Points (M, 2) along the straight segments joining poses (N, >=2), at most ``step`` apart."""
+    pts = [poses[:1, :2]]
+    for a, b in zip(poses[:-1, :2], poses[1:, :2], strict=True):
+        n = max(1, int(np.ceil(np.hypot(*(b - a)) / step)))
+        pts.append(a + (np.arange(1, n + 1)[:, None] / n) * (b - a))
+    return np.vstack(pts)

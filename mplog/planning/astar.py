@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import FloatArray, se2_compose, wrap_angle
@@ -60,8 +60,10 @@ class PlannerSettings:
     """...and within this heading error, radians, when the goal has a heading."""
     cost: CostMode = "length"
     """Edge cost: ``length`` (metres, the paper) or ``time`` (seconds)."""
-    turn_penalty: float = 0.0
-    """Added cost per radian turned (in the unit of ``cost``)."""
+    turn_penalty: float = 0.1
+    """Added cost per radian turned (in the unit of ``cost``). With none, turning in place is free and the
+    search wanders through every heading at every place: measured in the lab, (0, 0) to (3, 2) with the
+    41 designed primitives took 10,576 expansions at 0, 563 at 0.1, for paths of 3.40 and 3.50 m."""
     heuristic: HeuristicKind = "euclidean"
     """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
     max_expansions: int = 200_000
@@ -87,30 +89,33 @@ class PlannerSettings:
 
 
 class _Nodes:
-    """Search nodes in growing arrays: pose, cost so far, parent node and the primitive that led here."""
+    """Search nodes in growing arrays: pose, cost so far, closed-set key, parent and the primitive that led here."""
 
     def __init__(self, capacity: int = 4096) -> None:
         self.pose = np.empty((capacity, 3))
         self.g = np.empty(capacity)
+        self.key = np.empty(capacity, dtype=np.int64)
         self.parent = np.empty(capacity, dtype=np.int64)
         self.prim = np.empty(capacity, dtype=np.int64)
         self.count = 0
 
-    def add(self, pose: FloatArray, g: FloatArray, parent: int, prim: FloatArray) -> int:
+    def add(self, pose: FloatArray, g: FloatArray, key: NDArray[np.int64], parent: int, prim: NDArray[np.int64]) -> int:
         """Append ``len(g)`` nodes; returns the id of the first."""
         n, first = len(g), self.count
         if first + n > len(self.g):
             size = max(2 * len(self.g), first + n)
-            for name in ("pose", "g", "parent", "prim"):
+            for name in ("pose", "g", "key", "parent", "prim"):
                 old = getattr(self, name)
                 new = np.empty((size, *old.shape[1:]), dtype=old.dtype)
                 new[:first] = old[:first]
                 setattr(self, name, new)
-        self.pose[first : first + n] = pose
-        self.g[first : first + n] = g
-        self.parent[first : first + n] = parent
-        self.prim[first : first + n] = prim
-        self.count += n
+        end = first + n
+        self.pose[first:end] = pose
+        self.g[first:end] = g
+        self.key[first:end] = key
+        self.parent[first:end] = parent
+        self.prim[first:end] = prim
+        self.count = end
         return first
 
 
@@ -165,30 +170,38 @@ class MotionPlanner:
         start_pose, goal_xy, goal_yaw = _parse_request(start, goal)
         self._check_endpoint("start", start_pose[:2])
         self._check_endpoint("goal", goal_xy)
+        cm = self.costmap
+        if cm.sample_spacing <= cm.resolution and int(cm.region_at(start_pose[:2])) not in cm.regions_near(
+            goal_xy, s.xy_tolerance
+        ):
+            raise PlanningError(
+                f"goal ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) cannot be reached from the start: no collision-free "
+                f"corridor joins them for a robot of radius {cm.robot_radius:.2f} m"
+            )
         heuristic = self._heuristic(goal_xy, penalty)
-        nodes = _Nodes()
-        root = nodes.add(start_pose[None, :], np.zeros(1), -1, np.full(1, -1))
         nx, ny, nb = self._cells
         state = np.zeros(nx * ny * nb, dtype=np.int8)  # 0 unseen, 1 open, 2 closed (calloc: lazily paged)
         best = np.zeros(nx * ny * nb)
+        nodes = _Nodes()
+        root = nodes.add(start_pose[None, :], np.zeros(1), np.array([self._key(*start_pose)]), -1, np.full(1, -1))
         heap: list[tuple[float, float, int]] = [(float(heuristic(start_pose[None, :2])[0]), 0.0, root)]
-        ends, costs = self.primitives.ends, self.costs
+        e0, e1, e2 = (np.ascontiguousarray(self.primitives.ends[:, i]) for i in range(3))
+        costs = self.costs
         xmin, xmax, ymin, ymax = self._extent
-        inv_res = 1.0 / self.costmap.resolution
-        ox, oy = self._origin
-        inv_cell, bin_scale = 1.0 / s.xy_cell, nb / (2.0 * math.pi)
+        inv_cell, bin_scale, two_pi = 1.0 / s.xy_cell, nb / (2.0 * math.pi), 2.0 * math.pi
+        gx, gy = float(goal_xy[0]), float(goal_xy[1])
         tol2 = s.xy_tolerance**2
-        expansions, closest, closest_xy = 0, math.inf, start_pose[:2]
+        expansions, closest, closest_xy = 0, math.inf, (float(start_pose[0]), float(start_pose[1]))
         goal_node = -1
         while heap:
             _, _, n = heapq.heappop(heap)
-            x, y, yaw = nodes.pose[n]
-            key = self._key(x, y, yaw)
+            key = int(nodes.key[n])
             if state[key] == 2:
                 continue
             state[key] = 2
             expansions += 1
-            d2 = (x - goal_xy[0]) ** 2 + (y - goal_xy[1]) ** 2
+            x, y, yaw = nodes.pose[n].tolist()
+            d2 = (x - gx) ** 2 + (y - gy) ** 2
             if d2 < closest:
                 closest, closest_xy = d2, (x, y)
             if d2 <= tol2 and (goal_yaw is None or abs(float(wrap_angle(yaw - goal_yaw))) <= s.yaw_tolerance):
@@ -198,38 +211,63 @@ class MotionPlanner:
                 self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
             if expansions % 64 == 0 and time.perf_counter() - t0 > s.time_limit:
                 self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+            # Every primitive's end pose and closed-set cell at once.
             c, sn = math.cos(yaw), math.sin(yaw)
-            ex = x + c * ends[:, 0] - sn * ends[:, 1]
-            ey = y + sn * ends[:, 0] + c * ends[:, 1]
+            ex = x + c * e0 - sn * e1
+            ey = y + sn * e0 + c * e1
+            eyaw = (yaw + e2 + math.pi) % two_pi - math.pi
             on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
-            eyaw = (yaw + ends[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
-            kx = np.clip(((ex - xmin) * inv_cell).astype(np.int64), 0, nx - 1)
-            ky = np.clip(((ey - ymin) * inv_cell).astype(np.int64), 0, ny - 1)
+            kx = ((ex - xmin) * inv_cell).astype(np.int64)
+            ky = ((ey - ymin) * inv_cell).astype(np.int64)
             kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
-            keys = (kx * ny + ky) * nb + kb
+            keys = np.where(on_map, (kx * ny + ky) * nb + kb, 0)
             g2 = nodes.g[n] + costs
             seen = state[keys]
             idx = np.flatnonzero(on_map & ((seen == 0) | ((seen == 1) & (g2 < best[keys]))))
             if idx.size == 0:
                 continue
-            wx = x + c * self._px[idx] - sn * self._py[idx]
-            wy = y + sn * self._px[idx] + c * self._py[idx]
-            cells = ((wy - oy) * inv_res).astype(np.int64) * self._width + ((wx - ox) * inv_res).astype(np.int64)
-            idx = idx[self._free[cells].all(axis=1)]
+            idx = self._collision_free(x, y, c, sn, idx)
             if idx.size == 0:
                 continue
-            poses = np.column_stack([ex[idx], ey[idx], eyaw[idx]])
-            first = nodes.add(poses, g2[idx], n, idx)
-            f = (g2[idx] + heuristic(poses[:, :2])).tolist()
-            for j, (k, gj, fj) in enumerate(zip(keys[idx].tolist(), g2[idx].tolist(), f, strict=True)):
-                if state[k] == 2 or (state[k] == 1 and gj >= best[k]) or not math.isfinite(fj):
-                    continue
-                state[k] = 1
-                best[k] = gj
+            k_new, g_new = keys[idx], g2[idx]
+            if idx.size > 1:
+                # Two primitives landing in one cell: keep the cheaper.
+                order = np.lexsort((g_new, k_new))
+                keep = order[np.concatenate([[True], k_new[order[1:]] != k_new[order[:-1]]])]
+                idx, k_new, g_new = idx[keep], k_new[keep], g_new[keep]
+            poses = np.empty((idx.size, 3))
+            poses[:, 0], poses[:, 1], poses[:, 2] = ex[idx], ey[idx], eyaw[idx]
+            f_new = g_new + heuristic(poses[:, :2])
+            finite = np.isfinite(f_new)  # the grid heuristic proves some cells cannot reach the goal
+            if not finite.all():
+                idx, k_new, g_new, f_new = idx[finite], k_new[finite], g_new[finite], f_new[finite]
+                poses = poses[finite]
+            state[k_new] = 1
+            best[k_new] = g_new
+            first = nodes.add(poses, g_new, k_new, n, idx)
+            for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_new.tolist(), strict=True)):
                 heapq.heappush(heap, (fj, -gj, first + j))
         if goal_node < 0:
             self._fail_exhausted(expansions, closest, closest_xy, goal_xy)
         return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
+
+    def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
+        """Indices into ``primitives`` of those whose whole path is free from ``pose``, and their end poses."""
+        x, y, yaw = (float(v) for v in np.asarray(pose, dtype=float).reshape(3))
+        xmin, xmax, ymin, ymax = self._extent
+        if not (xmin <= x < xmax and ymin <= y < ymax):
+            return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
+        idx = self._collision_free(x, y, math.cos(yaw), math.sin(yaw), np.arange(len(self.primitives)))
+        return idx, se2_compose([x, y, yaw], self.primitives.ends[idx])
+
+    def _collision_free(self, x: float, y: float, c: float, s: float, idx: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free."""
+        wx = x + c * self._px[idx] - s * self._py[idx]
+        wy = y + s * self._px[idx] + c * self._py[idx]
+        inv_res = 1.0 / self.costmap.resolution
+        ox, oy = self._origin
+        cells = ((wy - oy) * inv_res).astype(np.int64) * self._width + ((wx - ox) * inv_res).astype(np.int64)
+        return idx[self._free[cells].all(axis=1)]
 
     def _key(self, x: float, y: float, yaw: float) -> int:
         """Closed-set index of a pose's cell."""
@@ -298,12 +336,6 @@ class MotionPlanner:
         self, expansions: int, closest2: float, closest_xy: tuple[float, float], goal_xy: FloatArray
     ) -> None:
         hints = []
-        cm = self.costmap
-        field = distance_field(cm.traversable, tuple(cm.grid.cell_of(goal_xy)), cm.resolution)
-        if not np.isfinite(field[tuple(cm.grid.cell_of(closest_xy))]):
-            hints.append(
-                f"no collision-free corridor joins start and goal for a robot of radius {cm.robot_radius:.2f} m"
-            )
         turns = self.primitives.ends[:, 2]
         if not np.any(turns > 1e-3):
             hints.append("the library has no primitive that turns left")

@@ -24,7 +24,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import distance_transform_edt
+from scipy.ndimage import distance_transform_edt, label
 
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
@@ -50,6 +50,10 @@ class Costmap:
     """(rows, cols) metres from each cell centre to the nearest obstacle cell centre (off-map included)."""
     traversable: NDArray[np.bool_]
     """(rows, cols) cells where the robot's centre may be: ``clearance >= required_clearance``."""
+    regions: NDArray[np.int32]
+    """(rows, cols) label of the 8-connected region of traversable cells each cell is in; 0 where blocked.
+    A path can join two poses only if they are in one region (path samples half a cell apart step
+    between 8-neighbours)."""
 
     @classmethod
     def from_grid(
@@ -79,8 +83,9 @@ class Costmap:
         # A border of obstacle cells stands for everything off the map.
         padded = np.pad(obstacle, 1, constant_values=True)
         clearance = distance_transform_edt(~padded)[1:-1, 1:-1] * grid.resolution
-        required = robot_radius + _margin(grid.resolution, spacing)
-        return cls(grid, float(robot_radius), spacing, unknown, obstacle, clearance, clearance >= required)
+        traversable = clearance >= robot_radius + _margin(grid.resolution, spacing)
+        regions, _ = label(traversable, structure=np.ones((3, 3), dtype=bool))
+        return cls(grid, float(robot_radius), spacing, unknown, obstacle, clearance, traversable, regions)
 
     @classmethod
     def from_world(cls, world: World, robot_radius: float, resolution: float = 0.05) -> Costmap:
@@ -110,6 +115,28 @@ class Costmap:
         """Whether the robot's centre may stand at map-frame points (..., 2); False off the map."""
         rc, inside = self._cells(xy)
         return inside & self.traversable[rc[..., 0], rc[..., 1]]
+
+    def region_at(self, xy: ArrayLike) -> NDArray[np.int32]:
+        """The traversable region label at map-frame points (..., 2); 0 where blocked or off the map."""
+        rc, inside = self._cells(xy)
+        return np.where(inside, self.regions[rc[..., 0], rc[..., 1]], 0)
+
+    def regions_near(self, xy: ArrayLike, radius: float) -> set[int]:
+        """Labels of the traversable regions with a cell centre within ``radius`` of map-frame point ``xy``."""
+        x, y = (float(v) for v in np.asarray(xy, dtype=float).reshape(2))
+        res = self.grid.resolution
+        lo = self.grid.cell_of([x - radius - res, y - radius - res])
+        hi = self.grid.cell_of([x + radius + res, y + radius + res])
+        rows, cols = self.grid.shape
+        r0, r1 = max(int(lo[0]), 0), min(int(hi[0]) + 1, rows)
+        c0, c1 = max(int(lo[1]), 0), min(int(hi[1]) + 1, cols)
+        found = {int(self.region_at([x, y]))}
+        if r0 < r1 and c0 < c1:
+            rr, cc = np.meshgrid(np.arange(r0, r1), np.arange(c0, c1), indexing="ij")
+            centers = self.grid.center_of(np.stack([rr, cc], axis=-1))
+            near = np.hypot(centers[..., 0] - x, centers[..., 1] - y) <= radius
+            found |= {int(v) for v in np.unique(self.regions[r0:r1, c0:c1][near])}
+        return found - {0}
 
     def _cells(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
         rc = self.grid.cell_of(xy)

@@ -1,0 +1,96 @@
+"""The costmap's collision check: conservative where it must be, and never cutting a corner."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from planning_helpers import arc, densify, distance_to_cells, empty_grid, with_cells
+
+from mplog.errors import ConfigError
+from mplog.grid import UNKNOWN
+from mplog.planning.astar import MotionPlanner
+from mplog.planning.costmap import Costmap
+
+RADIUS = 0.3
+
+
+def test_clearance_counts_off_map_as_obstacle():
+    cm = Costmap.from_grid(empty_grid(size=4.0, origin=(-2.0, -2.0)), RADIUS)
+    assert cm.is_traversable([0.0, 0.0])
+    assert not cm.is_traversable([-1.9, 0.0])  # 0.1 m from the map's edge
+    assert not cm.is_traversable([5.0, 0.0])  # off the map
+    assert cm.clearance_at([0.0, 0.0]) == pytest.approx(2.0, abs=0.06)
+    assert cm.required_clearance == pytest.approx(RADIUS + 0.05 * np.sqrt(2) + 0.0125)
+
+
+def test_unknown_cells_are_blocked_unless_told_otherwise():
+    grid = empty_grid(size=4.0, origin=(-2.0, -2.0))
+    grid = with_cells(grid, [(r, c) for r in range(38, 42) for c in range(38, 42)], value=UNKNOWN)
+    assert not Costmap.from_grid(grid, RADIUS).is_traversable([0.0, 0.0])
+    assert Costmap.from_grid(grid, RADIUS, unknown="free").is_traversable([0.0, 0.0])
+    with pytest.raises(ConfigError):
+        Costmap.from_grid(grid, RADIUS, unknown="maybe")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError):
+        Costmap.from_grid(grid, -1.0)
+
+
+def _diagonal_wall_map() -> tuple:
+    """A 4 m map split by a wall one cell thick running diagonally: its cells touch only at corners."""
+    grid = empty_grid(size=4.0, origin=(-2.0, -2.0))
+    n = grid.shape[0]
+    return with_cells(grid, [(i, i) for i in range(n)])
+
+
+def test_a_thin_diagonal_wall_is_never_crossed():
+    grid = _diagonal_wall_map()
+    cm = Costmap.from_grid(grid, RADIUS)
+    planner = MotionPlanner([(0, arc(1.0, 0.0))], cm)  # a straight 1 m primitive
+    rng = np.random.default_rng(0)
+    crossing = 0
+    for _ in range(400):
+        x, y = rng.uniform(-1.5, 1.5, 2)
+        heading = np.arctan2(1.0, -1.0) if y < x else np.arctan2(-1.0, 1.0)  # towards and across the wall
+        pose = np.array([x, y, heading + rng.uniform(-0.6, 0.6)])
+        if not cm.is_traversable(pose[:2]):
+            continue
+        idx, _ = planner.successors(pose)
+        end = pose[:2] + np.array([np.cos(pose[2]), np.sin(pose[2])])
+        if np.sign(end[1] - end[0]) != np.sign(y - x):
+            crossing += 1
+            assert idx.size == 0, f"a primitive from {pose} crosses the wall"
+    assert crossing > 20
+
+
+def test_accepted_paths_keep_the_whole_disk_off_every_obstacle_square():
+    """Property: whatever the check accepts keeps clearance >= radius all along, to the millimetre."""
+    grid = _diagonal_wall_map()
+    grid = with_cells(grid, [(10, c) for c in range(50, 70)] + [(r, 20) for r in range(50, 60)])
+    cm = Costmap.from_grid(grid, RADIUS)
+    planner = MotionPlanner([(0, arc(1.0, 0.0)), (1, arc(0.8, 1.2))], cm)
+    rng = np.random.default_rng(1)
+    accepted = 0
+    for _ in range(300):
+        pose = np.array([*rng.uniform(-1.7, 1.7, 2), rng.uniform(-np.pi, np.pi)])
+        if not cm.is_traversable(pose[:2]):
+            continue
+        for i in planner.successors(pose)[0]:
+            c, s = np.cos(pose[2]), np.sin(pose[2])
+            samples = np.vstack([[0.0, 0.0], planner.primitives.points[i]])
+            world = densify(pose[:2] + samples @ np.array([[c, s], [-s, c]]), step=0.001)
+            assert distance_to_cells(grid, world).min() >= RADIUS - 1e-9
+            accepted += 1
+    assert accepted > 50
+
+
+def test_without_the_margin_a_centre_lookup_would_cut_the_corner():
+    """The margin is needed: a plain 'clearance >= radius' at the samples accepts a path that touches the wall."""
+    grid = _diagonal_wall_map()
+    cm = Costmap.from_grid(grid, RADIUS)
+    rng = np.random.default_rng(2)
+    touched = 0
+    for _ in range(2000):
+        xy = rng.uniform(-1.5, 1.5, 2)
+        if cm.clearance_at(xy) >= RADIUS and distance_to_cells(grid, xy[None, :])[0] < RADIUS:
+            touched += 1
+            assert not cm.is_traversable(xy)
+    assert touched > 0
