@@ -1,0 +1,49 @@
+"""The 8-connected grid A* and the distance field on the same costmap."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from planning_helpers import empty_grid, with_cells
+
+from mplog.errors import PlanningError
+from mplog.planning.costmap import Costmap
+from mplog.planning.grid_search import distance_field, grid_astar
+
+
+@pytest.fixture(scope="module")
+def costmap() -> Costmap:
+    grid = empty_grid(size=5.0, resolution=0.05, origin=(-2.5, -2.5))
+    return Costmap.from_grid(with_cells(grid, [(r, 50) for r in range(20, 80)]), 0.3)
+
+
+def test_grid_astar_finds_a_shortest_traversable_path(costmap):
+    path = grid_astar(costmap, (-1.5, 0.0), (1.5, 0.0))
+    assert costmap.is_traversable(path.xy).all()
+    steps = np.abs(np.diff(costmap.grid.cell_of(path.xy), axis=0))
+    assert steps.max() == 1 and steps.sum(axis=1).min() >= 1
+    assert path.length == pytest.approx(np.hypot(*np.diff(path.xy, axis=0).T).sum())
+    field = distance_field(costmap.traversable, tuple(costmap.grid.cell_of([1.5, 0.0])), costmap.resolution)
+    # The field may cut corners (around the wall's rounded ends), A* may not: never shorter, hardly longer.
+    cut = field[tuple(costmap.grid.cell_of([-1.5, 0.0]))]
+    assert cut <= path.length <= 1.02 * cut
+    assert path.length > 3.0 and path.expansions > 0
+
+
+def test_distance_field_in_open_space_is_the_octile_distance():
+    cm = Costmap.from_grid(empty_grid(size=4.0, resolution=0.1, origin=(-2.0, -2.0)), 0.3)
+    field = distance_field(cm.traversable, (20, 20), 0.1)
+    assert field[20, 20] == 0.0
+    assert field[20, 25] == pytest.approx(0.5)
+    assert field[23, 27] == pytest.approx(0.1 * (3 * math.sqrt(2) + 4))
+    assert np.isinf(field[0, 0])  # blocked border cell
+
+
+def test_grid_astar_errors(costmap):
+    with pytest.raises(PlanningError, match=r"goal .* is inside an obstacle"):
+        grid_astar(costmap, (-1.5, 0.0), (0.0, 0.0))
+    closed = Costmap.from_grid(with_cells(costmap.grid, [(r, 50) for r in range(100)]), 0.3)
+    with pytest.raises(PlanningError, match="no path of free cells"):
+        grid_astar(closed, (-1.5, 0.0), (1.5, 0.0))
