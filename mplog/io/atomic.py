@@ -7,8 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 
@@ -39,3 +40,25 @@ def write_bytes(target: str | Path, data: bytes) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_bytes(data)
     return Path(target)
+
+
+@contextlib.contextmanager
+def staged_outputs(directory: str | Path, names: Iterable[str]) -> Iterator[Path]:
+    """A staging folder for a set of outputs that replace the files ``names`` in ``directory`` together.
+
+    Write the outputs into the yielded folder. When the block ends without error each staged file is
+    renamed into ``directory`` and any of ``names`` the run did not produce is removed, so the folder
+    never mixes two runs; on error the folder is left as it was.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=directory))
+    try:
+        yield stage
+        produced = {p.name for p in stage.iterdir()}
+        for name in sorted(produced):
+            os.replace(stage / name, directory / name)
+        for name in set(names) - produced:
+            (directory / name).unlink(missing_ok=True)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

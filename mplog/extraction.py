@@ -1,0 +1,504 @@
+"""``mplog extract``'s pipeline: from a bag to the trajectory, the map and the motion primitives.
+
+One streaming pass over the bag: each scan is decoded, registered by KISS-ICP, added to the map if it
+shows a new view, and dropped, so memory stays flat however long the log. Commands (and poses, with
+``--pose-topic``) are small and are kept. Nothing is written until everything has been computed;
+``write_outputs`` then replaces the output folder's files together (``io.atomic.staged_outputs``).
+
+Clocks: with ``clock="header"`` (the default) a message's time is its header stamp, and the bag's
+receive time for messages without a header (``geometry_msgs/Twist``); ``clock="receive"`` uses the
+receive time for every message, for bags whose header stamps are on another clock.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mplog import __version__
+from mplog.errors import BagError, InputError
+from mplog.geometry import FloatArray, se2_to_se3, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
+from mplog.grid import OccupancyGrid
+from mplog.io.atomic import staged_outputs
+from mplog.io.bag import Bag, TopicInfo, open_bag, resolve_bag_path
+from mplog.io.jsonfile import write_document
+from mplog.io.map_files import save_map
+from mplog.io.messages import ODOMETRY, VELODYNE_SCAN, command_of, message_time, pose_of, transforms_of
+from mplog.io.pointcloud import Scan, VelodyneDecoder, decode_pointcloud2
+from mplog.io.results_mcap import write_results_mcap
+from mplog.io.topics import (
+    TopicChoice,
+    choose_command_topic,
+    choose_pose_topic,
+    choose_scan_topic,
+    tf_static_topic,
+)
+from mplog.io.tum import write_tum
+from mplog.odometry.extrinsic import static_extrinsic
+from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
+from mplog.odometry.occupancy import MapConfig, OccupancyMapper
+from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base
+from mplog.primitives.extract import ExtractConfig, ExtractStats, extract_primitives
+from mplog.primitives.primitive import MotionPrimitive, save_primitives
+from mplog.progress import task
+from mplog.timeseries import Commands, Trajectory
+
+SUMMARY_FORMAT_VERSION = 1
+OUTPUT_NAMES = (
+    "trajectory.tum",
+    "trajectory_sensor.tum",
+    "map.pgm",
+    "map.yaml",
+    "primitives.json",
+    "summary.json",
+    "results.mcap",
+)
+CLOCKS = ("header", "receive")
+
+
+@dataclass(frozen=True)
+class ExtractOptions:
+    scan_topic: str | None = None
+    cmd_topic: str | None = None
+    pose_topic: str | None = None
+    """A localization to use instead of lidar odometry (Odometry, PoseStamped, PoseWithCovarianceStamped)."""
+    extrinsic: tuple[float, float, float, float, float, float] | None = None
+    """base_link -> sensor as x y z roll pitch yaw; overrides /tf_static."""
+    base_frame: str = "base_link"
+    clock: str = "header"
+    odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    map: MapConfig = field(default_factory=MapConfig)
+    primitives: ExtractConfig = field(default_factory=ExtractConfig)
+
+
+@dataclass
+class ExtractResult:
+    bag: Path
+    trajectory: Trajectory
+    """The planar base trajectory in the map frame (base_link at the first pose)."""
+    sensor_t: FloatArray
+    sensor_poses: FloatArray
+    """(N, 4, 4) sensor poses in the map frame."""
+    grid: OccupancyGrid | None
+    commands: Commands | None
+    primitives: list[MotionPrimitive] | None
+    """None without a command topic."""
+    summary: dict[str, Any]
+    notes: list[str]
+
+
+class _Timer:
+    def __init__(self) -> None:
+        self.seconds: Counter[str] = Counter()
+
+    def add(self, stage: str, since: float) -> float:
+        now = time.perf_counter()
+        self.seconds[stage] += now - since
+        return now
+
+
+def _check_forward(topic: str, index: int, t: float, previous: float | None) -> None:
+    if previous is not None and t < previous:
+        raise BagError(
+            f"{topic}: time goes backwards at message {index} ({t:.6f} s after {previous:.6f} s); "
+            "the bag's stamps are inconsistent (try --clock receive if only the header stamps are wrong)"
+        )
+
+
+class _SmallTopics:
+    """Collects the commands and the given poses (small topics, kept whole)."""
+
+    def __init__(self, commands: TopicInfo | None, poses: TopicInfo | None, clock: str) -> None:
+        self.command_topic, self.pose_topic, self.clock = commands, poses, clock
+        self.cmd_t: list[float] = []
+        self.cmd_vw: list[tuple[float, float]] = []
+        self.pose_t: list[float] = []
+        self.poses: list[FloatArray] = []
+
+    @property
+    def names(self) -> list[str]:
+        return sorted({t.name for t in (self.command_topic, self.pose_topic) if t is not None})
+
+    def take(self, topic: str, receive: int, msg: Any) -> None:
+        t = message_time(msg, receive, self.clock)
+        if self.command_topic is not None and topic == self.command_topic.name:
+            _check_forward(topic, len(self.cmd_t), t, self.cmd_t[-1] if self.cmd_t else None)
+            self.cmd_t.append(t)
+            self.cmd_vw.append(command_of(msg, self.command_topic.msgtype))
+        if self.pose_topic is not None and topic == self.pose_topic.name:
+            _check_forward(topic, len(self.pose_t), t, self.pose_t[-1] if self.pose_t else None)
+            try:
+                self.poses.append(pose_of(msg, self.pose_topic.msgtype))
+            except InputError as exc:
+                raise BagError(f"{topic}: message {len(self.pose_t)}: {exc}") from None
+            self.pose_t.append(t)
+
+    def commands(self) -> Commands | None:
+        if self.command_topic is None:
+            return None
+        vw = np.asarray(self.cmd_vw, dtype=float).reshape(-1, 2)
+        return Commands(np.asarray(self.cmd_t), vw[:, 0], vw[:, 1])
+
+
+@dataclass
+class _ScanPass:
+    scans: int
+    registered_t: FloatArray | None
+    """Odometry pose times, None with a given localization."""
+    registered_poses: FloatArray | None
+    mapper: OccupancyMapper | None
+
+
+class _Extraction:
+    """The state of one run over one bag."""
+
+    def __init__(self, bag: Bag, options: ExtractOptions) -> None:
+        self.bag = bag
+        self.options = options
+        self.notes: list[str] = []
+        self.timer = _Timer()
+        self.scan_choice: TopicChoice | None = None
+        self.cmd_choice: TopicChoice | None = None
+        self.pose_choice: TopicChoice | None = None
+        self.extrinsic: FloatArray | None = None
+        self.extrinsic_source = ""
+        self.transforms: list[tuple[str, str, FloatArray]] = []
+        self.counts: Counter[str] = Counter()
+        self.odometry_stats: OdometryStats | None = None
+
+    # --- topics and the extrinsic -------------------------------------------------------------
+    def choose_topics(self) -> None:
+        bag, opts = self.bag, self.options
+        if bag.message_count == 0:
+            raise BagError(f"{bag.path}: the bag is empty (no messages)")
+        if opts.clock not in CLOCKS:
+            raise InputError(f"--clock must be one of {', '.join(CLOCKS)}, got {opts.clock!r}")
+        self.scan_choice = choose_scan_topic(bag, opts.scan_topic)
+        self.cmd_choice = choose_command_topic(bag, opts.cmd_topic)
+        self.pose_choice = choose_pose_topic(bag, opts.pose_topic) if opts.pose_topic else None
+        if self.scan_choice is None and self.pose_choice is None:
+            listing = ", ".join(f"{t.name} ({t.msgtype})" for t in bag.topics.values())
+            raise BagError(
+                f"{bag.path}: no lidar topic (sensor_msgs/PointCloud2 or velodyne_msgs/VelodyneScan) to run "
+                f"odometry on; the bag has {listing}; to use an existing localization name it with --pose-topic"
+            )
+        for role, choice in (("scans", self.scan_choice), ("commands", self.cmd_choice)):
+            if choice is not None and choice.others:
+                self.notes.append(choice.note(role))
+        if self.cmd_choice is None:
+            self.notes.append(
+                "no velocity command topic (geometry_msgs/Twist or TwistStamped): no motion primitives can be cut; "
+                "name one with --cmd-topic"
+            )
+        elif self.cmd_choice.topic.msgtype == ODOMETRY:
+            self.notes.append(
+                f"commands are the measured twist of {self.cmd_choice.topic.name} (nav_msgs/Odometry), not commands "
+                "sent: the motion primitives pair measured velocities with the motion"
+            )
+        if opts.extrinsic is not None:
+            values = np.asarray(opts.extrinsic, dtype=float)
+            if values.shape != (6,) or not np.all(np.isfinite(values)):
+                raise InputError("--extrinsic needs six finite numbers: x y z roll pitch yaw")
+            self.extrinsic = se3_from_xyz_rpy(values[:3], values[3:])
+            self.extrinsic_source = "--extrinsic"
+        elif (tf := tf_static_topic(bag)) is not None:
+            for i, (_, _, msg) in enumerate(self.bag.messages([tf.name])):
+                self.transforms.extend(transforms_of(msg))
+                if i + 1 >= tf.count:
+                    break
+
+    def resolve_extrinsic(self, sensor_frame: str) -> FloatArray:
+        """base_T_sensor, fixed at the first scan (whose frame names the sensor)."""
+        if self.extrinsic is None:
+            found = static_extrinsic(self.transforms, self.options.base_frame, sensor_frame) if sensor_frame else None
+            if found is not None:
+                self.extrinsic, self.extrinsic_source = found, "/tf_static"
+            else:
+                self.extrinsic, self.extrinsic_source = np.eye(4), "assumed identity"
+                self.notes.append(
+                    f"no {self.options.base_frame} -> {sensor_frame or '(unnamed frame)'} transform in /tf_static: "
+                    "the sensor is taken to sit at base_link; give --extrinsic x y z roll pitch yaw if it does not"
+                )
+        return self.extrinsic
+
+    # --- the run --------------------------------------------------------------------------------
+    def run(self) -> ExtractResult:
+        self.choose_topics()
+        opts = self.options
+        small = _SmallTopics(
+            self.cmd_choice.topic if self.cmd_choice else None,
+            self.pose_choice.topic if self.pose_choice else None,
+            opts.clock,
+        )
+        given: Trajectory | None = None
+        alongside = small.names
+        if self.pose_choice is not None:
+            # A given localization must be known before scans can be placed on the map: read it first.
+            for item in self.bag.messages(small.names):
+                small.take(*item)
+            if len(small.pose_t) < 2:
+                raise BagError(f"{self.pose_choice.topic.name}: {len(small.pose_t)} pose(s); a trajectory needs two")
+            given = planar(np.asarray(small.pose_t), np.stack(small.poses))
+            alongside = []
+        passed = self._scan_pass(small, alongside, given)
+        base_t_sensor = self.extrinsic if self.extrinsic is not None else np.eye(4)
+        if given is None:
+            assert passed is not None and passed.registered_t is not None and passed.registered_poses is not None
+            trajectory = planar(passed.registered_t, sensor_to_base(passed.registered_poses, base_t_sensor))
+            sensor_t, sensor_poses = passed.registered_t, sensor_in_map(passed.registered_poses, base_t_sensor)
+        else:
+            trajectory = given
+            sensor_t, sensor_poses = given.t, base_to_sensor(np.stack(small.poses), base_t_sensor)
+            if passed is None:
+                self.notes.append("no lidar topic: no map is made; the trajectory is the given localization")
+        mapper = passed.mapper if passed is not None else None
+        grid = mapper.grid() if mapper is not None and mapper.keyframes else None
+
+        start = time.perf_counter()
+        commands = small.commands()
+        primitives, mp_stats = None, None
+        if commands is not None:
+            self._check_overlap(commands, trajectory)
+            primitives, mp_stats = extract_primitives(trajectory, commands, opts.primitives, source=str(self.bag.path))
+        self.timer.add("primitives", start)
+        summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
+        return ExtractResult(
+            self.bag.path, trajectory, sensor_t, sensor_poses, grid, commands, primitives, summary, self.notes
+        )
+
+    def _scan_pass(self, small: _SmallTopics, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
+        """Stream the scans (and the small topics alongside): odometry unless a trajectory is given, and the map."""
+        if self.scan_choice is None:
+            return None
+        opts = self.options
+        topic_name, total = self.scan_choice.topic.name, self.scan_choice.topic.count
+        decode = VelodyneDecoder().decode if self.scan_choice.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
+        odometry = LidarOdometry(opts.odometry) if given is None else None
+        mapper: OccupancyMapper | None = None
+        times: list[float] = []
+        poses: list[FloatArray] = []
+        previous: float | None = None
+        index = 0
+        tick = time.perf_counter()
+        with task(f"extract {topic_name}", total) as advance:
+            for topic, receive, msg in self.bag.messages([topic_name, *alongside]):
+                if topic != topic_name:
+                    small.take(topic, receive, msg)
+                    continue
+                scan: Scan = decode(msg, message_time(msg, receive, opts.clock))
+                _check_forward(topic, index, scan.stamp, previous)
+                previous, index = scan.stamp, index + 1
+                self.counts["points_dropped"] += scan.dropped
+                self.counts["points"] += len(scan)
+                tick = self.timer.add("read", tick)
+                base_t_sensor = self.resolve_extrinsic(scan.frame_id)
+                if mapper is None:
+                    mapper = OccupancyMapper(base_t_sensor, opts.map)
+                if odometry is not None:
+                    registered = odometry.register(scan)
+                    tick = self.timer.add("odometry", tick)
+                    if registered is None:
+                        continue
+                    times.append(registered.t)
+                    poses.append(registered.pose)
+                    frame = registered.frame
+                    base = se3_to_se2(sensor_to_base(registered.pose, base_t_sensor))
+                else:
+                    assert given is not None
+                    t_mid = 0.5 * (scan.start + scan.end)
+                    if not given.t[0] <= t_mid <= given.t[-1]:
+                        continue
+                    frame, base = scan.points, given.interpolate(np.array([t_mid]))[0]
+                if mapper.wants(base):
+                    mapper.add(base, frame)
+                tick = self.timer.add("map", tick)
+                advance(1, rate=f"{index / max(sum(self.timer.seconds.values()), 1e-9):.1f} scans/s")
+        self.counts["scans"] = index
+        if odometry is not None:
+            self._odometry_notes(odometry.stats, index, topic_name)
+        if self.counts["points_dropped"]:
+            self.notes.append(f"{self.counts['points_dropped']} NaN or infinite points dropped")
+        if odometry is None:
+            return _ScanPass(index, None, None, mapper)
+        return _ScanPass(index, np.asarray(times), np.stack(poses), mapper)
+
+    def _odometry_notes(self, stats: OdometryStats, read: int, topic: str) -> None:
+        self.odometry_stats = stats
+        if stats.scans < 2:
+            raise BagError(
+                f"{topic}: {read} scan(s), {stats.scans} usable; lidar odometry needs at least two "
+                f"(scans with fewer than {MIN_POINTS} points in range are skipped)"
+            )
+        for reason, what in (
+            ("equal_times", "all their points share one time"),
+            ("no_time_field", "they have no per-point time field"),
+            ("implausible_times", "their point times span more than a second"),
+        ):
+            n = getattr(stats, reason)
+            if n:
+                self.notes.append(f"{n} of {stats.scans} scans registered without deskewing: {what}")
+        if stats.too_few_points:
+            self.notes.append(f"{stats.too_few_points} scans skipped: fewer than {MIN_POINTS} points in range")
+
+    def _check_overlap(self, commands: Commands, trajectory: Trajectory) -> None:
+        if len(commands) == 0:
+            return
+        lo, hi = max(commands.t[0], trajectory.t[0]), min(commands.t[-1], trajectory.t[-1])
+        if hi <= lo:
+            self.notes.append(
+                f"the commands ({commands.t[0]:.3f} to {commands.t[-1]:.3f} s) and the trajectory "
+                f"({trajectory.t[0]:.3f} to {trajectory.t[-1]:.3f} s) do not overlap in time, so no motion "
+                "primitives were cut; if the header stamps are on another clock, try --clock receive"
+            )
+
+    def _summary(
+        self,
+        trajectory: Trajectory,
+        grid: OccupancyGrid | None,
+        mapper: OccupancyMapper | None,
+        commands: Commands | None,
+        primitives: list[MotionPrimitive] | None,
+        mp_stats: ExtractStats | None,
+        base_t_sensor: FloatArray,
+    ) -> dict[str, Any]:
+        opts = self.options
+        xyz, quat = se3_to_translation_quaternion(base_t_sensor)
+        topics = {
+            role: None if c is None else {"name": c.topic.name, "type": c.topic.msgtype, "messages": c.topic.count}
+            for role, c in (("scans", self.scan_choice), ("commands", self.cmd_choice), ("poses", self.pose_choice))
+        }
+        summary: dict[str, Any] = {
+            "bag": str(self.bag.path),
+            "storage": self.bag.storage,
+            "bag_duration": self.bag.duration,
+            "topics": topics,
+            "clock": opts.clock,
+            "localization": "given" if self.pose_choice else "kiss-icp",
+            "extrinsic": {"source": self.extrinsic_source or "assumed identity", "xyz": xyz, "quaternion_xyzw": quat},
+            "trajectory": {
+                "poses": len(trajectory),
+                "start": float(trajectory.t[0]),
+                "end": float(trajectory.t[-1]),
+                "duration": trajectory.duration,
+                "path_length": trajectory.path_length(),
+            },
+            "scans": {"read": self.counts["scans"], "points": self.counts["points"]},
+            "points_dropped_nonfinite": self.counts["points_dropped"],
+        }
+        if self.odometry_stats is not None:
+            s = self.odometry_stats
+            summary["scans"].update(
+                registered=s.scans,
+                deskewed=s.deskewed,
+                not_deskewed={
+                    "no_time_field": s.no_time_field,
+                    "equal_times": s.equal_times,
+                    "implausible_times": s.implausible_times,
+                },
+                skipped_too_few_points=s.too_few_points,
+            )
+            summary["odometry"] = {
+                "voxel_size": opts.odometry.voxel_size,
+                "max_range": opts.odometry.max_range,
+                "min_range": opts.odometry.min_range,
+                "deskew": opts.odometry.deskew,
+            }
+        if grid is not None:
+            summary["map"] = {
+                "resolution": grid.resolution,
+                "rows": grid.shape[0],
+                "cols": grid.shape[1],
+                "origin": list(grid.origin),
+                "occupied_cells": int(np.count_nonzero(grid.data == 100)),
+                "free_cells": int(np.count_nonzero(grid.data == 0)),
+                "keyframes": mapper.keyframes if mapper else 0,
+                "floor_z": mapper.floor_z if mapper else None,
+                "min_height": opts.map.min_height,
+                "max_height": opts.map.max_height,
+            }
+        if commands is not None:
+            summary["commands"] = {"messages": len(commands), "start": float(commands.t[0]) if len(commands) else None}
+        if primitives is not None and mp_stats is not None:
+            summary["primitives"] = {
+                "count": len(primitives),
+                "duration": opts.primitives.duration,
+                "samples": opts.primitives.samples,
+                "motion_runs": mp_stats.runs,
+                "moving_seconds": mp_stats.moving_seconds,
+                "windows": mp_stats.windows,
+                "dropped": dict(mp_stats.dropped),
+                "remainder_seconds": mp_stats.remainder_seconds,
+            }
+        summary["timings"] = {k: round(v, 6) for k, v in sorted(self.timer.seconds.items())}
+        summary["notes"] = self.notes
+        summary["mplog_version"] = __version__
+        return summary
+
+
+def extract(bag_path: str | Path, options: ExtractOptions | None = None) -> ExtractResult:
+    """Run the pipeline over a bag (nothing is written)."""
+    start = time.perf_counter()
+    with open_bag(bag_path) as bag:
+        result = _Extraction(bag, options or ExtractOptions()).run()
+    result.summary["timings"]["total_extract"] = round(time.perf_counter() - start, 6)
+    return result
+
+
+def _refuse_overwriting_input(bag_path: Path, output: Path) -> None:
+    """The input bag is never written: not overwritten by an output, nor its rosbag2 folder written into."""
+    bag = Path(bag_path).resolve()
+    out = output.resolve()
+    inside_bag_folder = bag.is_dir() and (out == bag or bag in out.parents)
+    if (
+        inside_bag_folder
+        or bag in {out / name for name in OUTPUT_NAMES}
+        or resolve_bag_path(bag).resolve() in {out / name for name in OUTPUT_NAMES}
+    ):
+        raise InputError(f"--output {output} would overwrite or write into the input bag {bag_path}; choose another")
+
+
+def write_outputs(result: ExtractResult, output: str | Path) -> list[Path]:
+    """Write every output into ``output``, replacing the previous run's files together."""
+    output = Path(output)
+    _refuse_overwriting_input(result.bag, output)
+    start = time.perf_counter()
+    t = result.trajectory
+    with staged_outputs(output, OUTPUT_NAMES) as stage:
+        write_tum(
+            stage / "trajectory.tum",
+            t.t,
+            se2_to_se3(t.poses),
+            comment=f"mplog {__version__}: planar base_link trajectory of {result.bag.name} (map = base_link at start)",
+        )
+        write_tum(
+            stage / "trajectory_sensor.tum",
+            result.sensor_t,
+            result.sensor_poses,
+            comment=f"mplog {__version__}: 6-DoF sensor trajectory of {result.bag.name} in the same map frame",
+        )
+        if result.grid is not None:
+            save_map(stage / "map.yaml", result.grid)
+        if result.primitives is not None:
+            save_primitives(stage / "primitives.json", result.primitives, _primitive_metadata(result))
+        write_results_mcap(stage / "results.mcap", t, result.sensor_t, result.sensor_poses, result.grid)
+        result.summary["timings"]["write"] = round(time.perf_counter() - start, 6)
+        write_document(stage / "summary.json", "extract_summary", SUMMARY_FORMAT_VERSION, result.summary)
+        written = sorted(p.name for p in stage.iterdir())
+    return [output / name for name in written]
+
+
+def _primitive_metadata(result: ExtractResult) -> dict[str, Any]:
+    s = result.summary
+    return {
+        "bag": str(result.bag),
+        "commands_topic": s["topics"]["commands"],
+        "localization": s["localization"],
+        "duration": s.get("primitives", {}).get("duration"),
+        "samples": s.get("primitives", {}).get("samples"),
+        "mplog_version": __version__,
+    }

@@ -1,0 +1,167 @@
+"""An occupancy grid from registered scans, built as they arrive (memory grows with the area, not the log).
+
+Scans are placed with the planar base pose and the nominal extrinsic (not the full odometry pose,
+whose tilt drifts), so heights are measured from the floor. The floor's height in base_link is
+estimated from the first scan (the most common height among returns below the sensor).
+
+- A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
+- Free space is traced along the beams in the plane: around the sensor, azimuth bins are free out to
+  the nearest obstacle hit in the bin, or, where the bin has none, out to its farthest floor return
+  (the beam reached the floor there, so nothing stood in between), at most ``free_range``. Returns
+  above ``max_height`` free nothing: such beams may pass over low obstacles.
+- A scan is added when the robot has moved ``keyframe_distance`` or turned ``keyframe_angle`` since
+  the last one added, so standing still does not count the same view many times.
+- A cell is occupied where hits make up at least ``occupied_ratio`` of its observations (hits plus
+  times seen free), free where it was seen and is not occupied, unknown where it was never seen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from mplog.geometry import FloatArray, se2_relative, se2_transform_points
+from mplog.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+
+
+@dataclass(frozen=True)
+class MapConfig:
+    resolution: float = 0.05
+    """Metres per cell."""
+    min_height: float = 0.10
+    """Metres above the floor from which a return is an obstacle (lower ones are floor)."""
+    max_height: float = 1.5
+    """Metres above the floor up to which a return is an obstacle."""
+    free_range: float = 15.0
+    """Metres; free space is traced no farther from the sensor than this."""
+    keyframe_distance: float = 0.25
+    keyframe_angle: float = np.radians(10.0)
+    occupied_ratio: float = 0.3
+
+
+_GROW_MARGIN = 5.0
+"""Metres added around the grid whenever a scan reaches beyond it (fewer reallocations)."""
+
+
+class OccupancyMapper:
+    def __init__(self, base_t_sensor: FloatArray, config: MapConfig | None = None) -> None:
+        self.config = config or MapConfig()
+        self._b = np.asarray(base_t_sensor, dtype=float)
+        self.floor_z: float | None = None
+        """Height of the floor in base_link, estimated from the first scan added."""
+        self.keyframes = 0
+        self._last: FloatArray | None = None
+        self._origin = np.zeros(2)  # map-frame corner of cell (0, 0), a multiple of the resolution
+        self._hits = np.zeros((0, 0), dtype=np.int32)
+        self._free = np.zeros((0, 0), dtype=np.int32)
+        n_bins = int(np.ceil(2.0 * np.pi * self.config.free_range / self.config.resolution))
+        self._bins = max(n_bins, 360)
+
+    def wants(self, base_pose: FloatArray) -> bool:
+        """Whether a scan taken at planar base pose (3,) would add a new view."""
+        if self._last is None:
+            return True
+        rel = se2_relative(self._last, base_pose)
+        moved = np.hypot(rel[0], rel[1]) >= self.config.keyframe_distance
+        return bool(moved or abs(rel[2]) >= self.config.keyframe_angle)
+
+    def add(self, base_pose: FloatArray, points: FloatArray) -> None:
+        """Add a scan: points (N, 3) in the sensor frame, taken with the base at planar pose (3,)."""
+        cfg = self.config
+        self._last = np.asarray(base_pose, dtype=float)
+        self.keyframes += 1
+        pts = np.asarray(points, dtype=float) @ self._b[:3, :3].T + self._b[:3, 3]
+        if pts.shape[0] == 0:
+            return
+        if self.floor_z is None:
+            self.floor_z = self._estimate_floor(pts)
+        height = pts[:, 2] - self.floor_z
+        obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
+        floor = height < cfg.min_height
+        xy = se2_transform_points(self._last, pts[:, :2])
+        sensor = se2_transform_points(self._last, self._b[None, :2, 3])[0]
+
+        rel = xy - sensor
+        rng = np.hypot(rel[:, 0], rel[:, 1])
+        bins = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
+        nearest = np.full(self._bins, np.inf)
+        np.minimum.at(nearest, bins[obstacle], rng[obstacle])
+        farthest_floor = np.zeros(self._bins)
+        np.maximum.at(farthest_floor, bins[floor], rng[floor])
+        reach = np.where(np.isfinite(nearest), nearest - cfg.resolution, farthest_floor)
+        reach = np.clip(reach, 0.0, cfg.free_range)
+
+        r_max = float(reach.max())
+        hit_xy = xy[obstacle]
+        lo = np.minimum(sensor - r_max, hit_xy.min(axis=0) if hit_xy.size else sensor)
+        hi = np.maximum(sensor + r_max, hit_xy.max(axis=0) if hit_xy.size else sensor)
+        self._cover(lo, hi)
+
+        res = cfg.resolution
+        if r_max > 0.0:
+            c0 = np.floor((sensor - r_max - self._origin) / res).astype(np.int64)
+            c1 = np.floor((sensor + r_max - self._origin) / res).astype(np.int64) + 1
+            cols = np.arange(c0[0], c1[0])
+            rows = np.arange(c0[1], c1[1])
+            cx = self._origin[0] + (cols + 0.5) * res - sensor[0]
+            cy = self._origin[1] + (rows + 0.5) * res - sensor[1]
+            dx, dy = np.meshgrid(cx, cy)
+            cell_bins = ((np.arctan2(dy, dx) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
+            seen = np.hypot(dx, dy) < reach[cell_bins]
+            self._free[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1] += seen
+        if hit_xy.size:
+            cells = np.floor((hit_xy - self._origin) / res).astype(np.int64)
+            flat = np.unique(cells[:, 1] * self._hits.shape[1] + cells[:, 0])
+            self._hits.flat[flat] += 1
+
+    def _estimate_floor(self, pts: FloatArray) -> float:
+        """The most common height (2 cm bins) of returns well below the sensor and away from the robot."""
+        sensor_z = float(self._b[2, 3])
+        horizontal = np.hypot(pts[:, 0] - self._b[0, 3], pts[:, 1] - self._b[1, 3])
+        low = pts[(pts[:, 2] < sensor_z - 0.1) & (horizontal > 0.5) & (horizontal < self.config.free_range), 2]
+        if low.size < 50:
+            return 0.0
+        edges = np.arange(low.min(), low.max() + 0.04, 0.02)
+        counts, edges = np.histogram(low, bins=edges)
+        i = int(np.argmax(counts))
+        in_bin = low[(low >= edges[i]) & (low <= edges[i + 1])]
+        return float(np.median(in_bin))
+
+    def _cover(self, lo: FloatArray, hi: FloatArray) -> None:
+        """Grow the count arrays so the map-frame box [lo, hi] lies on them."""
+        res = self.config.resolution
+        rows, cols = self._hits.shape
+        x1, y1 = self._origin + np.array([cols, rows]) * res
+        if rows and lo[0] >= self._origin[0] and lo[1] >= self._origin[1] and hi[0] < x1 and hi[1] < y1:
+            return
+        if rows:
+            lo = np.minimum(lo, self._origin)
+            hi = np.maximum(hi, [x1, y1])
+        new_origin = np.floor((lo - _GROW_MARGIN) / res) * res
+        new_size = np.ceil((hi + _GROW_MARGIN - new_origin) / res).astype(np.int64)
+        hits = np.zeros((new_size[1], new_size[0]), dtype=np.int32)
+        free = np.zeros_like(hits)
+        if rows:
+            off = np.round((self._origin - new_origin) / res).astype(np.int64)
+            hits[off[1] : off[1] + rows, off[0] : off[0] + cols] = self._hits
+            free[off[1] : off[1] + rows, off[0] : off[0] + cols] = self._free
+        self._origin, self._hits, self._free = new_origin, hits, free
+
+    def grid(self) -> OccupancyGrid:
+        """The map so far, cropped to the cells ever seen (with a one-cell unknown border)."""
+        res = self.config.resolution
+        hits, free = self._hits, self._free
+        seen = (hits + free) > 0
+        if not seen.any():
+            return OccupancyGrid(np.full((1, 1), UNKNOWN, dtype=np.int8), res, tuple(self._origin))
+        occupied = (hits > 0) & (hits >= self.config.occupied_ratio * (hits + free))
+        data = np.full(hits.shape, UNKNOWN, dtype=np.int8)
+        data[seen] = FREE
+        data[occupied] = OCCUPIED
+        rows = np.flatnonzero(seen.any(axis=1))
+        cols = np.flatnonzero(seen.any(axis=0))
+        r0, r1 = max(rows[0] - 1, 0), min(rows[-1] + 2, data.shape[0])
+        c0, c1 = max(cols[0] - 1, 0), min(cols[-1] + 2, data.shape[1])
+        origin = (float(self._origin[0] + c0 * res), float(self._origin[1] + r0 * res))
+        return OccupancyGrid(np.ascontiguousarray(data[r0:r1, c0:c1]), res, origin)
