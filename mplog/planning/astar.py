@@ -159,11 +159,13 @@ class MotionPlanner:
         start: ArrayLike,
         goal: ArrayLike,
         penalty: PenaltyGrid | None = None,
+        on_progress: Callable[[int], None] | None = None,
     ) -> Plan:
         """The cheapest primitive sequence from ``start`` (x, y, yaw) to ``goal`` (x, y or x, y, yaw).
 
         Raises ``PlanningError`` saying why when there is none: start or goal off the map or blocked,
         goal unreachable with this library, or a search limit hit (with how close the search came).
+        ``on_progress(256)`` is called after every 256 expansions, for a progress bar.
         """
         t0 = time.perf_counter()
         s = self.settings
@@ -209,8 +211,11 @@ class MotionPlanner:
                 break
             if expansions >= s.max_expansions:
                 self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
-            if expansions % 64 == 0 and time.perf_counter() - t0 > s.time_limit:
-                self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+            if expansions % 64 == 0:
+                if time.perf_counter() - t0 > s.time_limit:
+                    self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+                if on_progress is not None and expansions % 256 == 0:
+                    on_progress(256)
             # Every primitive's end pose and closed-set cell at once.
             c, sn = math.cos(yaw), math.sin(yaw)
             ex = x + c * e0 - sn * e1

@@ -1,0 +1,129 @@
+"""``mplog plan``: A* over the library's motion primitives, from a start to a goal, on a map or a world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mplog.cli.app import app
+
+LIBRARY = typer.Option(
+    ..., "--library", help="Library to plan with (mplog.library; or an mplog.primitives file, all enabled)."
+)
+GOAL = typer.Option(
+    ..., "--goal", help="Goal X Y in metres, optionally followed by a heading YAW in radians: --goal 3 2 1.57."
+)
+OUTPUT = typer.Option(Path("plan.json"), "--output", "-o", help="Plan file to write (mplog.plan JSON).")
+MAP_FILE = typer.Option(None, "--map", help="Map to plan on: a map_server MAP.yaml (with its PGM).")
+WORLD = typer.Option(None, "--world", help="Or plan on a world's ground truth: lab, open or a .toml file.")
+START = typer.Option((0.0, 0.0, 0.0), "--start", help="Start X Y YAW (metres, radians); default the origin facing +x.")
+GOAL_YAW = typer.Option(None, "--goal-yaw", help="Goal heading in radians (same as a third --goal value).")
+PLOT = typer.Option(None, "--plot", help="Also draw the plan on the map into this PNG.")
+MCAP = typer.Option(
+    None, "--mcap", help="Also write an MCAP (nav_msgs/Path, expected Odometry, the map) Foxglove opens."
+)
+PENALTY = typer.Option(None, "--penalty", help="Start from a saved beta penalty grid (mplog.penalty).")
+ROBOT = typer.Option(
+    None, "--robot", help="Robot whose footprint is checked; default the library's own (jackal for MP files)."
+)
+XY_TOLERANCE = typer.Option(0.25, "--xy-tolerance", help="Goal reached within this distance (m).")
+YAW_TOLERANCE = typer.Option(
+    0.35, "--yaw-tolerance", help="...and within this heading error (rad), when a goal heading is given."
+)
+COST = typer.Option("length", "--cost", help="Edge cost: length (m, the paper's) or time (s).")
+TURN_PENALTY = typer.Option(0.1, "--turn-penalty", help="Added cost per radian turned.")
+HEURISTIC = typer.Option(
+    "euclidean", "--heuristic", help="euclidean (admissible), grid (obstacle-aware, faster in clutter) or none."
+)
+XY_CELL = typer.Option(0.1, "--xy-cell", help="Closed-set cell size (m).")
+YAW_BINS = typer.Option(72, "--yaw-bins", help="Closed-set heading bins.")
+MAX_EXPANSIONS = typer.Option(200_000, "--max-expansions", help="Give up after this many expansions.")
+TIME_LIMIT = typer.Option(10.0, "--time-limit", help="Give up after this many seconds of search.")
+UNKNOWN = typer.Option("blocked", "--unknown", help="Unknown map cells are 'blocked' or 'free'.")
+RESOLUTION = typer.Option(0.05, "--resolution", help="Cell size (m) of a --world's ground-truth grid.")
+
+
+@app.command(
+    "plan",
+    context_settings={"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["-h", "--help"]},
+)
+def plan_command(
+    ctx: typer.Context,
+    library: Path = LIBRARY,
+    goal: tuple[float, float] = GOAL,
+    output: Path = OUTPUT,
+    map_file: Path = MAP_FILE,
+    world: str = WORLD,
+    start: tuple[float, float, float] = START,
+    goal_yaw: float = GOAL_YAW,
+    plot: Path = PLOT,
+    mcap: Path = MCAP,
+    penalty: Path = PENALTY,
+    robot: str = ROBOT,
+    xy_tolerance: float = XY_TOLERANCE,
+    yaw_tolerance: float = YAW_TOLERANCE,
+    cost: str = COST,
+    turn_penalty: float = TURN_PENALTY,
+    heuristic: str = HEURISTIC,
+    xy_cell: float = XY_CELL,
+    yaw_bins: int = YAW_BINS,
+    max_expansions: int = MAX_EXPANSIONS,
+    time_limit: float = TIME_LIMIT,
+    unknown: str = UNKNOWN,
+    resolution: float = RESOLUTION,
+) -> None:
+    """Plan a path made of the library's motion primitives, with the commands that drive it."""
+    from mplog.errors import InputError
+    from mplog.planning.astar import PlannerSettings
+    from mplog.planning.pipeline import plan_from_files, write_plan_outputs
+    from mplog.progress import task
+
+    goal_xy_yaw = list(goal)
+    if ctx.args and goal_yaw is not None:
+        raise InputError("give the goal heading once: as a third --goal value or as --goal-yaw")
+    if ctx.args:
+        # Click has no option of two or three values, so a goal heading arrives as a leftover argument.
+        extras = " ".join(ctx.args)
+        try:
+            (extra,) = (float(a) for a in ctx.args)
+        except ValueError:
+            if any(a.startswith("--") for a in ctx.args):
+                raise InputError(f"no such option in '{extras}'; see mplog plan --help") from None
+            raise InputError(f"unexpected arguments '{extras}': --goal takes X Y and an optional YAW") from None
+        goal_xy_yaw.append(extra)
+    elif goal_yaw is not None:
+        goal_xy_yaw.append(goal_yaw)
+    settings = PlannerSettings(
+        xy_cell=xy_cell,
+        yaw_bins=yaw_bins,
+        xy_tolerance=xy_tolerance,
+        yaw_tolerance=yaw_tolerance,
+        cost=cost,  # type: ignore[arg-type]
+        turn_penalty=turn_penalty,
+        heuristic=heuristic,  # type: ignore[arg-type]
+        max_expansions=max_expansions,
+        time_limit=time_limit,
+    )
+    with task("planning (expansions)", total=None) as advance:
+        result = plan_from_files(
+            library,
+            goal_xy_yaw,
+            start,
+            map_file=map_file,
+            world=world,
+            penalty_file=penalty,
+            robot=robot,
+            settings=settings,
+            resolution=resolution,
+            unknown=unknown,  # type: ignore[arg-type]
+            on_progress=advance,
+        )
+    written = write_plan_outputs(result, output, plot, mcap)
+    p = result.plan
+    x, y, yaw = p.end_pose
+    typer.echo(
+        f"plan: {len(p.steps)} primitives, {p.length:.2f} m, {p.duration:.1f} s expected, ends at ({x:.2f}, {y:.2f}, "
+        f"{yaw:.2f}); {p.expansions} expansions in {p.planning_time * 1e3:.0f} ms -> "
+        + ", ".join(str(w) for w in written)
+    )
