@@ -13,8 +13,10 @@ from rich.console import Console
 from rich.text import Text
 
 from mplog import __version__
-from mplog.cli import bench  # noqa: F401  (registers its commands)
-from mplog.cli import plan  # noqa: F401  (registers its commands)
+from mplog.cli import (
+    bench,  # noqa: F401  (registers its commands)
+    plan,  # noqa: F401  (registers its commands)
+)
 from mplog.cli.app import app
 from mplog.errors import MplogError
 
