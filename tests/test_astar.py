@@ -115,9 +115,10 @@ def test_astar_cost_equals_dijkstra_and_brute_force_on_a_lattice(seed):
     cm = _lattice_map(seed)
     start, goal = (-1.55, -1.55, 0.0), (1.45, 1.05)
     kwargs = {"xy_cell": 0.1, "yaw_bins": 4, "xy_tolerance": 0.05, "turn_penalty": 0.1}
+    weighted = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic_weight=1.5, **kwargs))
     if not (cm.is_traversable(start[:2]) and cm.is_traversable(goal)):
         pytest.skip("random blocks covered the start or goal")
-    astar = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="euclidean", **kwargs))
+    astar = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="euclidean", heuristic_weight=1.0, **kwargs))
     dijkstra = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="none", **kwargs))
     exhaustive = _brute_force(dijkstra, start, goal, 0.05)
     try:
@@ -129,6 +130,8 @@ def test_astar_cost_equals_dijkstra_and_brute_force_on_a_lattice(seed):
     assert a.cost == pytest.approx(d.cost, abs=1e-9)
     assert a.cost == pytest.approx(exhaustive, abs=1e-9)
     assert a.expansions <= d.expansions
+    w = weighted.plan(start, goal)
+    assert a.cost - 1e-9 <= w.cost <= 1.5 * a.cost + 1e-9
 
 
 def test_grid_heuristic_plans_around_obstacles_with_fewer_expansions():

@@ -114,3 +114,56 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
         return tuple(float(s) for s in text.split(",") if s.strip())
     except ValueError:
         raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
+
+
+PLAN_REPEATS = typer.Option(5, "--repeats", help="Plans per workload; times are medians.")
+PLAN_SWEEP = typer.Option(False, "--sweep", help="Also time closed-set cell sizes 0.05/0.1/0.2 m x 36/72/144 bins.")
+PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
+
+
+@bench.command("plan")
+def bench_plan(
+    repeats: int = PLAN_REPEATS,
+    sweep: bool = PLAN_SWEEP,
+    robot: str = options.ROBOT,
+    output: Path = PLAN_OUTPUT,
+) -> None:
+    """Motion-primitive A* vs an 8-connected grid A* on the same costmap; growth with library and map size."""
+    from mplog.io.jsonfile import write_document
+    from mplog.planning.benchmark import LAB_TARGET_MS, benchmark_plan
+    from mplog.progress import task
+    from mplog.robot import Robot
+
+    with task("bench plan", total=8 + (9 if sweep else 0)) as advance:
+        result = benchmark_plan(Robot.load(robot), repeats=repeats, sweep=sweep, advance=advance)
+    typer.echo(f"library: {result.library}; medians of {result.repeats} runs (CPU time of this process)")
+    typer.echo(f"{'workload':<36}{'MPs':>5}{'MP A* ms':>10}{'exp':>7}{'len m':>7}{'grid ms':>9}{'exp':>7}"
+               f"{'len m':>7}{'ratio':>7}")  # fmt: skip
+    for title, rows in (
+        ("goals", result.goals),
+        ("library size", result.library_sizes),
+        ("map size", result.map_sizes),
+    ):
+        typer.echo(f"-- {title}")
+        for r in rows:
+            typer.echo(
+                f"{r.name:<36}{r.primitives:>5}{r.mp.cpu_ms:>10.1f}{r.mp_expansions:>7}{r.mp_length:>7.2f}"
+                f"{r.grid.cpu_ms:>9.1f}{r.grid_expansions:>7}{r.grid_length:>7.2f}{r.ratio:>7.1f}"
+            )
+    if result.discretisation:
+        typer.echo("-- closed-set discretisation, lab goals (mean of the two)")
+        for row in result.discretisation:
+            typer.echo(
+                f"xy cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>3} yaw bins: {row['cpu_ms']:7.1f} ms, "
+                f"{row['expansions']:7.0f} expansions, {row['length']:.2f} m"
+            )
+    if output is not None:
+        write_document(output, "bench_plan", 1, asdict(result))
+    lab_ms = max(r.mp.cpu_ms for r in result.goals[:2])
+    verdict = "met" if lab_ms < LAB_TARGET_MS else "MISSED"
+    typer.echo(
+        f"MP A*: lab goals {lab_ms:.1f} ms at most with {result.goals[0].primitives} primitives (target < "
+        f"{LAB_TARGET_MS:g} ms: {verdict}); replanning from each of {result.replans} plan steps: median "
+        f"{result.replan.wall_ms:.1f} ms, max {result.replan_max_ms:.1f} ms wall, vs {result.primitive_duration:g} s "
+        "per primitive"
+    )

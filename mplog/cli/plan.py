@@ -36,7 +36,10 @@ TURN_PENALTY = typer.Option(0.1, "--turn-penalty", help="Added cost per radian t
 HEURISTIC = typer.Option(
     "euclidean", "--heuristic", help="euclidean (admissible), grid (obstacle-aware, faster in clutter) or none."
 )
-XY_CELL = typer.Option(0.1, "--xy-cell", help="Closed-set cell size (m).")
+HEURISTIC_WEIGHT = typer.Option(
+    1.05, "--heuristic-weight", help="Weighted A*: plans cost at most this times the optimum; 1 is plain A*."
+)
+XY_CELL = typer.Option(0.15, "--xy-cell", help="Closed-set cell size (m).")
 YAW_BINS = typer.Option(72, "--yaw-bins", help="Closed-set heading bins.")
 MAX_EXPANSIONS = typer.Option(200_000, "--max-expansions", help="Give up after this many expansions.")
 TIME_LIMIT = typer.Option(10.0, "--time-limit", help="Give up after this many seconds of search.")
@@ -66,6 +69,7 @@ def plan_command(
     cost: str = COST,
     turn_penalty: float = TURN_PENALTY,
     heuristic: str = HEURISTIC,
+    heuristic_weight: float = HEURISTIC_WEIGHT,
     xy_cell: float = XY_CELL,
     yaw_bins: int = YAW_BINS,
     max_expansions: int = MAX_EXPANSIONS,
@@ -102,6 +106,7 @@ def plan_command(
         cost=cost,  # type: ignore[arg-type]
         turn_penalty=turn_penalty,
         heuristic=heuristic,  # type: ignore[arg-type]
+        heuristic_weight=heuristic_weight,
         max_expansions=max_expansions,
         time_limit=time_limit,
     )

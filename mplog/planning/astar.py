@@ -2,20 +2,22 @@
 
 A state is a continuous pose (x, y, yaw). Its successors are every enabled primitive of the library,
 transformed to the pose, whose whole path passes the costmap's collision check. Edges cost the
-primitive's path length (the paper), or its duration, plus an optional penalty per radian turned. The
-closed set is kept on cells (x, y cell of ``xy_cell`` metres, ``yaw_bins`` heading bins), as in LaValle's
-*Planning Algorithms*: the first state expanded in a cell stands for the whole cell, which keeps the
-search finite where primitives reach nearly the same pose along many routes.
+primitive's path length (the paper), or its duration, plus a penalty per radian turned. The closed set
+is kept on cells (x, y cell of ``xy_cell`` metres, ``yaw_bins`` heading bins), as in LaValle's *Planning
+Algorithms*: the first state expanded in a cell stands for the whole cell, which keeps the search finite
+where primitives reach nearly the same pose along many routes.
 
 Heuristic: the straight-line distance to the goal region, ``max(0, distance - xy_tolerance)``, times the
 least cost any primitive pays per metre of displacement (``PrimitiveSet.cost_per_metre``). It never
-exceeds the true cost and is consistent, so on a lattice (primitives whose ends land on cell
-representatives) A* returns exactly the cost Dijkstra (``heuristic="none"``) returns; with continuous
-states the answer is optimal up to the cell discretisation. ``heuristic="grid"`` takes the larger of that
-and the distance field of the costmap from the goal cell (8-connected, shortened by one cell diagonal and
-by the most an 8-connected distance overstates a straight line, 8.24%): far fewer expansions around
-obstacles, but it is not guaranteed admissible. The beta penalty grid (``penalty.py``) is added to either,
-as the paper does, to steer the search away from places where executions failed.
+exceeds the true cost and is consistent, so with ``heuristic_weight = 1`` and on a lattice (primitives
+whose ends land on cell representatives) A* returns exactly the cost Dijkstra (``heuristic="none"``)
+returns; with continuous states the answer is optimal up to the cell discretisation. The default weight
+of 1.05 makes it weighted A*: with a consistent heuristic and no re-expansion the plan costs at most
+1.05 times that optimum. ``heuristic="grid"`` takes the larger of the straight line and the distance field
+of the costmap from the goal cell (8-connected, shortened by one cell diagonal and by the most an
+8-connected distance overstates a straight line, 8.24%): fewer expansions around obstacles, but not
+guaranteed admissible. The beta penalty grid (``penalty.py``) is added to either, as the paper does, to
+steer the search away from places where executions failed (see there for what that costs).
 
 The goal is reached when an expanded state lies within ``xy_tolerance`` of the goal and, if the goal has
 a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
@@ -50,10 +52,13 @@ OCTILE_OVERSTATEMENT = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
 
 @dataclass(frozen=True)
 class PlannerSettings:
-    xy_cell: float = 0.1
+    xy_cell: float = 0.15
     """Side of the closed set's x, y cells, metres."""
     yaw_bins: int = 72
-    """Number of heading bins of the closed set."""
+    """Number of heading bins of the closed set. Defaults measured over 13 start/goal pairs in lab and open
+    with 40 designed primitives (``mplog bench plan --sweep`` times the lab goals): 0.1 m cells took 19 ms
+    median, 0.15 m 14 ms and 0.2 m 12 ms at 72 bins and weight 1.05, with plans 0.25%, 0.25% and 0.29%
+    longer on average than the best found; 36 bins were 2 ms faster and 0.03% longer."""
     xy_tolerance: float = 0.25
     """The goal is reached within this distance, metres."""
     yaw_tolerance: float = 0.35
@@ -66,6 +71,11 @@ class PlannerSettings:
     41 designed primitives took 10,576 expansions at 0, 563 at 0.1, for paths of 3.40 and 3.50 m."""
     heuristic: HeuristicKind = "euclidean"
     """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
+    heuristic_weight: float = 1.05
+    """The heuristic is multiplied by this (weighted A*): the plan costs at most this many times the
+    optimum on the search graph. 1 gives plain A*. Measured on the same 13 pairs (0.15 m, 72 bins): weight
+    1 took 167 ms median (889 ms at most) and 2,444 expansions, 1.02 46 ms, 1.05 14 ms (259 ms at most)
+    and 170 expansions, for plans 0.25% longer on average (0.85% at most)."""
     max_expansions: int = 200_000
     time_limit: float = 10.0
     """Seconds of search before giving up."""
@@ -77,6 +87,7 @@ class PlannerSettings:
             (self.xy_tolerance >= 0, f"xy tolerance must be zero or positive, got {self.xy_tolerance}"),
             (self.yaw_tolerance >= 0, f"yaw tolerance must be zero or positive, got {self.yaw_tolerance}"),
             (self.heuristic in ("euclidean", "grid", "none"), f"unknown heuristic '{self.heuristic}'"),
+            (self.heuristic_weight >= 1, f"heuristic weight must be 1 or more, got {self.heuristic_weight}"),
             (self.max_expansions >= 1, f"max expansions must be at least 1, got {self.max_expansions}"),
             (self.time_limit > 0, f"time limit must be positive, got {self.time_limit}"),
         ]
@@ -287,7 +298,7 @@ class MotionPlanner:
     def _heuristic(self, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> Callable[[FloatArray], FloatArray]:
         """A function of map-frame points (n, 2) -> (n,) estimated cost to the goal region."""
         s = self.settings
-        scale = self.cost_per_metre if math.isfinite(self.cost_per_metre) else 0.0
+        scale = s.heuristic_weight * (self.cost_per_metre if math.isfinite(self.cost_per_metre) else 0.0)
         tol = s.xy_tolerance
         grid = self.costmap.grid
         field = None

@@ -5,12 +5,15 @@ distance: a cone of height ``strength`` (metres of path, the heuristic's unit) t
 ``radius``. Failures add up, so a place that failed twice weighs twice. The grid is a list of failures
 laid over cells, and the file (``mplog.penalty``) stores the list, so a saved grid reloads exactly.
 
-How it meets A*: the planner adds ``beta`` to its consistent straight-line heuristic, as the paper does,
-to steer the search. The sum is neither admissible nor consistent, so with a penalty the plan is no
-longer guaranteed the cheapest; what remains is that every plan is still a collision-free sequence of
-library primitives ending in the goal region, and that no state is pruned because of a penalty (a
-penalty only delays a state in the open list), so any goal reachable without the penalty is still
-reached. Without failures ``beta`` is zero everywhere and A* keeps its optimality on the search graph.
+How it meets A*: the planner adds ``beta`` (times the heuristic's scale and weight) to its consistent
+straight-line heuristic, as the paper does, to steer the search. The sum is neither admissible nor
+consistent, so with a penalty the plan's cost carries no bound: it may take a longer way round a place
+that failed, which is the point. What remains: every plan is still a collision-free sequence of library
+primitives ending in the goal region (the penalty changes only the order of expansion, never the
+collision check or the goal test), and nothing is pruned for its penalty, so on a lattice (states on cell
+representatives) every goal reachable without the penalty is reached with it. With continuous states the
+first state expanded in a cell stands for the cell, and a penalty can change which state that is. Without
+failures beta is zero everywhere and the search is exactly the one without a penalty.
 """
 
 from __future__ import annotations
