@@ -117,7 +117,9 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
 
 
 PLAN_REPEATS = typer.Option(5, "--repeats", help="Plans per workload; times are medians.")
-PLAN_SWEEP = typer.Option(False, "--sweep", help="Also time closed-set cell sizes 0.05/0.1/0.2 m x 36/72/144 bins.")
+PLAN_SWEEP = typer.Option(
+    False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
+)
 PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
 
 
@@ -134,7 +136,7 @@ def bench_plan(
     from mplog.progress import task
     from mplog.robot import Robot
 
-    with task("bench plan", total=8 + (9 if sweep else 0)) as advance:
+    with task("bench plan", total=8 + (12 if sweep else 0)) as advance:
         result = benchmark_plan(Robot.load(robot), repeats=repeats, sweep=sweep, advance=advance)
     typer.echo(f"library: {result.library}; medians of {result.repeats} runs (CPU time of this process)")
     typer.echo(f"{'workload':<36}{'MPs':>5}{'MP A* ms':>10}{'exp':>7}{'len m':>7}{'grid ms':>9}{'exp':>7}"
@@ -151,11 +153,13 @@ def bench_plan(
                 f"{r.grid.cpu_ms:>9.1f}{r.grid_expansions:>7}{r.grid_length:>7.2f}{r.ratio:>7.1f}"
             )
     if result.discretisation:
-        typer.echo("-- closed-set discretisation, lab goals (mean of the two)")
+        typer.echo(f"-- settings sweep over {result.discretisation[0]['pairs']} start/goal pairs in lab and open")
         for row in result.discretisation:
             typer.echo(
-                f"xy cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>3} yaw bins: {row['cpu_ms']:7.1f} ms, "
-                f"{row['expansions']:7.0f} expansions, {row['length']:.2f} m"
+                f"weight {row['heuristic_weight']:.2f}, cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>2} bins: "
+                f"median {row['median_cpu_ms']:6.1f} ms (max {row['max_cpu_ms']:6.1f}), "
+                f"{row['median_expansions']:6.0f} expansions, cost +{100 * row['mean_cost_excess']:.2f}% on average "
+                f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
             )
     if output is not None:
         write_document(output, "bench_plan", 1, asdict(result))

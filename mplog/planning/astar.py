@@ -55,7 +55,7 @@ class PlannerSettings:
     xy_cell: float = 0.15
     """Side of the closed set's x, y cells, metres."""
     yaw_bins: int = 72
-    """Number of heading bins of the closed set. Defaults measured over 13 start/goal pairs in lab and open
+    """Number of heading bins of the closed set. Defaults measured over 10 start/goal pairs in lab and open
     with 40 designed primitives (``mplog bench plan --sweep`` times the lab goals): 0.1 m cells took 19 ms
     median, 0.15 m 14 ms and 0.2 m 12 ms at 72 bins and weight 1.05, with plans 0.25%, 0.25% and 0.29%
     longer on average than the best found; 36 bins were 2 ms faster and 0.03% longer."""
@@ -73,7 +73,7 @@ class PlannerSettings:
     """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
     heuristic_weight: float = 1.05
     """The heuristic is multiplied by this (weighted A*): the plan costs at most this many times the
-    optimum on the search graph. 1 gives plain A*. Measured on the same 13 pairs (0.15 m, 72 bins): weight
+    optimum on the search graph. 1 gives plain A*. Measured on the same 10 pairs (0.15 m, 72 bins): weight
     1 took 167 ms median (889 ms at most) and 2,444 expansions, 1.02 46 ms, 1.05 14 ms (259 ms at most)
     and 170 expansions, for plans 0.25% longer on average (0.85% at most)."""
     max_expansions: int = 200_000

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
@@ -139,6 +140,68 @@ def _case(
     )  # fmt: skip
 
 
+def sweep_pairs(seed: int = 0) -> list[tuple[World, tuple[float, float, float], tuple[float, float]]]:
+    """Seeded start/goal pairs 0.6 m clear of obstacles: in the lab at least 3 m apart, in open at least 8 m."""
+    rng = np.random.default_rng(seed)
+    pairs = []
+    for name, half, apart, tries in (("lab", 4.5, 3.0, 8), ("open", 9.0, 8.0, 5)):
+        world = World.load(name)
+        cm = Costmap.from_world(world, 0.3)
+        for _ in range(tries):
+            s, g = _clear_point(cm, half, rng), _clear_point(cm, half, rng)
+            if np.hypot(*(s - g)) > apart:
+                pairs.append((world, (float(s[0]), float(s[1]), float(rng.uniform(-3, 3))), (float(g[0]), float(g[1]))))
+    return pairs
+
+
+def _clear_point(costmap: Costmap, half: float, rng: np.random.Generator) -> FloatArray:
+    while True:
+        p = rng.uniform(-half, half, 2)
+        if costmap.clearance_at(p) > 0.6:
+            return p
+
+
+def sweep_settings(
+    pairs: Sequence[tuple[int, MotionPrimitive]],
+    settings: PlannerSettings,
+    advance: Callable[[float], None],
+    robot: Robot | None = None,
+) -> list[dict]:
+    """CPU time, expansions and cost over ``sweep_pairs`` for heuristic weights x cell sizes x heading bins.
+
+    Costs are compared with the cheapest plan any setting found for the same pair; this is how the
+    defaults were chosen.
+    """
+    radius = (robot or Robot.load("jackal")).footprint_radius
+    cases = sweep_pairs()
+    costmaps = {w.name: Costmap.from_world(w, radius) for w, _, _ in cases}
+    rows, costs = [], []
+    for weight in (1.0, 1.05):
+        for cell in (0.1, 0.15, 0.2):
+            for bins in (36, 72):
+                s = PlannerSettings(
+                    **{**settings.to_dict(), "heuristic_weight": weight, "xy_cell": cell, "yaw_bins": bins}
+                )
+                planners = {name: MotionPlanner(pairs, cm, s) for name, cm in costmaps.items()}
+                cpu, exp, cost = [], [], []
+                for world, start, goal in cases:
+                    c0 = time.process_time()
+                    plan = planners[world.name].plan(start, goal)
+                    cpu.append(1e3 * (time.process_time() - c0))
+                    exp.append(plan.expansions)
+                    cost.append(plan.cost)
+                rows.append({"heuristic_weight": weight, "xy_cell": cell, "yaw_bins": bins, "pairs": len(cases),
+                             "median_cpu_ms": float(np.median(cpu)), "max_cpu_ms": float(np.max(cpu)),
+                             "median_expansions": float(np.median(exp))})  # fmt: skip
+                costs.append(cost)
+                advance(1)
+    best = np.min(np.array(costs), axis=0)
+    for row, cost in zip(rows, costs, strict=True):
+        excess = np.array(cost) / best - 1.0
+        row["mean_cost_excess"], row["max_cost_excess"] = float(excess.mean()), float(excess.max())
+    return rows
+
+
 def benchmark_plan(
     robot: Robot,
     repeats: int = 5,
@@ -146,7 +209,7 @@ def benchmark_plan(
     sweep: bool = False,
     advance: Callable[[float], None] = lambda amount=1: None,
 ) -> PlanBenchmark:
-    """Run every workload of the module docstring; ``sweep`` adds a table over closed-set cell sizes and bins."""
+    """Run every workload of the module docstring; ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
     settings = settings or PlannerSettings()
     radius = robot.footprint_radius
     lab = Costmap.from_world(World.load("lab"), radius)
@@ -177,20 +240,7 @@ def benchmark_plan(
         _timed(lambda pose=step.start_pose: planner.plan(pose, (3.0, 2.0)), repeats)[1] for step in plan.steps
     ]
     advance(1)
-    table = []
-    if sweep:
-        for cell in (0.05, 0.1, 0.2):
-            for bins in (36, 72, 144):
-                s = PlannerSettings(**{**settings.to_dict(), "xy_cell": cell, "yaw_bins": bins})
-                rows = [_case(c.name, lib40, lab, (0.0, 0.0, 0.0), g, s, repeats, with_grid=False)
-                        for c, g in zip(goals[:2], ((3.0, 2.0), (3.0, -2.0)), strict=True)]  # fmt: skip
-                table.append({
-                    "xy_cell": cell, "yaw_bins": bins,
-                    "cpu_ms": float(np.mean([r.mp.cpu_ms for r in rows])),
-                    "expansions": float(np.mean([r.mp_expansions for r in rows])),
-                    "length": float(np.mean([r.mp_length for r in rows])),
-                })  # fmt: skip
-                advance(1)
+    table = sweep_settings(lib40, settings, advance) if sweep else []
     return PlanBenchmark(
         library="designed (forward kinematics of the unicycle): no learned library yet",
         repeats=repeats,
