@@ -55,10 +55,9 @@ class PlannerSettings:
     xy_cell: float = 0.15
     """Side of the closed set's x, y cells, metres."""
     yaw_bins: int = 72
-    """Number of heading bins of the closed set. Defaults measured over 10 start/goal pairs in lab and open
-    with 40 designed primitives (``mplog bench plan --sweep`` times the lab goals): 0.1 m cells took 19 ms
-    median, 0.15 m 14 ms and 0.2 m 12 ms at 72 bins and weight 1.05, with plans 0.25%, 0.25% and 0.29%
-    longer on average than the best found; 36 bins were 2 ms faster and 0.03% longer."""
+    """Number of heading bins of the closed set. The defaults (0.15 m, 72 bins, weight 1.05) were chosen
+    with ``mplog bench plan --sweep`` (10 start/goal pairs in lab and open, 40 designed primitives; its
+    table is in the README): larger cells and fewer bins are faster and slightly costlier."""
     xy_tolerance: float = 0.25
     """The goal is reached within this distance, metres."""
     yaw_tolerance: float = 0.35
@@ -67,15 +66,14 @@ class PlannerSettings:
     """Edge cost: ``length`` (metres, the paper) or ``time`` (seconds)."""
     turn_penalty: float = 0.1
     """Added cost per radian turned (in the unit of ``cost``). With none, turning in place is free and the
-    search wanders through every heading at every place: measured in the lab, (0, 0) to (3, 2) with the
-    41 designed primitives took 10,576 expansions at 0, 563 at 0.1, for paths of 3.40 and 3.50 m."""
+    search wanders through every heading at every place: measured (0.1 m cells, weight 1) in the lab, (0, 0)
+    to (3, 2) with the 41 designed primitives took 10,576 expansions at 0, 563 at 0.1 (3.40 and 3.50 m paths)."""
     heuristic: HeuristicKind = "euclidean"
     """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
     heuristic_weight: float = 1.05
     """The heuristic is multiplied by this (weighted A*): the plan costs at most this many times the
-    optimum on the search graph. 1 gives plain A*. Measured on the same 10 pairs (0.15 m, 72 bins): weight
-    1 took 167 ms median (889 ms at most) and 2,444 expansions, 1.02 46 ms, 1.05 14 ms (259 ms at most)
-    and 170 expansions, for plans 0.25% longer on average (0.85% at most)."""
+    optimum on the search graph; 1 gives plain A*. In the sweep, weight 1 took 181 ms median and 2,444
+    expansions, 1.05 took 14 ms and 170 expansions, for plans 0.25% costlier on average (0.85% at most)."""
     max_expansions: int = 200_000
     time_limit: float = 10.0
     """Seconds of search before giving up."""
