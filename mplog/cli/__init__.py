@@ -15,7 +15,9 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    demo,  # noqa: F401
     plan,  # noqa: F401  (registers its commands)
+    synth,  # noqa: F401
 )
 from mplog.cli.app import app
 from mplog.errors import MplogError
