@@ -185,6 +185,9 @@ PLAN_SWEEP = typer.Option(
     False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
 )
 PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
+PLAN_LIBRARY = typer.Option(
+    None, "--library", help="Plan with this library (mplog.library or mplog.primitives) instead of a designed one."
+)
 
 
 @bench.command("plan")
@@ -193,15 +196,21 @@ def bench_plan(
     sweep: bool = PLAN_SWEEP,
     robot: str = options.ROBOT,
     output: Path = PLAN_OUTPUT,
+    library: Path = PLAN_LIBRARY,
 ) -> None:
     """Motion-primitive A* vs an 8-connected grid A* on the same costmap; growth with library and map size."""
     from mplog.io.jsonfile import write_document
     from mplog.planning.benchmark import LAB_TARGET_MS, benchmark_plan
+    from mplog.planning.pipeline import load_motions
     from mplog.progress import task
     from mplog.robot import Robot
 
+    pairs = load_motions(library)[0] if library is not None else None
+    name = f"{library} ({len(pairs)} enabled primitives)" if pairs is not None else ""
     with task("bench plan", total=8 + (12 if sweep else 0)) as advance:
-        result = benchmark_plan(Robot.load(robot), repeats=repeats, sweep=sweep, advance=advance)
+        result = benchmark_plan(
+            Robot.load(robot), repeats, sweep=sweep, advance=advance, library=pairs, library_name=name
+        )
     typer.echo(f"library: {result.library}; medians of {result.repeats} runs (CPU time of this process)")
     typer.echo(f"{'workload':<36}{'MPs':>5}{'MP A* ms':>10}{'exp':>7}{'len m':>7}{'grid ms':>9}{'exp':>7}"
                f"{'len m':>7}{'ratio':>7}")  # fmt: skip

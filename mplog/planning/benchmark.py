@@ -4,8 +4,8 @@ Workloads: the lab goals (3, 2) and (3, -2) from the origin and a cross-map goal
 lab (3, 2) goal with libraries of 10, 40 and 160 primitives; then cross-map goals on 10, 20 and 50 m
 maps strewn with obstacles (a seeded layout, as dense as the lab); and replanning from every step of the
 lab plan, which must fit between two primitives of execution. Times are medians over repeats, in wall
-time and in CPU time of this process (the machine may be shared). Until learned libraries exist the
-libraries are designed ones (forward kinematics of the unicycle), and the report says so.
+time and in CPU time of this process (the machine may be shared). The libraries are designed ones
+(forward kinematics of the unicycle) unless a library file is given for the other workloads.
 """
 
 from __future__ import annotations
@@ -208,13 +208,19 @@ def benchmark_plan(
     settings: PlannerSettings | None = None,
     sweep: bool = False,
     advance: Callable[[float], None] = lambda amount=1: None,
+    library: Sequence[tuple[int, MotionPrimitive]] | None = None,
+    library_name: str = "",
 ) -> PlanBenchmark:
-    """Run every workload of the module docstring; ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
+    """Run every workload of the module docstring; ``sweep`` adds ``sweep_settings``' table (a few minutes).
+
+    ``library`` (called ``library_name`` in the report) replaces the 40-primitive designed library in the
+    goal, map size, replanning and sweep workloads; the library size workload stays designed.
+    """
     settings = settings or PlannerSettings()
     radius = robot.footprint_radius
     lab = Costmap.from_world(World.load("lab"), radius)
     open_map = Costmap.from_world(World.load("open"), radius)
-    lib40 = kinematic_library(40)
+    lib40 = list(library) if library is not None else kinematic_library(40)
     goals = [
         _case("lab (0,0) -> (3,2)", lib40, lab, (0.0, 0.0, 0.0), (3.0, 2.0), settings, repeats),
         _case("lab (0,0) -> (3,-2)", lib40, lab, (0.0, 0.0, 0.0), (3.0, -2.0), settings, repeats),
@@ -242,7 +248,7 @@ def benchmark_plan(
     advance(1)
     table = sweep_settings(lib40, settings, advance) if sweep else []
     return PlanBenchmark(
-        library="designed (forward kinematics of the unicycle): no learned library yet",
+        library=library_name if library is not None else "designed (forward kinematics of the unicycle), 40 primitives",
         repeats=repeats,
         settings=settings.to_dict(),
         goals=goals,
