@@ -160,8 +160,7 @@ class MotionPlanner:
             math.ceil((ymax - ymin) / self.settings.xy_cell),
             self.settings.yaw_bins,
         )
-        px, py = self.primitives.points[..., 0], self.primitives.points[..., 1]
-        self._px, self._py = px, py
+        self._px, self._py = self.primitives.points[..., 0], self.primitives.points[..., 1]
 
     def plan(
         self,
