@@ -133,3 +133,21 @@ def test_the_installed_command_prints_no_traceback(tmp_path, library):
     assert proc.stderr.strip() == (
         "mplog: error: goal (9.00, 9.00) is off the map, which covers x -5.15..5.15 and y -5.15..5.15 m"
     )
+
+
+def test_a_saved_penalty_grid_steers_the_command_line_plan(tmp_path, library):
+    from mplog.planning.penalty import PenaltyGrid
+
+    penalty = PenaltyGrid.covering(World.load("lab").occupancy_grid(0.05))
+    penalty.add_failure((1.5, 1.0), strength=5.0, radius=1.0)
+    penalty_file = penalty.save(tmp_path / "penalty.json")
+    plain, steered = tmp_path / "plain.json", tmp_path / "steered.json"
+    common = ["plan", "--library", str(library), "--world", "lab", "--goal", "3", "2"]
+    assert _run([*common, "--output", str(plain)])[0] == 0
+    code, _, output = _run([*common, "--output", str(steered), "--penalty", str(penalty_file),
+                            "--plot", str(tmp_path / "steered.png")])  # fmt: skip
+    assert code == 0, output
+    a, b = Plan.load(plain), Plan.load(steered)
+    assert b.settings["penalty"] == str(penalty_file)
+    near = lambda plan: np.hypot(plan.poses()[:, 0] - 1.5, plan.poses()[:, 1] - 1.0).min()  # noqa: E731
+    assert near(a) < 0.3 < 0.6 < near(b)
