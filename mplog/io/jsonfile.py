@@ -67,3 +67,8 @@ def read_document(path: str | Path, kind: str, max_version: int) -> dict[str, An
             f"{path}: mplog.{kind} version {version} is newer than this mplog reads ({max_version}); upgrade mplog"
         )
     return doc
+
+
+def dumps_line(value: Any) -> str:
+    """``value`` (numpy arrays and scalars allowed, non-finite floats as null) as one line of JSON."""
+    return json.dumps(_plain(value))

@@ -95,6 +95,14 @@ class RosMessages:
     def tf_message(self, transforms: Sequence[object]) -> object:
         return self.types["tf2_msgs/msg/TFMessage"](transforms=list(transforms))
 
+    def path(self, t_ns: int, frame_id: str, stamps_ns: Sequence[int], transforms: ArrayLike) -> object:
+        """nav_msgs/Path of poses (N, 4, 4) in ``frame_id``, each stamped with its own time."""
+        poses = [
+            self.types["geometry_msgs/msg/PoseStamped"](header=self.header(ns, frame_id), pose=self.pose(tf))
+            for ns, tf in zip(stamps_ns, np.asarray(transforms, dtype=float), strict=True)
+        ]
+        return self.types["nav_msgs/msg/Path"](header=self.header(t_ns, frame_id), poses=poses)
+
     def string(self, text: str) -> object:
         return self.types["std_msgs/msg/String"](data=text)
 

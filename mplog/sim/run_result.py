@@ -7,6 +7,13 @@ compare field for field. What the robot really did is the simulator's ground tru
 numbers (path length, end point, run time, distance to goal, success) are derived from those and written
 into the file for readers, and recomputed on load.
 
+A navigator is a function ``run_<name>(task: NavigationTask, *, log: Path | None = None,
+on_progress: Callable[[float], None] | None = None, ...its own options) -> RunResult``: it drives a
+``SkidSteerSim`` built from the task, streams the run's MCAP into ``mplog.sim.run_log.RunLog`` when ``log``
+is given, reports simulated seconds to ``on_progress``, and builds its result with
+``RunResult.from_record``. ``mplog navigate --planner mp|dwa`` (``mplog/cli/navigate.py``) dispatches to
+``mplog.adapt.navigate.run_adaptive`` and ``mplog.baseline.run_dwa``.
+
 File: versioned JSON, ``{"format": "mplog.run", "version": 1, ...}``.
 """
 
@@ -22,13 +29,64 @@ import numpy as np
 from mplog.errors import InputError, MplogError
 from mplog.geometry import FloatArray
 from mplog.io.jsonfile import read_document, write_document
+from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.sim.record import SimRecord
 from mplog.timeseries import Commands, Trajectory
+from mplog.world import World
 
 RUN_FORMAT_VERSION = 1
 DEFAULT_XY_TOLERANCE = 0.25
 """Metres: a run succeeds when it ends this close to the goal (move_base's ``xy_goal_tolerance``)."""
+
+
+@dataclass(frozen=True)
+class NavigationTask:
+    """What a navigator is asked to do, the same for every navigator: the inputs of one run."""
+
+    world: World
+    robot: Robot
+    goal: tuple[float, float]
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    faults: Faults = field(default_factory=Faults)
+    time_limit: float = 20.0
+    """Simulated seconds before the run is stopped."""
+    xy_tolerance: float = DEFAULT_XY_TOLERANCE
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        try:
+            sx, sy, syaw = (float(v) for v in self.start)
+            gx, gy = (float(v) for v in self.goal)
+        except (TypeError, ValueError):
+            raise InputError(f"start must be x y yaw and goal x y, got {self.start!r} and {self.goal!r}") from None
+        if not all(math.isfinite(v) for v in (sx, sy, syaw, gx, gy)):
+            raise InputError("start and goal must be finite numbers")
+        if not (math.isfinite(self.time_limit) and self.time_limit > 0):
+            raise InputError(f"time limit must be a positive number of seconds, got {self.time_limit}")
+        if not (math.isfinite(self.xy_tolerance) and self.xy_tolerance >= 0):
+            raise InputError(f"xy tolerance must be zero or positive, got {self.xy_tolerance}")
+        if self.seed < 0:
+            raise InputError(f"seed {self.seed} is negative; give a seed of 0 or more")
+        object.__setattr__(self, "start", (sx, sy, syaw))
+        object.__setattr__(self, "goal", (gx, gy))
+
+    def truth(self, planner: str, localization: str) -> dict[str, Any]:
+        """The ``mplog.truth`` body a run's log carries: what was simulated and asked."""
+        return {
+            "world": self.world.to_dict(),
+            "robot": self.robot.to_dict(),
+            "faults": self.faults.to_dict(),
+            "faults_summary": self.faults.describe(),
+            "seed": self.seed,
+            "start": list(self.start),
+            "goal": list(self.goal),
+            "time_limit": self.time_limit,
+            "xy_tolerance": self.xy_tolerance,
+            "driver": f"navigate --planner {planner}",
+            "localization": localization,
+            "frames": {"world": "map", "base": "base_link", "lidar": "velodyne"},
+        }
 
 
 @dataclass(frozen=True)
@@ -119,6 +177,28 @@ class RunResult:
             raise InputError(f"xy tolerance must be zero or positive, got {self.xy_tolerance}")
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "goal", (gx, gy))
+
+    @classmethod
+    def from_record(
+        cls, task: NavigationTask, planner: str, record: SimRecord, commands: Commands, **kw: Any
+    ) -> RunResult:
+        """The result of a task from the simulator's record of the whole run (``kw``: the other fields)."""
+        return cls(
+            planner=planner,
+            world=task.world.name,
+            robot=task.robot.name,
+            start=np.asarray(task.start),
+            goal=task.goal,
+            trajectory=record.to_trajectory(),
+            commands=commands,
+            wheels=WheelSpeeds.from_record(record),
+            faults=task.faults,
+            seed=task.seed,
+            time_limit=task.time_limit,
+            xy_tolerance=task.xy_tolerance,
+            collision_samples=int(record.collision.sum()),
+            **kw,
+        )
 
     # --- the headline numbers ------------------------------------------------------------------
 

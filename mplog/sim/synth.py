@@ -191,7 +191,7 @@ def synthesize(
         for topic, msgtype in s.topics().items():
             bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
         _write_latched(bag, s, extrinsic)
-        states = _StateWindow(sim.record)
+        states = StateWindow(sim.record)
         for k in range(scans):
             t0 = k * period
             commands: list[tuple[float, float, float]] = []
@@ -243,7 +243,7 @@ def _write_period(
     t0: float,
     points: np.ndarray,
     t_states: FloatArray,
-    states: _StateWindow,
+    states: StateWindow,
 ) -> None:
     """Every message of one scan period, in time order (at a tie: command, states, scan)."""
     m = bag.messages
@@ -264,7 +264,7 @@ def _write_period(
         bag.write(topic, ns, message)
 
 
-class _StateWindow:
+class StateWindow:
     """The last few tenths of a second of the simulator's record, with wheel angles integrated from the
     start, for sampling poses, twists and wheel states at any time inside it."""
 
