@@ -1,0 +1,1 @@
+"""Adapting to how the robot really moves: consistency checks, voting, open-loop verification, navigation."""

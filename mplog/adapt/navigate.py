@@ -1,0 +1,342 @@
+"""Adaptive navigation with motion primitives (the paper's Figure 5 loop), in the DART simulation.
+
+Until the goal is reached or time runs out: plan from the pose the robot believes it is at (A* over the
+library's enabled primitives, with the beta penalty grid), execute the plan's first primitive by replaying
+its commands, observe the motion it really made, vote (``mplog.adapt.voting``: upvote, or downvote and
+add or upvote a candidate; promote, disable), record failures in the penalty grid, and plan again from
+the observed pose. The simulation holds still while the planner works: replanning takes milliseconds
+against a primitive's second (``mplog bench navigate``), so a real robot would plan the next primitive
+while driving the current one.
+
+Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
+that is within ``stop_tolerance``, or within the task's tolerance and the plan's next sample would take it
+farther, and then holds a zero command for ``STOP_TIME`` seconds to come to rest. Plans aim at
+``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
+plan that lands at its edge still succeeds.
+
+The library is updated in place (votes, members, candidates, flags, a history entry): save it to keep
+what was learned.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mplog.adapt.consistency import ConsistencySettings
+from mplog.adapt.localization import GroundTruth, Localizer
+from mplog.adapt.verify import STOP_TIME, observed_primitive
+from mplog.adapt.voting import Case, VotingSettings, vote
+from mplog.errors import ConfigError, PlanningError
+from mplog.geometry import FloatArray, se2_compose
+from mplog.planning.astar import MotionPlanner, PlannerSettings
+from mplog.planning.costmap import Costmap
+from mplog.planning.penalty import DEFAULT_RADIUS, DEFAULT_STRENGTH, PenaltyGrid
+from mplog.planning.plan import Plan
+from mplog.primitives.library import Library
+from mplog.sim.run_result import NavigationTask, RunResult
+from mplog.timeseries import Commands, Trajectory
+
+PLANNER = "mp"
+DEFAULT_PLAN_TOLERANCE = 0.15
+"""Metres: plans aim this close to the goal (the task's tolerance is 0.25 m)."""
+
+
+@dataclass(frozen=True)
+class NavigatorSettings:
+    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(xy_tolerance=DEFAULT_PLAN_TOLERANCE))
+    consistency: ConsistencySettings = field(default_factory=ConsistencySettings)
+    voting: VotingSettings = field(default_factory=VotingSettings)
+    stop_tolerance: float = DEFAULT_PLAN_TOLERANCE
+    """Metres: the robot stops as soon as it believes it is this close to the goal."""
+    failure_xy: float = 0.5
+    """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid."""
+    penalty_strength: float = DEFAULT_STRENGTH
+    penalty_radius: float = DEFAULT_RADIUS
+    resolution: float = 0.05
+    """Cell size (m) of the world's ground-truth grid the costmap is made from."""
+
+    def __post_init__(self) -> None:
+        for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"navigator setting {name} must be a positive number, got {value}")
+        if not (math.isfinite(self.penalty_strength) and self.penalty_strength >= 0):
+            raise ConfigError(f"penalty strength must be zero or positive, got {self.penalty_strength}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["planner"] = self.planner.to_dict()
+        return d
+
+
+@dataclass
+class _Run:
+    """What the loop accumulates."""
+
+    sent: list[tuple[float, float, float]] = field(default_factory=list)
+    believed: list[tuple[float, FloatArray]] = field(default_factory=list)
+    steps: list[dict[str, Any]] = field(default_factory=list)
+    plans: list[dict[str, Any]] = field(default_factory=list)
+    failures: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_adaptive(
+    task: NavigationTask,
+    library: Library,
+    settings: NavigatorSettings | None = None,
+    localizer: Localizer | None = None,
+    log: str | Path | None = None,
+    on_progress: Callable[[float], None] | None = None,
+) -> RunResult:
+    """Drive ``task`` with the adaptive MP navigator; ``library`` is updated in place.
+
+    ``log`` names the run's MCAP (``mplog.sim.run_log``); ``on_progress`` gets simulated seconds.
+    """
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    settings = settings or NavigatorSettings()
+    localizer = localizer or GroundTruth()
+    wall = time.perf_counter()
+    sim = SkidSteerSim(task.robot, task.world, task.faults, start=task.start)
+    costmap = Costmap.from_world(task.world, task.robot.footprint_radius, settings.resolution)
+    penalty = PenaltyGrid.covering(costmap.grid)
+    enabled_before = [cid for cid, _ in library.enabled_exemplars()]
+    clusters_before = len(library)
+    state = _Run()
+    run_log = None
+    if log is not None:
+        from mplog.sim.run_log import RunLog
+
+        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic).__enter__()
+    try:
+        if run_log is not None:
+            run_log.states(sim.record)
+        end_reason, reached_at = _drive(
+            task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress
+        )
+        state.sent.append((sim.time, 0.0, 0.0))
+        stop_from = sim.time
+        chunk = sim.step(0.0, 0.0, STOP_TIME)
+        if run_log is not None:
+            run_log.command(stop_from, 0.0, 0.0)
+            run_log.states(chunk)
+            run_log.event(stop_from, {"kind": "end", "reason": end_reason})
+            run_log.__exit__(None, None, None)
+    except BaseException as exc:
+        if run_log is not None:
+            run_log.__exit__(type(exc), exc, exc.__traceback__)
+        raise
+    summary = _adaptation_summary(library, state, enabled_before, clusters_before)
+    library.record("navigate", world=task.world.name, goal=list(task.goal), faults=task.faults.describe(), **summary)
+    t, v, w = (np.array(c) for c in zip(*state.sent, strict=True))
+    estimate = None
+    if not isinstance(localizer, GroundTruth):
+        estimate = Trajectory(np.array([b[0] for b in state.believed]), np.array([b[1] for b in state.believed]))
+    return RunResult.from_record(
+        task,
+        PLANNER,
+        sim.record,
+        Commands(t, v, w),
+        localization=localizer.name,
+        estimate=estimate,
+        end_reason=end_reason,
+        wall_time=time.perf_counter() - wall,
+        details={
+            "goal_reached_at": reached_at,
+            "settings": settings.to_dict(),
+            "adaptation": summary,
+            "steps": state.steps,
+            "plans": state.plans,
+            "failures": state.failures,
+        },
+    )
+
+
+def _drive(
+    task: NavigationTask,
+    library: Library,
+    settings: NavigatorSettings,
+    localizer: Localizer,
+    sim: Any,
+    costmap: Costmap,
+    penalty: PenaltyGrid,
+    state: _Run,
+    run_log: Any,
+    on_progress: Callable[[float], None] | None,
+) -> tuple[str, float | None]:
+    """The loop; returns why it ended and when the goal was reached (None if it was not)."""
+    goal = np.asarray(task.goal, dtype=float)
+    pose = localizer.start(sim)
+    state.believed.append((sim.time, pose))
+    if run_log is not None:
+        run_log.localization(sim.time, pose)
+    planner, planned_with = None, None
+    while True:
+        distance = float(np.hypot(*(pose[:2] - goal)))
+        if distance <= settings.stop_tolerance:
+            return "goal reached", sim.time
+        enabled = library.enabled_exemplars()
+        if not enabled:
+            return "no enabled primitives left", None
+        ids = tuple(cid for cid, _ in enabled)
+        if ids != planned_with:
+            planner, planned_with = MotionPlanner(enabled, costmap, settings.planner), ids
+        assert planner is not None
+        try:
+            plan = planner.plan(pose, goal, penalty=penalty)
+        except PlanningError as exc:
+            _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
+            return f"no plan: {exc}", None
+        _record_plan(state, run_log, sim.time, plan)
+        if not plan.steps:
+            return "goal reached", sim.time
+        step = plan.steps[0]
+        cluster_id = step.cluster_id
+        exemplar = library.cluster(cluster_id).exemplar
+        start, t0 = pose, sim.time
+        poses: list[FloatArray] = []
+        collided = False
+        stopped = ""
+        for k, ((v, w), dt) in enumerate(zip(step.commands, step.dt, strict=True)):
+            if sim.time + dt > task.time_limit + 1e-9:
+                stopped = "time limit"
+                break
+            state.sent.append((sim.time, float(v), float(w)))
+            if run_log is not None:
+                run_log.command(sim.time, float(v), float(w))
+            chunk = sim.step(float(v), float(w), float(dt))
+            collided |= chunk.collided
+            pose = localizer.pose(sim)
+            poses.append(pose)
+            state.believed.append((sim.time, pose))
+            if run_log is not None:
+                run_log.states(chunk)
+                run_log.localization(sim.time, pose)
+            if on_progress is not None:
+                on_progress(float(dt))
+            if _should_stop(pose, goal, settings, task.xy_tolerance, start, exemplar.path, k):
+                stopped = "goal reached"
+                break
+        record: dict[str, Any] = {
+            "t_start": t0,
+            "t_end": sim.time,
+            "cluster_id": cluster_id,
+            "start": start,
+            "expected_end": se2_compose(start, exemplar.end_pose),
+            "end": pose,
+            "samples": len(poses),
+            "collided": collided,
+        }
+        if len(poses) == step.commands.shape[0]:
+            observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
+            outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
+            record.update(outcome.to_dict())
+            _record_failure(state, penalty, settings, sim, t0, record, outcome.error[0])
+        elif collided:
+            _record_failure(state, penalty, settings, sim, t0, record, 0.0)
+        state.steps.append(record)
+        _event(run_log, sim.time, {"kind": "step", **record})
+        if run_log is not None:
+            run_log.flush()
+        if stopped:
+            return stopped, sim.time if stopped == "goal reached" else None
+
+
+def _should_stop(
+    pose: FloatArray,
+    goal: FloatArray,
+    settings: NavigatorSettings,
+    tolerance: float,
+    start: FloatArray,
+    path: FloatArray,
+    k: int,
+) -> bool:
+    """Stop within ``stop_tolerance``, or within the task's tolerance where the next sample would lead away."""
+    distance = float(np.hypot(*(pose[:2] - goal)))
+    if distance <= settings.stop_tolerance:
+        return True
+    if distance > tolerance or k + 1 >= len(path):
+        return False
+    following = se2_compose(start, path[k + 1])
+    return float(np.hypot(*(following[:2] - goal))) > distance
+
+
+def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan) -> None:
+    entry = {
+        "t": t,
+        "steps": [s.cluster_id for s in plan.steps],
+        "length": plan.length,
+        "expected_duration": plan.duration,
+        "planning_time": plan.planning_time,
+        "expansions": plan.expansions,
+        "poses": plan.poses(),
+    }
+    state.plans.append(entry)
+    if run_log is not None:
+        run_log.plan(t, t + plan.times(), plan.poses())
+
+
+def _record_failure(
+    state: _Run,
+    penalty: PenaltyGrid,
+    settings: NavigatorSettings,
+    sim: Any,
+    t0: float,
+    record: dict[str, Any],
+    error: float,
+) -> None:
+    """Collisions (where the chassis touched) and large deviations (where the primitive promised to end)."""
+    if record["collided"]:
+        chunk = sim.record.slice(t0, sim.time)
+        where = chunk.poses[int(np.argmax(chunk.collision)), :2]
+        reason = "collision"
+    elif error > settings.failure_xy:
+        where = np.asarray(record["expected_end"])[:2]
+        reason = "deviation"
+    else:
+        return
+    penalty.add_failure(where, settings.penalty_strength, settings.penalty_radius)
+    state.failures.append({"t": sim.time, "reason": reason, "xy": where, "cluster_id": record["cluster_id"]})
+
+
+def _event(run_log: Any, t: float, doc: dict[str, Any]) -> None:
+    if run_log is not None:
+        run_log.event(t, doc)
+
+
+def _adaptation_summary(
+    library: Library, state: _Run, enabled_before: list[int], clusters_before: int
+) -> dict[str, Any]:
+    """What the run did to the library, for people and reports."""
+    voted = [s for s in state.steps if "case" in s]
+    cases = {c.value: sum(s["case"] == c.value for s in voted) for c in Case}
+    enabled_after = {cid for cid, _ in library.enabled_exemplars()}
+    born = [s["candidate_id"] for s in voted if s["case"] == Case.NEW_CANDIDATE.value]
+    planning = [p["planning_time"] for p in state.plans]
+    return {
+        "steps": len(state.steps),
+        "votes": cases,
+        "upvotes": cases[Case.CONSISTENT.value],
+        "downvotes": len(voted) - cases[Case.CONSISTENT.value],
+        "candidates_born": born,
+        "candidates_promoted": [s["candidate_id"] for s in voted if s.get("promoted")],
+        "clusters_disabled": sorted(set(enabled_before) - enabled_after),
+        "clusters_before": clusters_before,
+        "clusters_after": len(library),
+        "plans": len(state.plans),
+        "planning_time_max": max(planning, default=0.0),
+        "planning_time_median": float(np.median(planning)) if planning else 0.0,
+        "failures": len(state.failures),
+    }
+
+
+def with_planner(settings: NavigatorSettings, **changes: Any) -> NavigatorSettings:
+    """These settings with planner settings changed (``xy_tolerance=0.1``...)."""
+    return replace(settings, planner=replace(settings.planner, **changes))
