@@ -23,13 +23,13 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from mplog.adapt.consistency import ConsistencySettings
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings
 from mplog.adapt.localization import GroundTruth, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
@@ -337,6 +337,18 @@ def _adaptation_summary(
     }
 
 
-def with_planner(settings: NavigatorSettings, **changes: Any) -> NavigatorSettings:
-    """These settings with planner settings changed (``xy_tolerance=0.1``...)."""
-    return replace(settings, planner=replace(settings.planner, **changes))
+def navigator_settings(
+    plan_tolerance: float = DEFAULT_PLAN_TOLERANCE,
+    consistency_xy: float = DEFAULT_XY,
+    consistency_yaw: float = DEFAULT_YAW,
+    promote_at: int = VotingSettings.promote_at,
+    disable_at: int = VotingSettings.disable_at,
+    vote_cap: int = VotingSettings.vote_cap,
+) -> NavigatorSettings:
+    """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
+    return NavigatorSettings(
+        planner=PlannerSettings(xy_tolerance=plan_tolerance),
+        consistency=ConsistencySettings(consistency_xy, consistency_yaw, consistency_xy, consistency_yaw),
+        voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
+        stop_tolerance=plan_tolerance,
+    )

@@ -18,8 +18,10 @@ from mplog.cli import (
     cluster,  # noqa: F401
     demo,  # noqa: F401
     library,  # noqa: F401
+    navigate,  # noqa: F401
     plan,  # noqa: F401
     synth,  # noqa: F401
+    verify,  # noqa: F401
 )
 from mplog.cli.app import app
 from mplog.errors import MplogError

@@ -12,6 +12,8 @@ import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
+from mplog.errors import InputError
+
 
 @contextlib.contextmanager
 def atomic_path(target: str | Path) -> Iterator[Path]:
@@ -62,3 +64,11 @@ def staged_outputs(directory: str | Path, names: Iterable[str]) -> Iterator[Path
             (directory / name).unlink(missing_ok=True)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+def refuse_overwriting_inputs(inputs: Iterable[str | Path | None], outputs: Iterable[str | Path | None]) -> None:
+    """An InputError if an output names the same file as an input: mplog never writes over its inputs."""
+    given = {Path(p).resolve(): Path(p) for p in inputs if p is not None}
+    for out in outputs:
+        if out is not None and Path(out).resolve() in given:
+            raise InputError(f"output {out} is one of the inputs; mplog never overwrites its inputs, name another file")
