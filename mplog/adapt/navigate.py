@@ -186,6 +186,7 @@ def _drive(
         if not enabled:
             return "no enabled primitives left", None
         ids = tuple(cid for cid, _ in enabled)
+        replan_start = time.perf_counter()
         if ids != planned_with:
             planner, planned_with = MotionPlanner(enabled, costmap, settings.planner), ids
         assert planner is not None
@@ -194,7 +195,7 @@ def _drive(
         except PlanningError as exc:
             _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
             return f"no plan: {exc}", None
-        _record_plan(state, run_log, sim.time, plan)
+        _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
         if not plan.steps:
             return "goal reached", sim.time
         step = plan.steps[0]
@@ -268,9 +269,10 @@ def _should_stop(
     return float(np.hypot(*(following[:2] - goal))) > distance
 
 
-def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan) -> None:
+def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: float) -> None:
     entry = {
         "t": t,
+        "replan_time": replan_time,
         "steps": [s.cluster_id for s in plan.steps],
         "length": plan.length,
         "expected_duration": plan.duration,
@@ -319,7 +321,7 @@ def _adaptation_summary(
     cases = {c.value: sum(s["case"] == c.value for s in voted) for c in Case}
     enabled_after = {cid for cid, _ in library.enabled_exemplars()}
     born = [s["candidate_id"] for s in voted if s["case"] == Case.NEW_CANDIDATE.value]
-    planning = [p["planning_time"] for p in state.plans]
+    planning = [p["replan_time"] for p in state.plans]
     return {
         "steps": len(state.steps),
         "votes": cases,
@@ -331,8 +333,8 @@ def _adaptation_summary(
         "clusters_before": clusters_before,
         "clusters_after": len(library),
         "plans": len(state.plans),
-        "planning_time_max": max(planning, default=0.0),
-        "planning_time_median": float(np.median(planning)) if planning else 0.0,
+        "replan_time_max": max(planning, default=0.0),
+        "replan_time_median": float(np.median(planning)) if planning else 0.0,
         "failures": len(state.failures),
     }
 

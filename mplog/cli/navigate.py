@@ -15,6 +15,7 @@ from mplog.cli import options
 from mplog.cli.app import app
 
 PLANNERS = ("mp", "dwa")
+ROBOT = typer.Option(None, "--robot", help="Robot: a built-in name or a .toml; default the library's (else jackal).")
 LOCALIZATIONS = ("ground-truth", "kiss-icp")
 
 PLANNER = typer.Option("mp", "--planner", help="mp: adaptive motion primitives (needs --library); dwa: the baseline.")
@@ -52,7 +53,7 @@ def navigate_command(
     planner: str = PLANNER,
     library: Path = LIBRARY,
     world: str = options.WORLD,
-    robot: str = typer.Option(None, "--robot", help="Robot: built-in name or .toml; default the library's (jackal)."),
+    robot: str = ROBOT,
     start: tuple[float, float, float] = START,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
