@@ -12,7 +12,9 @@ Stopping: after every command sample the robot checks its believed distance to t
 that is within ``stop_tolerance``, or within the task's tolerance and the plan's next sample would take it
 farther, and then holds a zero command for ``STOP_TIME`` seconds to come to rest. Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
-plan that lands at its edge still succeeds.
+plan that lands at its edge still succeeds; where that search hits its time limit (``REPLAN_TIME_LIMIT``,
+near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
+that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal.
 
 The library is updated in place (votes, members, candidates, flags, a history entry): save it to keep
 what was learned.
@@ -23,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +40,8 @@ from mplog.geometry import FloatArray, se2_compose
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.planning.penalty import DEFAULT_RADIUS, DEFAULT_STRENGTH, PenaltyGrid
-from mplog.planning.plan import Plan
+from mplog.planning.plan import Plan, PlanStep
+from mplog.planning.primitive_set import PrimitiveSet
 from mplog.primitives.library import Library
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
@@ -46,17 +49,26 @@ from mplog.timeseries import Commands, Trajectory
 PLANNER = "mp"
 DEFAULT_PLAN_TOLERANCE = 0.15
 """Metres: plans aim this close to the goal (the task's tolerance is 0.25 m)."""
+REPLAN_TIME_LIMIT = 0.25
+"""Seconds a search may take before the navigator falls back to planning to the task's tolerance (and then
+gives up): two searches and a rebuild stay under one primitive's second."""
+
+
+def _navigation_planner(xy_tolerance: float = DEFAULT_PLAN_TOLERANCE) -> PlannerSettings:
+    return PlannerSettings(xy_tolerance=xy_tolerance, time_limit=REPLAN_TIME_LIMIT)
 
 
 @dataclass(frozen=True)
 class NavigatorSettings:
-    planner: PlannerSettings = field(default_factory=lambda: PlannerSettings(xy_tolerance=DEFAULT_PLAN_TOLERANCE))
+    planner: PlannerSettings = field(default_factory=_navigation_planner)
     consistency: ConsistencySettings = field(default_factory=ConsistencySettings)
     voting: VotingSettings = field(default_factory=VotingSettings)
     stop_tolerance: float = DEFAULT_PLAN_TOLERANCE
     """Metres: the robot stops as soon as it believes it is this close to the goal."""
-    failure_xy: float = 0.5
-    """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid."""
+    failure_xy: float = 1.0
+    """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid. Set well
+    above what a capped wheel does to a one-second primitive (a 1 m/s primitive capped at 0.49 m/s misses by
+    0.5 m): voting handles a robot that moves differently, the penalty grid places where moving failed."""
     penalty_strength: float = DEFAULT_STRENGTH
     penalty_radius: float = DEFAULT_RADIUS
     resolution: float = 0.05
@@ -177,7 +189,8 @@ def _drive(
     state.believed.append((sim.time, pose))
     if run_log is not None:
         run_log.localization(sim.time, pose)
-    planner, planned_with = None, None
+    planners: list[MotionPlanner] = []
+    planned_with: tuple[int, ...] | None = None
     while True:
         distance = float(np.hypot(*(pose[:2] - goal)))
         if distance <= settings.stop_tolerance:
@@ -188,11 +201,15 @@ def _drive(
         ids = tuple(cid for cid, _ in enabled)
         replan_start = time.perf_counter()
         if ids != planned_with:
-            planner, planned_with = MotionPlanner(enabled, costmap, settings.planner), ids
-        assert planner is not None
+            primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
+            loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
+            planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
+            planned_with = ids
         try:
-            plan = planner.plan(pose, goal, penalty=penalty)
+            plan = _plan(planners, pose, goal, penalty)
         except PlanningError as exc:
+            if not state.plans:
+                raise  # before anything was driven or learned: the request itself cannot be planned
             _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
             return f"no plan: {exc}", None
         _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
@@ -250,6 +267,47 @@ def _drive(
             return stopped, sim.time if stopped == "goal reached" else None
 
 
+def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan:
+    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, the
+    one collision-free primitive that ends nearest the goal (a greedy step, so the robot keeps moving and
+    learning). A ``PlanningError`` only when no primitive can be driven from here at all."""
+    tight, loose = planners
+    try:
+        return tight.plan(pose, goal, penalty=penalty)
+    except PlanningError:
+        pass
+    try:
+        return loose.plan(pose, goal, penalty=penalty)
+    except PlanningError as exc:
+        greedy = _greedy_plan(loose, pose, goal, penalty)
+        if greedy is None:
+            raise
+        return replace(greedy, settings={**greedy.settings, "fallback": str(exc)})
+
+
+def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan | None:
+    """A one-step plan: the collision-free primitive whose end is nearest the goal (penalty added), or None."""
+    start = time.perf_counter()
+    idx, ends = planner.successors(pose)
+    if idx.size == 0:
+        return None
+    score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1]) + penalty.value_at(ends[:, :2])
+    best = int(np.argmin(score))
+    i, prims = int(idx[best]), planner.primitives
+    mp = prims.primitives[i]
+    step = PlanStep(
+        cluster_id=int(prims.ids[i]),
+        start_pose=pose,
+        end_pose=ends[best],
+        commands=mp.commands,
+        dt=mp.dt,
+        path=se2_compose(pose, mp.path),
+        length=float(prims.lengths[i]),
+    )
+    settings = {**planner.settings.to_dict(), "greedy": True}
+    return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
+
+
 def _should_stop(
     pose: FloatArray,
     goal: FloatArray,
@@ -273,6 +331,8 @@ def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: f
     entry = {
         "t": t,
         "replan_time": replan_time,
+        "xy_tolerance": plan.settings.get("xy_tolerance"),
+        "greedy": bool(plan.settings.get("greedy", False)),
         "steps": [s.cluster_id for s in plan.steps],
         "length": plan.length,
         "expected_duration": plan.duration,
@@ -294,13 +354,14 @@ def _record_failure(
     record: dict[str, Any],
     error: float,
 ) -> None:
-    """Collisions (where the chassis touched) and large deviations (where the primitive promised to end)."""
+    """Collisions (laid where the chassis touched) and large deviations (laid where the step started: the state
+    whose successor failed, as in the paper's Figure 6)."""
     if record["collided"]:
         chunk = sim.record.slice(t0, sim.time)
         where = chunk.poses[int(np.argmax(chunk.collision)), :2]
         reason = "collision"
     elif error > settings.failure_xy:
-        where = np.asarray(record["expected_end"])[:2]
+        where = np.asarray(record["start"])[:2]
         reason = "deviation"
     else:
         return
@@ -349,7 +410,7 @@ def navigator_settings(
 ) -> NavigatorSettings:
     """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
     return NavigatorSettings(
-        planner=PlannerSettings(xy_tolerance=plan_tolerance),
+        planner=_navigation_planner(plan_tolerance),
         consistency=ConsistencySettings(consistency_xy, consistency_yaw, consistency_xy, consistency_yaw),
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
         stop_tolerance=plan_tolerance,
