@@ -206,7 +206,7 @@ def _drive(
             planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
             planned_with = ids
         try:
-            plan = _plan(planners, pose, goal, penalty)
+            plan = _plan(planners, pose, goal, penalty, greedy=bool(state.plans))
         except PlanningError as exc:
             if not state.plans:
                 raise  # before anything was driven or learned: the request itself cannot be planned
@@ -267,10 +267,13 @@ def _drive(
             return stopped, sim.time if stopped == "goal reached" else None
 
 
-def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan:
-    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, the
-    one collision-free primitive that ends nearest the goal (a greedy step, so the robot keeps moving and
-    learning). A ``PlanningError`` only when no primitive can be driven from here at all."""
+def _plan(
+    planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, greedy: bool
+) -> Plan:
+    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, if
+    ``greedy``, the one collision-free primitive that ends nearest the goal (so the robot keeps moving and
+    learning). A ``PlanningError`` when there is none of these. The first plan of a run is not greedy: if the
+    request cannot be planned before anything moved, the request is at fault (a blocked goal...)."""
     tight, loose = planners
     try:
         return tight.plan(pose, goal, penalty=penalty)
@@ -279,10 +282,10 @@ def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, pen
     try:
         return loose.plan(pose, goal, penalty=penalty)
     except PlanningError as exc:
-        greedy = _greedy_plan(loose, pose, goal, penalty)
-        if greedy is None:
+        step = _greedy_plan(loose, pose, goal, penalty) if greedy else None
+        if step is None:
             raise
-        return replace(greedy, settings={**greedy.settings, "fallback": str(exc)})
+        return replace(step, settings={**step.settings, "fallback": str(exc)})
 
 
 def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan | None:
