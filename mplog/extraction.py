@@ -25,12 +25,13 @@ from mplog.errors import BagError, InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
 from mplog.io.atomic import staged_outputs
-from mplog.io.bag import Bag, TopicInfo, open_bag, resolve_bag_path
+from mplog.io.bag import Bag, open_bag, resolve_bag_path
 from mplog.io.jsonfile import write_document
 from mplog.io.map_files import save_map
-from mplog.io.messages import ODOMETRY, VELODYNE_SCAN, command_of, message_time, pose_of, transforms_of
+from mplog.io.messages import ODOMETRY, VELODYNE_SCAN, message_time, transforms_of
 from mplog.io.pointcloud import Scan, VelodyneDecoder, decode_pointcloud2
 from mplog.io.results_mcap import write_results_mcap
+from mplog.io.series import SeriesCollector, check_forward
 from mplog.io.topics import (
     TopicChoice,
     choose_command_topic,
@@ -40,6 +41,7 @@ from mplog.io.topics import (
 )
 from mplog.io.tum import write_tum
 from mplog.odometry.extrinsic import static_extrinsic
+from mplog.odometry.ground import estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
 from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base
@@ -100,49 +102,6 @@ class _Timer:
         now = time.perf_counter()
         self.seconds[stage] += now - since
         return now
-
-
-def _check_forward(topic: str, index: int, t: float, previous: float | None) -> None:
-    if previous is not None and t < previous:
-        raise BagError(
-            f"{topic}: time goes backwards at message {index} ({t:.6f} s after {previous:.6f} s); "
-            "the bag's stamps are inconsistent (try --clock receive if only the header stamps are wrong)"
-        )
-
-
-class _SmallTopics:
-    """Collects the commands and the given poses (small topics, kept whole)."""
-
-    def __init__(self, commands: TopicInfo | None, poses: TopicInfo | None, clock: str) -> None:
-        self.command_topic, self.pose_topic, self.clock = commands, poses, clock
-        self.cmd_t: list[float] = []
-        self.cmd_vw: list[tuple[float, float]] = []
-        self.pose_t: list[float] = []
-        self.poses: list[FloatArray] = []
-
-    @property
-    def names(self) -> list[str]:
-        return sorted({t.name for t in (self.command_topic, self.pose_topic) if t is not None})
-
-    def take(self, topic: str, receive: int, msg: Any) -> None:
-        t = message_time(msg, receive, self.clock)
-        if self.command_topic is not None and topic == self.command_topic.name:
-            _check_forward(topic, len(self.cmd_t), t, self.cmd_t[-1] if self.cmd_t else None)
-            self.cmd_t.append(t)
-            self.cmd_vw.append(command_of(msg, self.command_topic.msgtype))
-        if self.pose_topic is not None and topic == self.pose_topic.name:
-            _check_forward(topic, len(self.pose_t), t, self.pose_t[-1] if self.pose_t else None)
-            try:
-                self.poses.append(pose_of(msg, self.pose_topic.msgtype))
-            except InputError as exc:
-                raise BagError(f"{topic}: message {len(self.pose_t)}: {exc}") from None
-            self.pose_t.append(t)
-
-    def commands(self) -> Commands | None:
-        if self.command_topic is None:
-            return None
-        vw = np.asarray(self.cmd_vw, dtype=float).reshape(-1, 2)
-        return Commands(np.asarray(self.cmd_t), vw[:, 0], vw[:, 1])
 
 
 @dataclass
@@ -230,7 +189,7 @@ class _Extraction:
     def run(self) -> ExtractResult:
         self.choose_topics()
         opts = self.options
-        small = _SmallTopics(
+        small = SeriesCollector(
             self.cmd_choice.topic if self.cmd_choice else None,
             self.pose_choice.topic if self.pose_choice else None,
             opts.clock,
@@ -239,11 +198,11 @@ class _Extraction:
         alongside = small.names
         if self.pose_choice is not None:
             # A given localization must be known before scans can be placed on the map: read it first.
-            for item in self.bag.messages(small.names):
-                small.take(*item)
-            if len(small.pose_t) < 2:
-                raise BagError(f"{self.pose_choice.topic.name}: {len(small.pose_t)} pose(s); a trajectory needs two")
-            given = planar(np.asarray(small.pose_t), np.stack(small.poses))
+            small.read_all(self.bag)
+            pose_t, pose_m = small.pose_series()
+            if len(pose_t) < 2:
+                raise BagError(f"{self.pose_choice.topic.name}: {len(pose_t)} pose(s); a trajectory needs two")
+            given = planar(pose_t, pose_m)
             alongside = []
         passed = self._scan_pass(small, alongside, given)
         base_t_sensor = self.extrinsic if self.extrinsic is not None else np.eye(4)
@@ -253,7 +212,7 @@ class _Extraction:
             sensor_t, sensor_poses = passed.registered_t, sensor_in_map(passed.registered_poses, base_t_sensor)
         else:
             trajectory = given
-            sensor_t, sensor_poses = given.t, base_to_sensor(np.stack(small.poses), base_t_sensor)
+            sensor_t, sensor_poses = given.t, base_to_sensor(small.pose_series()[1], base_t_sensor)
             if passed is None:
                 self.notes.append("no lidar topic: no map is made; the trajectory is the given localization")
         mapper = passed.mapper if passed is not None else None
@@ -271,7 +230,7 @@ class _Extraction:
             self.bag.path, trajectory, sensor_t, sensor_poses, grid, commands, primitives, summary, self.notes
         )
 
-    def _scan_pass(self, small: _SmallTopics, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
+    def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
         """Stream the scans (and the small topics alongside): odometry unless a trajectory is given, and the map."""
         if self.scan_choice is None:
             return None
@@ -291,31 +250,30 @@ class _Extraction:
                     small.take(topic, receive, msg)
                     continue
                 scan: Scan = decode(msg, message_time(msg, receive, opts.clock))
-                _check_forward(topic, index, scan.stamp, previous)
+                check_forward(topic, index, scan.stamp, previous)
                 previous, index = scan.stamp, index + 1
                 self.counts["points_dropped"] += scan.dropped
                 self.counts["points"] += len(scan)
                 tick = self.timer.add("read", tick)
                 base_t_sensor = self.resolve_extrinsic(scan.frame_id)
                 if mapper is None:
-                    mapper = OccupancyMapper(base_t_sensor, opts.map)
+                    mapper = OccupancyMapper(estimate_ground(scan.points, base_t_sensor), opts.map)
                 if odometry is not None:
-                    registered = odometry.register(scan)
+                    registered = odometry.register(scan, mapper.ground)
                     tick = self.timer.add("odometry", tick)
                     if registered is None:
                         continue
                     times.append(registered.t)
                     poses.append(registered.pose)
-                    frame = registered.frame
                     base = se3_to_se2(sensor_to_base(registered.pose, base_t_sensor))
+                    if mapper.wants(base):
+                        mapper.add(base, odometry.deskewed(scan))
                 else:
                     assert given is not None
                     t_mid = 0.5 * (scan.start + scan.end)
-                    if not given.t[0] <= t_mid <= given.t[-1]:
-                        continue
-                    frame, base = scan.points, given.interpolate(np.array([t_mid]))[0]
-                if mapper.wants(base):
-                    mapper.add(base, frame)
+                    base = given.interpolate(np.array([t_mid]))[0]
+                    if given.t[0] <= t_mid <= given.t[-1] and mapper.wants(base):
+                        mapper.add(base, scan.points)
                 tick = self.timer.add("map", tick)
                 advance(1, rate=f"{index / max(sum(self.timer.seconds.values()), 1e-9):.1f} scans/s")
         self.counts["scans"] = index
@@ -403,6 +361,7 @@ class _Extraction:
                 skipped_too_few_points=s.too_few_points,
             )
             summary["odometry"] = {
+                "ground_clearance": opts.odometry.ground_clearance,
                 "voxel_size": opts.odometry.voxel_size,
                 "max_range": opts.odometry.max_range,
                 "min_range": opts.odometry.min_range,
@@ -417,7 +376,7 @@ class _Extraction:
                 "occupied_cells": int(np.count_nonzero(grid.data == 100)),
                 "free_cells": int(np.count_nonzero(grid.data == 0)),
                 "keyframes": mapper.keyframes if mapper else 0,
-                "floor_z": mapper.floor_z if mapper else None,
+                "floor_z": mapper.ground.floor_z if mapper else None,
                 "min_height": opts.map.min_height,
                 "max_height": opts.map.max_height,
             }

@@ -13,6 +13,7 @@ from rich.console import Console
 from rich.text import Text
 
 from mplog import __version__
+from mplog.cli import evaluate, extract, info  # noqa: F401  (registers info, extract, eval)
 from mplog.cli.app import app
 from mplog.errors import MplogError
 

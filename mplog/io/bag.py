@@ -172,6 +172,17 @@ class Bag:
         except _READ_ERRORS as exc:
             raise _read_failure(self._file, exc) from None
 
+    def receive_times(self, topics: Sequence[str]) -> Iterator[tuple[str, int]]:
+        """``(topic, receive time ns)`` of the messages of ``topics`` in order, without deserializing them."""
+        connections = [c for c in self._reader.connections if c.topic in set(topics)]
+        if not connections:
+            return
+        try:
+            for connection, stamp, _ in self._reader.messages(connections=connections):
+                yield connection.topic, int(stamp)
+        except _READ_ERRORS as exc:
+            raise _read_failure(self._file, exc) from None
+
     def close(self) -> None:
         self._reader.close()
 

@@ -20,6 +20,7 @@ import numpy as np
 from mplog.errors import BagError
 from mplog.geometry import FloatArray
 from mplog.io.pointcloud import Scan
+from mplog.odometry.ground import Ground
 
 MAX_SCAN_SPAN = 1.0
 """Seconds; per-point times spanning longer than this are not a single sweep and are not trusted."""
@@ -36,6 +37,12 @@ class OdometryConfig:
     """Metres; returns closer than this (the robot's own body) are ignored."""
     deskew: bool = True
     """Deskew scans that carry usable per-point times."""
+    ground_clearance: float | None = 0.1
+    """Metres; returns lower than this above the floor are left out of registration (None keeps them).
+
+    A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
+    pull point-to-point ICP towards standing still: in a simulated 10 m room they made KISS-ICP
+    under-report straight driving by 4 to 6 % (voxel 0.5 m). Walls and objects constrain x, y, yaw."""
 
 
 @dataclass
@@ -57,8 +64,6 @@ class RegisteredScan:
     """The instant ``pose`` refers to, seconds."""
     pose: FloatArray
     """4 x 4 sensor pose in the odometry frame (the sensor's frame at the first scan)."""
-    frame: FloatArray
-    """(N, 3) the deskewed, range-filtered points in the sensor frame at ``t``."""
     deskewed: bool
 
 
@@ -104,19 +109,30 @@ class LidarOdometry:
         self._kiss = KissICP(kiss_config(self.config))
         self.stats = OdometryStats()
         self._no_times = np.zeros(0)
+        self._used_delta = np.eye(4)
+        self._used_times: FloatArray | None = None
 
-    def register(self, scan: Scan) -> RegisteredScan | None:
-        """The sensor pose after ``scan``, or None if the scan has too few points to register."""
-        in_range = np.linalg.norm(scan.points, axis=1) if len(scan) else np.zeros(0)
+    def register(self, scan: Scan, ground: Ground | None = None) -> RegisteredScan | None:
+        """The sensor pose after ``scan``, or None if the scan has too few points to register.
+
+        With ``ground`` and a ``ground_clearance``, floor returns are left out (see ``OdometryConfig``).
+        """
+        points, times, reason = scan.points, *normalised_times(scan, self.config.deskew)
+        if ground is not None and self.config.ground_clearance is not None and len(scan):
+            keep = ground.heights(points) > self.config.ground_clearance
+            points = points[keep]
+            times = None if times is None else times[keep]
+        in_range = np.linalg.norm(points, axis=1) if len(points) else np.zeros(0)
         usable = int(np.count_nonzero((in_range > self.config.min_range) & (in_range < self.config.max_range)))
         if usable < MIN_POINTS:
             self.stats.too_few_points += 1
             return None
-        times, reason = normalised_times(scan, self.config.deskew)
         if reason and reason != "off":
             setattr(self.stats, reason, getattr(self.stats, reason) + 1)
+        self._used_delta = np.array(self._kiss.last_delta)
+        self._used_times = times
         start = time.perf_counter()
-        frame, _ = self._kiss.register_frame(scan.points, self._no_times if times is None else times)
+        self._kiss.register_frame(points, self._no_times if times is None else times)
         self.stats.register_seconds += time.perf_counter() - start
         self.stats.scans += 1
         pose = np.array(self._kiss.last_pose, dtype=float)
@@ -125,4 +141,11 @@ class LidarOdometry:
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
-        return RegisteredScan(t, pose, np.asarray(frame), times is not None)
+        return RegisteredScan(t, pose, times is not None)
+
+    def deskewed(self, scan: Scan) -> FloatArray:
+        """All of the last registered scan's points, deskewed as KISS-ICP deskewed it and range-filtered."""
+        times, _ = normalised_times(scan, self.config.deskew)
+        if self._used_times is None or times is None:
+            times = self._no_times
+        return np.asarray(self._kiss.preprocessor.preprocess(scan.points, times, self._used_delta))

@@ -1,8 +1,7 @@
 """An occupancy grid from registered scans, built as they arrive (memory grows with the area, not the log).
 
 Scans are placed with the planar base pose and the nominal extrinsic (not the full odometry pose,
-whose tilt drifts), so heights are measured from the floor. The floor's height in base_link is
-estimated from the first scan (the most common height among returns below the sensor).
+whose tilt drifts), so heights are measured from the floor (``odometry.ground``).
 
 - A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
 - Free space is traced along the beams in the plane: around the sensor, azimuth bins are free out to
@@ -23,6 +22,7 @@ import numpy as np
 
 from mplog.geometry import FloatArray, se2_relative, se2_transform_points
 from mplog.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from mplog.odometry.ground import Ground
 
 
 @dataclass(frozen=True)
@@ -45,11 +45,10 @@ _GROW_MARGIN = 5.0
 
 
 class OccupancyMapper:
-    def __init__(self, base_t_sensor: FloatArray, config: MapConfig | None = None) -> None:
+    def __init__(self, ground: Ground, config: MapConfig | None = None) -> None:
         self.config = config or MapConfig()
-        self._b = np.asarray(base_t_sensor, dtype=float)
-        self.floor_z: float | None = None
-        """Height of the floor in base_link, estimated from the first scan added."""
+        self.ground = ground
+        self._b = ground.base_t_sensor
         self.keyframes = 0
         self._last: FloatArray | None = None
         self._origin = np.zeros(2)  # map-frame corner of cell (0, 0), a multiple of the resolution
@@ -71,12 +70,10 @@ class OccupancyMapper:
         cfg = self.config
         self._last = np.asarray(base_pose, dtype=float)
         self.keyframes += 1
-        pts = np.asarray(points, dtype=float) @ self._b[:3, :3].T + self._b[:3, 3]
+        pts = self.ground.in_base(points)
         if pts.shape[0] == 0:
             return
-        if self.floor_z is None:
-            self.floor_z = self._estimate_floor(pts)
-        height = pts[:, 2] - self.floor_z
+        height = pts[:, 2] - self.ground.floor_z
         obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
         floor = height < cfg.min_height
         xy = se2_transform_points(self._last, pts[:, :2])
@@ -114,19 +111,6 @@ class OccupancyMapper:
             cells = np.floor((hit_xy - self._origin) / res).astype(np.int64)
             flat = np.unique(cells[:, 1] * self._hits.shape[1] + cells[:, 0])
             self._hits.flat[flat] += 1
-
-    def _estimate_floor(self, pts: FloatArray) -> float:
-        """The most common height (2 cm bins) of returns well below the sensor and away from the robot."""
-        sensor_z = float(self._b[2, 3])
-        horizontal = np.hypot(pts[:, 0] - self._b[0, 3], pts[:, 1] - self._b[1, 3])
-        low = pts[(pts[:, 2] < sensor_z - 0.1) & (horizontal > 0.5) & (horizontal < self.config.free_range), 2]
-        if low.size < 50:
-            return 0.0
-        edges = np.arange(low.min(), low.max() + 0.04, 0.02)
-        counts, edges = np.histogram(low, bins=edges)
-        i = int(np.argmax(counts))
-        in_bin = low[(low >= edges[i]) & (low <= edges[i + 1])]
-        return float(np.median(in_bin))
 
     def _cover(self, lo: FloatArray, hi: FloatArray) -> None:
         """Grow the count arrays so the map-frame box [lo, hi] lies on them."""

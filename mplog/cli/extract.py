@@ -1,0 +1,95 @@
+"""``mplog extract BAG``: trajectory, map and motion primitives from a bag."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from mplog.cli.app import app
+
+
+@app.command()
+def extract(
+    bag: Annotated[Path, typer.Argument(help="A bag: .mcap, .db3 or .bag file, or a rosbag2 folder.")],
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Output folder [default: <bag name>-extract].")
+    ] = None,
+    scan_topic: Annotated[
+        str | None, typer.Option("--scan-topic", help="Lidar topic (PointCloud2 or VelodyneScan).")
+    ] = None,
+    cmd_topic: Annotated[
+        str | None,
+        typer.Option("--cmd-topic", help="Command topic (Twist, TwistStamped, or an Odometry whose twist stands in)."),
+    ] = None,
+    pose_topic: Annotated[
+        str | None,
+        typer.Option(
+            "--pose-topic", help="Use this localization (Odometry, PoseStamped...) instead of lidar odometry."
+        ),
+    ] = None,
+    extrinsic: Annotated[
+        tuple[float, float, float, float, float, float] | None,
+        typer.Option("--extrinsic", help="base_link -> sensor as x y z roll pitch yaw (m, rad); overrides /tf_static."),
+    ] = None,
+    base_frame: Annotated[
+        str, typer.Option("--base-frame", help="The robot's base frame in /tf_static.")
+    ] = "base_link",
+    clock: Annotated[
+        str, typer.Option("--clock", help="Message times: header stamps (header) or the bag's receive times (receive).")
+    ] = "header",
+    voxel_size: Annotated[float, typer.Option("--voxel-size", help="KISS-ICP voxel size in metres.")] = 0.5,
+    no_deskew: Annotated[
+        bool, typer.Option("--no-deskew", help="Register scans rigidly even where points carry times.")
+    ] = False,
+    mp_duration: Annotated[float, typer.Option("--mp-duration", help="Seconds per motion primitive.")] = 1.0,
+    mp_samples: Annotated[
+        int, typer.Option("--mp-samples", help="Samples K of command and path per motion primitive.")
+    ] = 5,
+    map_resolution: Annotated[float, typer.Option("--map-resolution", help="Map cell size in metres.")] = 0.05,
+    map_min_height: Annotated[
+        float, typer.Option("--map-min-height", help="Obstacles start this high above the floor.")
+    ] = 0.10,
+    map_max_height: Annotated[
+        float, typer.Option("--map-max-height", help="Obstacles end this high above the floor.")
+    ] = 1.5,
+) -> None:
+    """Recover the trajectory (KISS-ICP), the occupancy map and the motion primitives of a bag."""
+    from mplog.errors import InputError
+    from mplog.extraction import ExtractOptions, extract, write_outputs
+    from mplog.odometry.lidar import OdometryConfig
+    from mplog.odometry.occupancy import MapConfig
+    from mplog.primitives.extract import ExtractConfig
+
+    if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0):
+        raise InputError("--voxel-size, --mp-duration, --mp-samples and --map-resolution must be positive")
+    if not map_max_height > map_min_height:
+        raise InputError("--map-max-height must be above --map-min-height")
+    options = ExtractOptions(
+        scan_topic=scan_topic,
+        cmd_topic=cmd_topic,
+        pose_topic=pose_topic,
+        extrinsic=extrinsic,
+        base_frame=base_frame,
+        clock=clock,
+        odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew),
+        map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
+        primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),
+    )
+    result = extract(bag, options)
+    # The library step (clustering the primitives into library.json) belongs here, after extraction.
+    out = output if output is not None else Path(f"{bag.name.split('.')[0]}-extract")
+    write_outputs(result, out)
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    for note in result.notes:
+        err.print(f"note: {note}")
+    s = result.summary
+    prims = "no motion primitives" if result.primitives is None else f"{len(result.primitives)} motion primitives"
+    rate = s["scans"]["read"] / max(s["timings"]["total_extract"], 1e-9)
+    typer.echo(
+        f"{out}: {s['trajectory']['poses']} poses over {s['trajectory']['duration']:.1f} s "
+        f"({s['trajectory']['path_length']:.2f} m), {prims}, "
+        f"{'a map' if result.grid is not None else 'no map'}; {s['scans']['read']} scans at {rate:.1f} scans/s"
+    )

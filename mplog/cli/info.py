@@ -1,0 +1,48 @@
+"""``mplog info BAG``: what a bag holds and which topics ``mplog extract`` would use."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from mplog.cli.app import app
+
+
+@app.command()
+def info(
+    bag: Annotated[Path, typer.Argument(help="A bag: .mcap, .db3 or .bag file, or a rosbag2 folder.")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print the overview as JSON instead of a table.")] = False,
+) -> None:
+    """Topics, types, counts, rates and duration of a bag, and the topics extract would use."""
+    from mplog.io.overview import bag_overview
+
+    overview = bag_overview(bag)
+    if as_json:
+        typer.echo(json.dumps(overview, indent=1))
+        return
+    console = Console(highlight=False)
+    table = Table(title=f"{bag} ({overview['storage']}, {overview['duration']:.2f} s)", title_justify="left")
+    for column, justify in (("topic", "left"), ("type", "left"), ("count", "right"), ("Hz", "right")):
+        table.add_column(column, justify=justify)  # type: ignore[arg-type]
+    for t in overview["topics"]:
+        rate = "" if t["rate_hz"] is None else f"{t['rate_hz']:.1f}"
+        kind = t["type"] if t["readable"] else f"{t['type']} (no definition)"
+        table.add_row(t["name"], kind, str(t["count"]), rate)
+    console.print(table)
+    uses = overview["extract_would_use"]
+    for role in ("scans", "commands", "ground_truth"):
+        choice = uses[role]
+        text = "none" if choice is None else f"{choice['topic']} ({choice['type']})"
+        if choice and choice["alternatives"]:
+            text += f"; also possible: {', '.join(choice['alternatives'])}"
+        console.print(f"{role.replace('_', ' ')}: {text}")
+    if "first_scan" in overview:
+        s = overview["first_scan"]
+        times = f"per-point times over {s['sweep_seconds'] * 1000:.1f} ms" if s["per_point_times"] else "no point times"
+        console.print(f"first scan: {s['points']} points in frame {s['frame_id'] or '(none)'}, {times}")
+    console.print(f"{overview['messages']} messages from {overview['start']:.3f} to {overview['end']:.3f} s")

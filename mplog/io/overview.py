@@ -1,0 +1,98 @@
+"""What a bag holds and what ``mplog extract`` would take from it (``mplog info``).
+
+Counts, types and the bag's span come from the bag's index, so this is quick on any size of bag.
+Rates are measured over each topic's first messages (up to ``RATE_SAMPLE``), read from the start of
+the bag until every topic has that many; only the first scan is decoded, to tell its points and
+whether its points carry times.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from mplog.errors import BagError
+from mplog.io.bag import Bag, open_bag
+from mplog.io.messages import VELODYNE_SCAN, message_time
+from mplog.io.pointcloud import VelodyneDecoder, decode_pointcloud2
+from mplog.io.topics import TopicChoice, choose_command_topic, choose_ground_truth_topic, choose_scan_topic
+
+RATE_SAMPLE = 50
+
+
+def _rates(bag: Bag) -> dict[str, float]:
+    """Mean message rate (Hz) of each topic over its first ``RATE_SAMPLE`` messages."""
+    first: dict[str, int] = {}
+    seen: dict[str, tuple[int, int]] = {}
+    wanted = {name: min(t.count, RATE_SAMPLE) for name, t in bag.topics.items() if t.count > 1}
+    for topic, ns in bag.receive_times(list(wanted)):
+        if topic not in wanted:
+            continue
+        first.setdefault(topic, ns)
+        n = seen.get(topic, (0, ns))[0] + 1
+        seen[topic] = (n, ns)
+        if n >= wanted[topic]:
+            del wanted[topic]
+            if not wanted:
+                break
+    return {
+        topic: (n - 1) / ((last - first[topic]) * 1e-9)
+        for topic, (n, last) in seen.items()
+        if n > 1 and last > first[topic]
+    }
+
+
+def _choice(choice: TopicChoice | None) -> dict[str, Any] | None:
+    if choice is None:
+        return None
+    return {"topic": choice.topic.name, "type": choice.topic.msgtype, "alternatives": list(choice.others)}
+
+
+def bag_overview(path: str | Path) -> dict[str, Any]:
+    """Topics (type, count, mean rate), span, storage, and the topics extract would use, as plain data."""
+    with open_bag(path) as bag:
+        duration = bag.duration
+        rates = _rates(bag)
+        topics = [
+            {
+                "name": t.name,
+                "type": t.msgtype,
+                "count": t.count,
+                "rate_hz": rates.get(t.name),
+                "readable": t.readable,
+            }
+            for t in sorted(bag.topics.values(), key=lambda t: t.name)
+        ]
+        scan = choose_scan_topic(bag)
+        try:
+            truth = choose_ground_truth_topic(bag)
+        except BagError:
+            truth = None
+        overview: dict[str, Any] = {
+            "bag": str(path),
+            "storage": bag.storage,
+            "messages": bag.message_count,
+            "start": bag.start_time,
+            "end": bag.end_time,
+            "duration": duration,
+            "topics": topics,
+            "extract_would_use": {
+                "scans": _choice(scan),
+                "commands": _choice(choose_command_topic(bag)),
+                "ground_truth": _choice(truth),
+                "tf_static": "/tf_static" if "/tf_static" in bag.topics else None,
+            },
+        }
+        if scan is not None:
+            decode = VelodyneDecoder().decode if scan.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
+            for _, receive, msg in bag.messages([scan.topic.name]):
+                first = decode(msg, message_time(msg, receive, "header"))
+                overview["first_scan"] = {
+                    "frame_id": first.frame_id,
+                    "points": len(first),
+                    "dropped_nonfinite": first.dropped,
+                    "per_point_times": first.times is not None,
+                    "sweep_seconds": first.end - first.start,
+                }
+                break
+    return overview
