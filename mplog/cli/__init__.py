@@ -13,7 +13,14 @@ from rich.console import Console
 from rich.text import Text
 
 from mplog import __version__
-from mplog.cli import evaluate, extract, info  # noqa: F401  (registers info, extract, eval)
+from mplog.cli import (
+    bench,  # noqa: F401  (registers its commands)
+    demo,  # noqa: F401
+    evaluate,  # noqa: F401
+    extract,  # noqa: F401
+    info,  # noqa: F401
+    synth,  # noqa: F401
+)
 from mplog.cli.app import app
 from mplog.errors import MplogError
 

@@ -1,0 +1,180 @@
+"""``mplog bench ...``: benchmarks that print measured speeds (speed targets live here, not in unit tests)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict
+from pathlib import Path
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+
+bench = typer.Typer(
+    help="Benchmarks: run a fixed workload and print what was measured.",
+    no_args_is_help=True,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+app.add_typer(bench, name="bench")
+
+SIM_TARGET_RTF = 50.0
+"""Issue 2: the DART part alone runs at least 50 times faster than real time."""
+
+
+DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of varied commands per run.")
+TIME_STEP = typer.Option(0.002, "--time-step", help="DART time step (s) whose speed is reported.")
+COMPARE = typer.Option(
+    "0.001,0.002,0.005", "--compare", help="Comma-separated time steps (s) whose trajectories are compared."
+)
+BENCH_WORLD = typer.Option("lab", "--world", help="World: lab, open, a world .toml file, or 'none' (a bare floor).")
+OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_sim).")
+
+
+@bench.command("sim")
+def bench_sim(
+    duration: float = DURATION,
+    time_step: float = TIME_STEP,
+    compare: str = COMPARE,
+    robot: str = options.ROBOT,
+    world: str = BENCH_WORLD,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    output: Path = OUTPUT,
+) -> None:
+    """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
+    from mplog.io.jsonfile import write_document
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import benchmark_sim
+    from mplog.world import World
+
+    steps = _floats(compare, "--compare")
+    faults = options.faults_from_options(faults_file, fault)
+    result = benchmark_sim(
+        Robot.load(robot),
+        None if world == "none" else World.load(world),
+        faults,
+        duration=duration,
+        time_step=time_step,
+        compare_steps=steps,
+    )
+    main = result.main
+    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
+    for run in result.runs:
+        typer.echo(
+            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
+            f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
+            f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
+            f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
+        )
+    if output is not None:
+        write_document(output, "bench_sim", 1, {"faults": faults.to_dict(), **asdict(result)})
+    typer.echo(
+        f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
+        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
+        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
+        f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
+        f"faults: {faults.describe()}"
+    )
+
+
+SYNTH_TARGET_RTF = 1.0
+"""Issue 2: synthesizing a log at the default lidar resolution runs faster than real time."""
+SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
+SYNTH_AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees.")
+SYNTH_FORMAT = typer.Option("mcap", "--format", help="Bag format to write: mcap, db3 or bag1.")
+SYNTH_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_synth).")
+
+
+@bench.command("synth")
+def bench_synth(
+    duration: float = SYNTH_DURATION,
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+    azimuth_step: float = SYNTH_AZIMUTH_STEP,
+    fmt: str = SYNTH_FORMAT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+    output: Path = SYNTH_OUTPUT,
+) -> None:
+    """Wall time of `mplog synth` against the simulated time, split into DART, teleop, ray casting and writing.
+
+    The bag goes to a temporary folder and is deleted afterwards.
+    """
+    import tempfile
+
+    from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    fmt = bag_format_for(f"bench{BAG_FORMATS.get(fmt, '')}", fmt)
+    settings = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load(robot),
+        duration=duration,
+        seed=seed,
+        faults=options.faults_from_options(faults_file, fault),
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+    )
+    with (
+        tempfile.TemporaryDirectory(prefix="mplog-bench-synth-") as folder,
+        task("bench synth (simulated s)", total=settings.duration, unit="s") as advance,
+    ):
+        s = synthesize(settings, Path(folder) / f"bench{BAG_FORMATS[fmt]}", fmt, on_progress=advance)
+    split = {"DART": s.timings["sim"], "teleop": s.timings["driver"], "ray casting": s.timings["lidar"]}
+    split["messages + writing"] = s.timings["write"]
+    split["other"] = s.wall_time - sum(split.values())
+    scans = s.counts["/velodyne_points"]
+    if output is not None:
+        write_document(output, "bench_synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
+    verdict = "met" if s.real_time_factor > SYNTH_TARGET_RTF else "MISSED"
+    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in split.items())
+    typer.echo(
+        f"synth: {s.duration:g} s simulated in {s.wall_time:.1f} s = {s.real_time_factor:.2f}x real time "
+        f"(target > {SYNTH_TARGET_RTF:g}x: {verdict}); DART alone {s.duration / s.timings['sim']:.0f}x real time; "
+        f"split: {parts}; per scan {1e3 * s.timings['lidar'] / scans:.1f} ms ray casting, "
+        f"{1e3 * s.timings['write'] / scans:.1f} ms writing; bag {s.size_bytes / 1e6:.0f} MB ({s.format})"
+    )
+
+
+FRICTIONS = typer.Option(
+    "0.3,0.5,0.6,0.8,1.0,1.2", "--frictions", help="Comma-separated ground-wheel friction coefficients to try."
+)
+PAYLOAD = typer.Option(10.0, "--payload-kg", help="Payload (kg, at base_link) for the loaded columns.")
+
+
+@bench.command("friction")
+def bench_friction(
+    frictions: str = FRICTIONS,
+    payload_kg: float = PAYLOAD,
+    robot: str = options.ROBOT,
+    fault: list[str] = options.FAULT,
+    faults_file: Path = options.FAULTS_FILE,
+) -> None:
+    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence)."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_bench import friction_sweep
+
+    mus = _floats(frictions, "--frictions")
+    rows = friction_sweep(Robot.load(robot), mus, payload_kg, options.faults_from_options(faults_file, fault))
+    loaded = f"+{payload_kg:g} kg"
+    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
+    for r in rows:
+        typer.echo(
+            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        )
+    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
+
+
+def _floats(text: str, option: str) -> tuple[float, ...]:
+    from mplog.errors import InputError
+
+    try:
+        return tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
