@@ -18,7 +18,6 @@ from mplog.errors import InputError
 from mplog.geometry import FloatArray, wrap_angle
 from mplog.timeseries import Trajectory
 
-
 MIN_EXTENT = 0.5
 """Metres the truth must span for the alignment's rotation to come from positions."""
 
