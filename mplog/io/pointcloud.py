@@ -126,13 +126,26 @@ def _scan(
     return Scan(stamp, stamp + offset, np.ascontiguousarray(xyz), times - first, frame_id, dropped)
 
 
+def _xyz(cloud: np.ndarray) -> np.ndarray:
+    """x, y, z as (N, 3) float64; one strided copy where they are adjacent fields of one type (the usual)."""
+    fields = cloud.dtype.fields
+    assert fields is not None
+    (tx, ox), (ty, oy), (tz, oz) = (fields[n][:2] for n in ("x", "y", "z"))
+    if tx == ty == tz and oy == ox + tx.itemsize and oz == oy + tx.itemsize and cloud.size:
+        raw = np.ndarray(
+            (cloud.size, 3), dtype=tx, buffer=cloud, offset=ox, strides=(cloud.dtype.itemsize, tx.itemsize)
+        )
+        return raw.astype(np.float64)
+    return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float64)
+
+
 def decode_pointcloud2(msg: Any, stamp: float) -> Scan:
     """A ``Scan`` from a ``sensor_msgs/PointCloud2``; ``stamp`` is the time the caller files it under."""
     cloud = _structured(msg)
     names = cloud.dtype.names or ()
     if not {"x", "y", "z"} <= set(names):
         raise BagError(f"PointCloud2 has fields {', '.join(names)}; x, y and z are needed")
-    xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1)
+    xyz = _xyz(cloud)
     timing = _point_times(cloud)
     times, absolute = (None, False) if timing is None else timing
     return _scan(xyz, times, absolute, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)

@@ -56,6 +56,13 @@ class OccupancyMapper:
         self._free = np.zeros((0, 0), dtype=np.int32)
         n_bins = int(np.ceil(2.0 * np.pi * self.config.free_range / self.config.resolution))
         self._bins = max(n_bins, 360)
+        centres = (np.arange(self._bins) + 0.5) * (2.0 * np.pi / self._bins) - np.pi
+        self._bin_directions = np.stack([np.cos(centres), np.sin(centres)], axis=-1)
+
+    def _bin_of(self, dx: FloatArray, dy: FloatArray) -> np.ndarray:
+        """Azimuth bin of directions (dx, dy) seen from the sensor."""
+        scaled = (np.arctan2(dy, dx) + np.pi) * (self._bins / (2.0 * np.pi))
+        return scaled.astype(np.int64) % self._bins
 
     def wants(self, base_pose: FloatArray) -> bool:
         """Whether a scan taken at planar base pose (3,) would add a new view."""
@@ -81,7 +88,7 @@ class OccupancyMapper:
 
         rel = xy - sensor
         rng = np.hypot(rel[:, 0], rel[:, 1])
-        bins = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
+        bins = self._bin_of(rel[:, 0], rel[:, 1])
         nearest = np.full(self._bins, np.inf)
         np.minimum.at(nearest, bins[obstacle], rng[obstacle])
         farthest_floor = np.zeros(self._bins)
@@ -89,28 +96,28 @@ class OccupancyMapper:
         reach = np.where(np.isfinite(nearest), nearest - cfg.resolution, farthest_floor)
         reach = np.clip(reach, 0.0, cfg.free_range)
 
-        r_max = float(reach.max())
+        # The free region is the star polygon of the bins' reaches; only its bounding box is rasterised.
+        ends = sensor + reach[:, None] * self._bin_directions
         hit_xy = xy[obstacle]
-        lo = np.minimum(sensor - r_max, hit_xy.min(axis=0) if hit_xy.size else sensor)
-        hi = np.maximum(sensor + r_max, hit_xy.max(axis=0) if hit_xy.size else sensor)
+        lo, hi = np.minimum(ends.min(axis=0), sensor), np.maximum(ends.max(axis=0), sensor)
+        if hit_xy.size:
+            lo, hi = np.minimum(lo, hit_xy.min(axis=0)), np.maximum(hi, hit_xy.max(axis=0))
         self._cover(lo, hi)
 
         res = cfg.resolution
-        if r_max > 0.0:
-            c0 = np.floor((sensor - r_max - self._origin) / res).astype(np.int64)
-            c1 = np.floor((sensor + r_max - self._origin) / res).astype(np.int64) + 1
+        if reach.max() > 0.0:
+            c0 = np.floor((ends.min(axis=0) - self._origin) / res).astype(np.int64)
+            c1 = np.floor((ends.max(axis=0) - self._origin) / res).astype(np.int64) + 1
             cols = np.arange(c0[0], c1[0])
             rows = np.arange(c0[1], c1[1])
-            cx = self._origin[0] + (cols + 0.5) * res - sensor[0]
-            cy = self._origin[1] + (rows + 0.5) * res - sensor[1]
-            dx, dy = np.meshgrid(cx, cy)
-            cell_bins = ((np.arctan2(dy, dx) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
-            seen = np.hypot(dx, dy) < reach[cell_bins]
+            dx = (self._origin[0] + (cols + 0.5) * res - sensor[0])[None, :]
+            dy = (self._origin[1] + (rows + 0.5) * res - sensor[1])[:, None]
+            seen = np.hypot(dx, dy) < reach[self._bin_of(dx, dy)]
             self._free[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1] += seen
         if hit_xy.size:
-            cells = np.floor((hit_xy - self._origin) / res).astype(np.int64)
-            flat = np.unique(cells[:, 1] * self._hits.shape[1] + cells[:, 0])
-            self._hits.flat[flat] += 1
+            cells = ((hit_xy - self._origin) * (1.0 / res)).astype(np.int64)
+            # Fancy-index increments do not accumulate repeats: each cell counts once per scan.
+            self._hits.flat[cells[:, 1] * self._hits.shape[1] + cells[:, 0]] += 1
 
     def _cover(self, lo: FloatArray, hi: FloatArray) -> None:
         """Grow the count arrays so the map-frame box [lo, hi] lies on them."""
