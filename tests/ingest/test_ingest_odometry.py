@@ -121,7 +121,7 @@ def test_alignment_recovers_a_planar_transform_and_errors_are_measured():
     c, s = np.cos(0.7), np.sin(0.7)
     moved = (truth.poses[:, :2] - [1.0, 2.0]) @ np.array([[c, -s], [s, c]])
     estimate = Trajectory(t, np.c_[moved, truth.poses[:, 2] - 0.7])
-    rot, shift, angle = align_se2(estimate.poses[:, :2], truth.poses[:, :2])
+    _, shift, angle = align_se2(estimate.poses[:, :2], truth.poses[:, :2])
     assert angle == pytest.approx(0.7) and np.allclose(shift, [1.0, 2.0])
     assert trajectory_error(estimate, truth).ate_rmse < 1e-9
     noisy = Trajectory(t, estimate.poses + np.c_[rng.normal(0, 0.01, (101, 2)), np.zeros(101)])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from bagtools import STORE, Message, command_messages, pointcloud, write_bag
@@ -27,7 +29,7 @@ def test_real_velodyne_packets_decode_to_about_14800_points(realdata):
     for s in scans:
         assert s.times is not None and 0.095 < s.times.max() < 0.105  # one 10 Hz revolution
         assert np.all(np.isfinite(s.points)) and s.frame_id == "velodyne"
-    assert all(b.start > a.start for a, b in zip(scans, scans[1:], strict=False))
+    assert all(b.start > a.start for a, b in itertools.pairwise(scans))
 
 
 def test_real_db3_file_and_folder_read_the_same(realdata):
