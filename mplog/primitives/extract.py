@@ -5,8 +5,9 @@ more than the interval has passed, but as printed it resets its clock at every s
 says when a window really closes. The rule used here:
 
 - **Motion runs.** The commands are held until the next one arrives (zero-order hold). A run is a
-  stretch in which the command in force is not zero (``|v| > zero_v`` or ``|w| > zero_w``) and the
-  next command arrives within ``max_command_gap`` (a robot's controller stops when commands stop).
+  stretch in which the command in force is not zero (``|v| > zero_v`` or ``|w| > zero_w``) and each
+  next command arrives within ``max_command_gap``; after its last command a run lasts one typical
+  command period (the median interval), since a robot's controller stops when commands stop.
   Runs are where the robot was commanded to move; commanded stand-still is skipped, as in the paper.
 - **Windows.** Each run is cut from its first moving command into back-to-back windows of exactly
   ``duration`` seconds; a window opens where the previous one closed, and a remainder shorter than
@@ -67,8 +68,13 @@ def motion_runs(commands: Commands, config: ExtractConfig) -> list[tuple[float, 
     if len(commands) == 0:
         return []
     moving = (np.abs(commands.v) > config.zero_v) | (np.abs(commands.w) > config.zero_w)
-    # Each command holds until the next one arrives, but for at most max_command_gap.
-    held_until = np.minimum(np.append(commands.t[1:], np.inf), commands.t + config.max_command_gap)
+    # A command holds until the next one if that comes within max_command_gap; otherwise (and after the
+    # last command) for one typical command period, after which the robot's controller stops it.
+    period = float(np.median(np.diff(commands.t))) if len(commands) > 1 else config.max_command_gap
+    gaps = np.append(np.diff(commands.t), np.inf)
+    held_until = np.where(
+        gaps <= config.max_command_gap, commands.t + gaps, commands.t + min(period, config.max_command_gap)
+    )
     n = len(commands)
     runs: list[tuple[float, float]] = []
     start: float | None = None
