@@ -4,10 +4,12 @@ Scans are placed with the planar base pose and the nominal extrinsic (not the fu
 whose tilt drifts), so heights are measured from the floor (``odometry.ground``).
 
 - A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
-- Free space is traced along the beams in the plane: around the sensor, azimuth bins are free out to
-  the nearest obstacle hit in the bin, or, where the bin has none, out to its farthest floor return
-  (the beam reached the floor there, so nothing stood in between), at most ``free_range``. Returns
-  above ``max_height`` free nothing: such beams may pass over low obstacles.
+- Free space is traced along the beams that reached the floor: around the sensor, an azimuth bin is
+  free out to its farthest floor return (nothing stood in that beam's way), but never past the
+  nearest obstacle hit in the bin, and at most ``free_range``. Beams that end on an obstacle or above
+  the band free nothing, since a beam passing over a low box proves nothing below it. Bins no beam
+  fell in take the smaller reach of their nearest neighbours within ``max_gap``, so a scan coarser than
+  the bins still frees the space between its beams.
 - A scan is added when the robot has moved ``keyframe_distance`` or turned ``keyframe_angle`` since
   the last one added, so standing still does not count the same view many times.
 - A cell is occupied where hits make up at least ``occupied_ratio`` of its observations (hits plus
@@ -35,6 +37,8 @@ class MapConfig:
     """Metres above the floor up to which a return is an obstacle."""
     free_range: float = 15.0
     """Metres; free space is traced no farther from the sensor than this."""
+    max_gap: float = np.radians(1.5)
+    """Radians; empty azimuth bins up to this far from a filled one on each side take the smaller reach."""
     keyframe_distance: float = 0.25
     keyframe_angle: float = np.radians(10.0)
     occupied_ratio: float = 0.3
@@ -91,10 +95,12 @@ class OccupancyMapper:
         bins = self._bin_of(rel[:, 0], rel[:, 1])
         nearest = np.full(self._bins, np.inf)
         np.minimum.at(nearest, bins[obstacle], rng[obstacle])
-        farthest_floor = np.zeros(self._bins)
-        np.maximum.at(farthest_floor, bins[floor], rng[floor])
-        reach = np.where(np.isfinite(nearest), nearest - cfg.resolution, farthest_floor)
-        reach = np.clip(reach, 0.0, cfg.free_range)
+        reach = np.zeros(self._bins)
+        np.maximum.at(reach, bins[floor], rng[floor])
+        reach = np.clip(np.minimum(reach, nearest - cfg.resolution), 0.0, cfg.free_range)
+        filled = np.zeros(self._bins, dtype=bool)
+        filled[bins] = True
+        reach = self._fill_gaps(reach, filled)
 
         # The free region is the star polygon of the bins' reaches; only its bounding box is rasterised.
         ends = sensor + reach[:, None] * self._bin_directions
@@ -118,6 +124,23 @@ class OccupancyMapper:
             cells = ((hit_xy - self._origin) * (1.0 / res)).astype(np.int64)
             # Fancy-index increments do not accumulate repeats: each cell counts once per scan.
             self._hits.flat[cells[:, 1] * self._hits.shape[1] + cells[:, 0]] += 1
+
+    def _fill_gaps(self, reach: FloatArray, filled: np.ndarray) -> FloatArray:
+        """Reach of empty bins: the smaller of the nearest filled bins' on both sides, if both are near."""
+        if filled.all() or not filled.any():
+            return reach
+        n = self._bins
+        idx = np.arange(n)
+        tiled = np.concatenate([filled, filled, filled])  # wrap around the circle
+        marks = np.where(tiled, np.arange(3 * n), -1)
+        before = np.maximum.accumulate(marks)[n : 2 * n]
+        marks = np.where(tiled, np.arange(3 * n), 4 * n)
+        after = np.minimum.accumulate(marks[::-1])[::-1][n : 2 * n]
+        limit = self.config.max_gap * n / (2.0 * np.pi)
+        near = ~filled & (idx + n - before <= limit) & (after - idx - n <= limit)
+        out = reach.copy()
+        out[near] = np.minimum(reach[before[near] % n], reach[after[near] % n])
+        return out
 
     def _cover(self, lo: FloatArray, hi: FloatArray) -> None:
         """Grow the count arrays so the map-frame box [lo, hi] lies on them."""
