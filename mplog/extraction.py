@@ -352,6 +352,7 @@ class _Extraction:
             s = self.odometry_stats
             summary["scans"].update(
                 registered=s.scans,
+                register_seconds=round(s.register_seconds, 6),
                 deskewed=s.deskewed,
                 not_deskewed={
                     "no_time_field": s.no_time_field,

@@ -15,6 +15,7 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    bench_extract,  # noqa: F401
     demo,  # noqa: F401
     evaluate,  # noqa: F401
     extract,  # noqa: F401

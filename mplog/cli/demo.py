@@ -34,4 +34,20 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
         log = synthesize(healthy, output / "healthy.mcap", on_progress=advance)
     typer.echo(f"1. synthesized a healthy teleop log: {log.describe()}")
 
-    typer.echo(f"mplog demo: done; open {log.output} in Foxglove, or read it with rosbags' AnyReader")
+    # 2. Where the robot went, the lab's map and the motions it made, from the log alone: mplog extract.
+    from mplog.extraction import extract, write_outputs
+
+    extracted = extract(log.output)
+    folder = output / "extract"
+    write_outputs(extracted, folder)
+    s = extracted.summary
+    typer.echo(
+        f"2. extracted {log.output.name} into {folder}/: {s['trajectory']['poses']} poses over "
+        f"{s['trajectory']['path_length']:.1f} m (trajectory.tum), map.pgm + map.yaml, "
+        f"{len(extracted.primitives or [])} motion primitives (primitives.json), summary.json, results.mcap"
+    )
+
+    typer.echo(
+        f"mplog demo: done; open {log.output} and {folder / 'results.mcap'} in Foxglove, "
+        f"or check the trajectory with: mplog eval {folder / 'trajectory.tum'} --gt {log.output}"
+    )

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mplog.errors import BagError
-from mplog.geometry import FloatArray
+from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
 from mplog.io.pointcloud import Scan
 from mplog.odometry.ground import Ground
 
@@ -43,6 +43,11 @@ class OdometryConfig:
     A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
     pull point-to-point ICP towards standing still: in a simulated 10 m room they made KISS-ICP
     under-report straight driving by 4 to 6 % (voxel 0.5 m). Walls and objects constrain x, y, yaw."""
+    level: bool = True
+    """After each scan, put the base back on the floor plane (height, roll and pitch zeroed) before the
+    next scan starts from it: a ground robot drives on a level floor, and without this the tilt and
+    height KISS-ICP cannot pin down drift (by 4 degrees and 0.8 m over 200 s in the simulated lab) and
+    leak into x and y through the lever arm of the sensor's mount."""
 
 
 @dataclass
@@ -92,6 +97,12 @@ def normalised_times(scan: Scan, deskew: bool) -> tuple[FloatArray | None, str]:
     return (scan.times - scan.times.min()) / span, ""
 
 
+def level(sensor_pose: FloatArray, base_t_sensor: FloatArray) -> FloatArray:
+    """The sensor pose with its base put back on the floor plane: base height, roll and pitch zeroed."""
+    base = se2_to_se3(se3_to_se2(base_t_sensor @ sensor_pose @ np.linalg.inv(base_t_sensor)))
+    return np.linalg.inv(base_t_sensor) @ base @ base_t_sensor
+
+
 def _rigid_scan_time(scan: Scan, reason: str) -> float:
     """The instant a scan registered without deskewing stands for: mid-sweep where its times span one."""
     if reason in ("off", "equal_times"):
@@ -131,6 +142,7 @@ class LidarOdometry:
             setattr(self.stats, reason, getattr(self.stats, reason) + 1)
         self._used_delta = np.array(self._kiss.last_delta)
         self._used_times = times
+        previous = np.array(self._kiss.last_pose, dtype=float)
         start = time.perf_counter()
         self._kiss.register_frame(points, self._no_times if times is None else times)
         self.stats.register_seconds += time.perf_counter() - start
@@ -138,6 +150,10 @@ class LidarOdometry:
         pose = np.array(self._kiss.last_pose, dtype=float)
         if not np.all(np.isfinite(pose)):
             raise BagError(f"lidar odometry diverged at the scan of {scan.stamp:.3f} s (non-finite pose)")
+        if self.config.level and ground is not None:
+            pose = level(pose, ground.base_t_sensor)
+            self._kiss.last_pose = pose
+            self._kiss.last_delta = np.linalg.inv(previous) @ pose
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)

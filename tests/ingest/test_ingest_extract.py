@@ -37,7 +37,7 @@ def test_extract_writes_every_output(extracted):
     ts, sensor = read_tum(out / "trajectory_sensor.tum")
     assert np.array_equal(t, ts) and np.all(np.diff(t) > 0) and len(t) == len(result.trajectory)
     assert np.allclose(base[:, 2, 3], 0.0) and np.allclose(base[:, 2, 2], 1.0)  # planar: z = 0, yaw only
-    assert sensor[0, 2, 3] == pytest.approx(0.4)  # the lidar sits 0.4 m above base_link (its height then drifts)
+    assert np.allclose(sensor[:, 2, 3], 0.4)  # the lidar sits 0.4 m above base_link, which stays on the floor
     prims, meta = load_primitives(out / "primitives.json")
     assert len(prims) == len(result.primitives) > 0 and meta["samples"] == 5
     assert all(p.source.endswith("lab.mcap") and np.isfinite(p.start_time) for p in prims)

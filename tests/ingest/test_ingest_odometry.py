@@ -11,7 +11,7 @@ from mplog.io.pointcloud import Scan
 from mplog.odometry.accuracy import align_se2, trajectory_error
 from mplog.odometry.extrinsic import static_extrinsic
 from mplog.odometry.ground import estimate_ground
-from mplog.odometry.lidar import LidarOdometry, normalised_times
+from mplog.odometry.lidar import LidarOdometry, level, normalised_times
 from mplog.timeseries import Trajectory
 
 B = se3_from_xyz_rpy([0.0, 0.0, 0.4], [0.0, 0.0, 0.0])
@@ -71,6 +71,14 @@ def test_ground_filter_removes_the_standing_still_bias_of_floor_rings():
         a, b = kept.register(s), filtered.register(s, ground)
     assert abs(b.pose[0, 3] - travelled) < 0.03
     assert a.pose[0, 3] < travelled - 0.1  # measured: 0.94 m of 1.17 m
+
+
+def test_levelling_puts_the_base_back_on_the_floor():
+    mount = se3_from_xyz_rpy([0.1, 0.0, 0.4], [0.0, 0.05, 0.0])
+    tilted_base = se3_from_xyz_rpy([1.0, 2.0, 0.07], [0.03, -0.04, 0.8])
+    sensor = np.linalg.inv(mount) @ tilted_base @ mount
+    base = mount @ level(sensor, mount) @ np.linalg.inv(mount)
+    assert np.allclose(base, se3_from_xyz_rpy([1.0, 2.0, 0.0], [0.0, 0.0, 0.8]))
 
 
 def test_too_few_points_are_skipped_and_counted():

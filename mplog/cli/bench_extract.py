@@ -1,0 +1,44 @@
+"""``mplog bench extract``: extract's wall time against bare KISS-ICP over the same scans (target <= 1.15)."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.bench import bench
+
+
+@bench.command("extract")
+def bench_extract(
+    bag: Annotated[
+        Path | None, typer.Option("--bag", help="Bag to extract [default: synthesize the lab log below, then delete]")
+    ] = None,
+    duration: Annotated[float, typer.Option("--duration", help="Seconds of the synthesized lab log.")] = 200.0,
+    seed: int = options.SEED,
+    world: str = options.WORLD,
+) -> None:
+    """Wall time of `mplog extract` against bare KISS-ICP register_frame over the same decoded scans."""
+    from mplog.extraction_bench import OVERHEAD_TARGET, benchmark_extract
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-extract-bag-") as folder:
+        if bag is None:
+            settings = SynthSettings(world=World.load(world), robot=Robot.load("jackal"), duration=duration, seed=seed)
+            with task("bench: synthesize (simulated s)", total=duration, unit="s") as advance:
+                bag = synthesize(settings, Path(folder) / "bench.mcap", on_progress=advance).output
+        b = benchmark_extract(bag)
+    verdict = "met" if b.ratio <= OVERHEAD_TARGET else "MISSED"
+    split = ", ".join(f"{k} {v:.2f} s" for k, v in b.stages.items())
+    typer.echo(
+        f"extract: {b.scans} scans in {b.extract_seconds:.2f} s = {b.scans_per_second:.1f} scans/s; bare KISS-ICP "
+        f"register_frame over the same scans {b.bare_register:.2f} s ({b.scans / b.bare_register:.1f} scans/s); "
+        f"ratio {b.ratio:.3f} (target <= {OVERHEAD_TARGET:g}: {verdict}); extract's split: {split} "
+        f"(register_frame inside extract {b.register_in_extract:.2f} s, floor returns left out)"
+    )
