@@ -112,10 +112,13 @@ def _scan(
 ) -> Scan:
     """A ``Scan`` from raw coordinates and per-point times (absolute, or offsets from the header stamp)."""
     xyz = np.asarray(xyz, dtype=np.float64)
-    finite = np.all(np.isfinite(xyz), axis=1)
-    if times is not None:
-        finite &= np.isfinite(times)
-    dropped = int(finite.size - np.count_nonzero(finite))
+    dropped = 0
+    # One sum tells whether anything is NaN or infinite (they propagate); only then find which points.
+    if not (np.isfinite(xyz.sum()) and (times is None or np.isfinite(times.sum()))):
+        finite = np.all(np.isfinite(xyz), axis=1)
+        if times is not None:
+            finite &= np.isfinite(times)
+        dropped = int(finite.size - np.count_nonzero(finite))
     if dropped:
         xyz = xyz[finite]
         times = None if times is None else times[finite]

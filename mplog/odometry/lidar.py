@@ -97,6 +97,14 @@ def normalised_times(scan: Scan, deskew: bool) -> tuple[FloatArray | None, str]:
     return (scan.times - scan.times.min()) / span, ""
 
 
+def _in_range(points: FloatArray, lo: float, hi: float) -> int:
+    """How many points lie between ``lo`` and ``hi`` metres from the sensor (counted only when it may matter)."""
+    if len(points) >= 10 * MIN_POINTS:
+        return len(points)  # KISS-ICP drops the out-of-range ones itself; there are plenty either way
+    r2 = np.einsum("ij,ij->i", points, points)
+    return int(np.count_nonzero((r2 > lo * lo) & (r2 < hi * hi)))
+
+
 def level(sensor_pose: FloatArray, base_t_sensor: FloatArray) -> FloatArray:
     """The sensor pose with its base put back on the floor plane: base height, roll and pitch zeroed."""
     base = se2_to_se3(se3_to_se2(base_t_sensor @ sensor_pose @ np.linalg.inv(base_t_sensor)))
@@ -133,9 +141,7 @@ class LidarOdometry:
             keep = ground.heights(points) > self.config.ground_clearance
             points = points[keep]
             times = None if times is None else times[keep]
-        in_range = np.linalg.norm(points, axis=1) if len(points) else np.zeros(0)
-        usable = int(np.count_nonzero((in_range > self.config.min_range) & (in_range < self.config.max_range)))
-        if usable < MIN_POINTS:
+        if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
             self.stats.too_few_points += 1
             return None
         if reason and reason != "off":
@@ -160,8 +166,22 @@ class LidarOdometry:
         return RegisteredScan(t, pose, times is not None)
 
     def deskewed(self, scan: Scan) -> FloatArray:
-        """All of the last registered scan's points, deskewed as KISS-ICP deskewed it and range-filtered."""
+        """All of the last registered scan's points in the sensor frame at its pose time, for the map.
+
+        The motion KISS-ICP deskewed the scan with, to first order in the plane (rotation about the
+        sensor's z and translation in x, y, spread linearly over the sweep): a map of 5 cm cells needs no
+        more, and it costs a fifth of KISS-ICP's own deskewing.
+        """
         times, _ = normalised_times(scan, self.config.deskew)
         if self._used_times is None or times is None:
-            times = self._no_times
-        return np.asarray(self._kiss.preprocessor.preprocess(scan.points, times, self._used_delta))
+            return scan.points
+        back = times - 1.0  # the pose refers to the sweep's end
+        delta = self._used_delta
+        angle = back * np.arctan2(delta[1, 0], delta[0, 0])
+        c, s = np.cos(angle), np.sin(angle)
+        p = scan.points
+        out = np.empty_like(p)
+        out[:, 0] = c * p[:, 0] - s * p[:, 1] + back * delta[0, 3]
+        out[:, 1] = s * p[:, 0] + c * p[:, 1] + back * delta[1, 3]
+        out[:, 2] = p[:, 2] + back * delta[2, 3]
+        return out
