@@ -41,8 +41,9 @@ class OdometryConfig:
     """Metres; returns lower than this above the floor are left out of registration (None keeps them).
 
     A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
-    pull point-to-point ICP towards standing still: in a simulated 10 m room they made KISS-ICP
-    under-report straight driving by 4 to 6 % (voxel 0.5 m). Walls and objects constrain x, y, yaw."""
+    pull point-to-point ICP towards standing still: driving straight across the simulated lab, KISS-ICP
+    (voxel 0.5 m) reported 37 % to 97 % of the distance with them, 100 % to 103 % without them (tests'
+    ray-cast scans, five starts). Walls and objects constrain x, y and yaw."""
     level: bool = True
     """After each scan, put the base back on the floor plane (height, roll and pitch zeroed) before the
     next scan starts from it: a ground robot drives on a level floor, and without this the tilt and
