@@ -15,7 +15,7 @@ from mplog.cli.bench import bench
 @bench.command("extract")
 def bench_extract(
     bag: Annotated[
-        Path | None, typer.Option("--bag", help="Bag to extract [default: synthesize the lab log below, then delete]")
+        Path | None, typer.Option("--bag", help="Bag to extract (default: synthesize the lab log below, and delete it after).")
     ] = None,
     duration: Annotated[float, typer.Option("--duration", help="Seconds of the synthesized lab log.")] = 200.0,
     seed: int = options.SEED,

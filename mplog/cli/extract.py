@@ -15,7 +15,7 @@ from mplog.cli.app import app
 def extract(
     bag: Annotated[Path, typer.Argument(help="A bag: .mcap, .db3 or .bag file, or a rosbag2 folder.")],
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Output folder [default: <bag name>-extract].")
+        Path | None, typer.Option("--output", "-o", help="Output folder (default: <bag name>-extract).")
     ] = None,
     scan_topic: Annotated[
         str | None, typer.Option("--scan-topic", help="Lidar topic (PointCloud2 or VelodyneScan).")
