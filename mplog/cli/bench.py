@@ -171,6 +171,91 @@ def bench_friction(
     typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
 
 
+CLUSTER_TARGET_SECONDS = 60.0
+CLUSTER_TARGET_PEAK_MB = 2048.0
+CLUSTER_TARGET_LOSS = 0.10
+"""Issue 4: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
+CLUSTER_SIZES = typer.Option(
+    None, "--n", help="Numbers of MPs to cluster, repeatable [default: 500 1000 2000 5000 10000 30000 100000]."
+)
+CLUSTER_EXACT_UP_TO = typer.Option(5000, "--exact-up-to", help="Run exact affinity propagation for N up to this.")
+CLUSTER_TWO_STAGE_FROM = typer.Option(3000, "--two-stage-from", help="Run two-stage clustering for N from this.")
+CLUSTER_OUTPUT = typer.Option(None, "--output", help="Also write the results as versioned JSON (mplog.bench_cluster).")
+
+
+@bench.command("cluster")
+def bench_cluster(
+    n: list[int] = CLUSTER_SIZES,
+    exact_up_to: int = CLUSTER_EXACT_UP_TO,
+    two_stage_from: int = CLUSTER_TWO_STAGE_FROM,
+    seed: int = options.SEED,
+    output: Path = CLUSTER_OUTPUT,
+) -> None:
+    """Time and peak memory of clustering N teleop-like MPs, exact and two-stage, one process per run."""
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    from mplog.bench.cluster import measure
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+
+    sizes = sorted(set(n or [500, 1000, 2000, 5000, 10000, 30000, 100000]))
+    runs = [(k, "exact") for k in sizes if k <= exact_up_to] + [(k, "two-stage") for k in sizes if k >= two_stage_from]
+    results = []
+    with task("bench cluster", total=len(runs)) as advance:
+        for k, method in runs:
+            results.append(measure(k, method, seed))
+            advance()
+    table = Table(
+        title="build_library on generated teleop MPs, one process per run",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 0, 0, 1),
+        pad_edge=False,
+    )
+    for name in ("N", "method", "groups", "time s", "peak MB", "pre MB", "clusters", "AP it", "mean d", "max d"):
+        table.add_column(name, justify="right")
+    for r in results:
+        table.add_row(
+            str(r.n),
+            r.method,
+            str(r.preclusters or "-"),
+            f"{r.seconds:.2f}",
+            f"{r.peak_mb:.0f}",
+            f"{r.baseline_mb:.0f}",
+            str(r.clusters),
+            f"{r.iterations}" + ("" if r.converged else "*"),
+            f"{r.mean_distance:.3f}",
+            f"{r.max_distance:.2f}",
+        )
+    Console().print(table)
+    typer.echo(
+        "pre MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
+        "MPs to their exemplar; * affinity propagation did not converge"
+    )
+    if output is not None:
+        write_document(output, "bench_cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
+    by = {(r.n, r.method): r for r in results}
+    for k in sizes:
+        if (k, "exact") in by and (k, "two-stage") in by:
+            e, t = by[(k, "exact")], by[(k, "two-stage")]
+            change = t.mean_distance / e.mean_distance - 1.0
+            verdict = "met" if abs(change) <= CLUSTER_TARGET_LOSS else "MISSED"
+            typer.echo(
+                f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
+                f"{100 * CLUSTER_TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
+                f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
+            )
+    largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
+    fast = largest.seconds < CLUSTER_TARGET_SECONDS
+    small = largest.peak_mb < CLUSTER_TARGET_PEAK_MB
+    typer.echo(
+        f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
+        f"(target < {CLUSTER_TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
+        f"(target < {CLUSTER_TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
+    )
+
+
 def _floats(text: str, option: str) -> tuple[float, ...]:
     from mplog.errors import InputError
 
@@ -178,3 +263,69 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
         return tuple(float(s) for s in text.split(",") if s.strip())
     except ValueError:
         raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
+
+
+PLAN_REPEATS = typer.Option(5, "--repeats", help="Plans per workload; times are medians.")
+PLAN_SWEEP = typer.Option(
+    False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
+)
+PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
+PLAN_LIBRARY = typer.Option(
+    None, "--library", help="Plan with this library (mplog.library or mplog.primitives) instead of a designed one."
+)
+
+
+@bench.command("plan")
+def bench_plan(
+    repeats: int = PLAN_REPEATS,
+    sweep: bool = PLAN_SWEEP,
+    robot: str = options.ROBOT,
+    output: Path = PLAN_OUTPUT,
+    library: Path = PLAN_LIBRARY,
+) -> None:
+    """Motion-primitive A* vs an 8-connected grid A* on the same costmap; growth with library and map size."""
+    from mplog.io.jsonfile import write_document
+    from mplog.planning.benchmark import LAB_TARGET_MS, benchmark_plan
+    from mplog.planning.pipeline import load_motions
+    from mplog.progress import task
+    from mplog.robot import Robot
+
+    pairs = load_motions(library)[0] if library is not None else None
+    name = f"{library} ({len(pairs)} enabled primitives)" if pairs is not None else ""
+    with task("bench plan", total=8 + (12 if sweep else 0)) as advance:
+        result = benchmark_plan(
+            Robot.load(robot), repeats, sweep=sweep, advance=advance, library=pairs, library_name=name
+        )
+    typer.echo(f"library: {result.library}; medians of {result.repeats} runs (CPU time of this process)")
+    typer.echo(f"{'workload':<36}{'MPs':>5}{'MP A* ms':>10}{'exp':>7}{'len m':>7}{'grid ms':>9}{'exp':>7}"
+               f"{'len m':>7}{'ratio':>7}")  # fmt: skip
+    for title, rows in (
+        ("goals", result.goals),
+        ("library size", result.library_sizes),
+        ("map size", result.map_sizes),
+    ):
+        typer.echo(f"-- {title}")
+        for r in rows:
+            typer.echo(
+                f"{r.name:<36}{r.primitives:>5}{r.mp.cpu_ms:>10.1f}{r.mp_expansions:>7}{r.mp_length:>7.2f}"
+                f"{r.grid.cpu_ms:>9.1f}{r.grid_expansions:>7}{r.grid_length:>7.2f}{r.ratio:>7.1f}"
+            )
+    if result.discretisation:
+        typer.echo(f"-- settings sweep over {result.discretisation[0]['pairs']} start/goal pairs in lab and open")
+        for row in result.discretisation:
+            typer.echo(
+                f"weight {row['heuristic_weight']:.2f}, cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>2} bins: "
+                f"median {row['median_cpu_ms']:6.1f} ms (max {row['max_cpu_ms']:6.1f}), "
+                f"{row['median_expansions']:6.0f} expansions, cost +{100 * row['mean_cost_excess']:.2f}% on average "
+                f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
+            )
+    if output is not None:
+        write_document(output, "bench_plan", 1, asdict(result))
+    lab_ms = max(r.mp.cpu_ms for r in result.goals[:2])
+    verdict = "met" if lab_ms < LAB_TARGET_MS else "MISSED"
+    typer.echo(
+        f"MP A*: lab goals {lab_ms:.1f} ms at most with {result.goals[0].primitives} primitives (target < "
+        f"{LAB_TARGET_MS:g} ms: {verdict}); replanning from each of {result.replans} plan steps: median "
+        f"{result.replan.wall_ms:.1f} ms, max {result.replan_max_ms:.1f} ms wall, vs {result.primitive_duration:g} s "
+        "per primitive"
+    )

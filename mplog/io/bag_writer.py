@@ -75,7 +75,6 @@ class _Topic:
     connection: Any
     msgtype: str
     count: int = 0
-    nbytes: int = 0
 
 
 class BagWriter:
@@ -99,8 +98,13 @@ class BagWriter:
         self._writer: Any = None
 
     def __enter__(self) -> BagWriter:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent))
+        if self.path.is_dir():
+            raise InputError(f"output {self.path} is a folder; give a file name ending in {BAG_FORMATS[self.format]}")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._tmpdir = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.", suffix=".part", dir=self.path.parent))
+        except OSError as exc:
+            raise InputError(f"cannot write the bag into {self.path.parent}: {exc.strerror}") from None
         if self.ros1:
             self._writer = Writer1(self._tmpdir / self.path.name)
         else:
@@ -147,7 +151,6 @@ class BagWriter:
             data = self.typestore.serialize_cdr(message, entry.msgtype)
         self._writer.write(entry.connection, int(t_ns), data)
         entry.count += 1
-        entry.nbytes += len(data)
         return len(data)
 
     @property
