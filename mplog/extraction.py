@@ -106,7 +106,6 @@ class _Timer:
 
 @dataclass
 class _ScanPass:
-    scans: int
     registered_t: FloatArray | None
     """Odometry pose times, None with a given localization."""
     registered_poses: FloatArray | None
@@ -282,8 +281,8 @@ class _Extraction:
         if self.counts["points_dropped"]:
             self.notes.append(f"{self.counts['points_dropped']} NaN or infinite points dropped")
         if odometry is None:
-            return _ScanPass(index, None, None, mapper)
-        return _ScanPass(index, np.asarray(times), np.stack(poses), mapper)
+            return _ScanPass(None, None, mapper)
+        return _ScanPass(np.asarray(times), np.stack(poses), mapper)
 
     def _odometry_notes(self, stats: OdometryStats, read: int, topic: str) -> None:
         self.odometry_stats = stats

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
@@ -42,6 +43,6 @@ def evaluate(
         return
     typer.echo(
         f"ATE RMSE {result.ate_rmse * 100:.2f} cm (max {result.ate_max * 100:.2f} cm), "
-        f"yaw RMSE {result.yaw_rmse * 180 / 3.141592653589793:.3f} deg over {result.poses} poses "
+        f"yaw RMSE {math.degrees(result.yaw_rmse):.3f} deg over {result.poses} poses "
         f"({result.duration:.1f} s) against {topic.name}"
     )

@@ -15,7 +15,6 @@ from mplog.io.bag import Bag, TopicInfo
 from mplog.io.messages import (
     COMMAND_TYPES,
     ODOMETRY,
-    POINTCLOUD2,
     POSE_TYPES,
     SCAN_TYPES,
     TF_MESSAGE,
@@ -110,7 +109,3 @@ def tf_static_topic(bag: Bag) -> TopicInfo | None:
     """``/tf_static`` if the bag has it with the right type."""
     topic = bag.topics.get(TF_STATIC)
     return topic if topic is not None and topic.msgtype == TF_MESSAGE and topic.count > 0 else None
-
-
-def is_pointcloud(topic: TopicInfo) -> bool:
-    return topic.msgtype == POINTCLOUD2
