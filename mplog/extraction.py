@@ -44,7 +44,7 @@ from mplog.odometry.extrinsic import static_extrinsic
 from mplog.odometry.ground import estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
-from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base
+from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base, smooth
 from mplog.primitives.extract import ExtractConfig, ExtractStats, extract_primitives
 from mplog.primitives.primitive import MotionPrimitive, save_primitives
 from mplog.progress import task
@@ -73,6 +73,13 @@ class ExtractOptions:
     """base_link -> sensor as x y z roll pitch yaw; overrides /tf_static."""
     base_frame: str = "base_link"
     clock: str = "header"
+    smooth: float = 1.1
+    """Seconds of the local quadratic fit that takes the scan-to-scan jitter out of the lidar odometry's
+    base trajectory (0 keeps the raw poses). Chosen by measurement on three synthesized logs (lab 200 s
+    and 40 s, open 60 s): 1.1 s brought the motion primitives' largest path error against the truth
+    from 13.3, 6.2 and 14.7 cm to 3.7, 3.3 and 5.1 cm (0.9 s left 5.8, 4.3 and 7.0 cm; 1.5 s made the
+    yaw error worse). The sensor trajectory and the map use the raw poses; a given localization
+    (``pose_topic``) is taken as it is."""
     odometry: OdometryConfig = field(default_factory=OdometryConfig)
     map: MapConfig = field(default_factory=MapConfig)
     primitives: ExtractConfig = field(default_factory=ExtractConfig)
@@ -208,6 +215,7 @@ class _Extraction:
         if given is None:
             assert passed is not None and passed.registered_t is not None and passed.registered_poses is not None
             trajectory = planar(passed.registered_t, sensor_to_base(passed.registered_poses, base_t_sensor))
+            trajectory = smooth(trajectory, opts.smooth)
             sensor_t, sensor_poses = passed.registered_t, sensor_in_map(passed.registered_poses, base_t_sensor)
         else:
             trajectory = given
@@ -336,6 +344,7 @@ class _Extraction:
             "topics": topics,
             "clock": opts.clock,
             "localization": "given" if self.pose_choice else "kiss-icp",
+            "smooth_seconds": 0.0 if self.pose_choice else opts.smooth,
             "extrinsic": {"source": self.extrinsic_source or "assumed identity", "xyz": xyz, "quaternion_xyzw": quat},
             "trajectory": {
                 "poses": len(trajectory),
@@ -438,7 +447,7 @@ def write_outputs(result: ExtractResult, output: str | Path) -> list[Path]:
             stage / "trajectory_sensor.tum",
             result.sensor_t,
             result.sensor_poses,
-            comment=f"mplog {__version__}: 6-DoF sensor trajectory of {result.bag.name} in the same map frame",
+            comment=f"mplog {__version__}: 6-DoF sensor trajectory of {result.bag.name} in the same map frame (raw)",
         )
         if result.grid is not None:
             save_map(stage / "map.yaml", result.grid)

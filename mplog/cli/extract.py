@@ -40,6 +40,9 @@ def extract(
     clock: Annotated[
         str, typer.Option("--clock", help="Message times: header stamps (header) or the bag's receive times (receive).")
     ] = "header",
+    smooth: Annotated[
+        float, typer.Option("--smooth", help="Seconds of the local fit that smooths the odometry (0: raw poses).")
+    ] = 1.1,
     voxel_size: Annotated[float, typer.Option("--voxel-size", help="KISS-ICP voxel size in metres.")] = 0.5,
     no_deskew: Annotated[
         bool, typer.Option("--no-deskew", help="Register scans rigidly even where points carry times.")
@@ -63,8 +66,8 @@ def extract(
     from mplog.odometry.occupancy import MapConfig
     from mplog.primitives.extract import ExtractConfig
 
-    if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0):
-        raise InputError("--voxel-size, --mp-duration, --mp-samples and --map-resolution must be positive")
+    if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0 and smooth >= 0):
+        raise InputError("--voxel-size, --mp-duration, --mp-samples, --map-resolution must be positive, --smooth >= 0")
     if not map_max_height > map_min_height:
         raise InputError("--map-max-height must be above --map-min-height")
     options = ExtractOptions(
@@ -74,6 +77,7 @@ def extract(
         extrinsic=extrinsic,
         base_frame=base_frame,
         clock=clock,
+        smooth=smooth,
         odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew),
         map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
         primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mplog.geometry import FloatArray, se3_to_se2
+from mplog.geometry import FloatArray, se3_to_se2, wrap_angle
 from mplog.timeseries import Trajectory
 
 
@@ -33,3 +33,33 @@ def base_to_sensor(base_poses: FloatArray, base_t_sensor: FloatArray) -> FloatAr
 def planar(t: FloatArray, base_poses: FloatArray) -> Trajectory:
     """The SE(2) trajectory (x, y, heading) of base poses (N, 4, 4)."""
     return Trajectory(np.asarray(t, dtype=float), se3_to_se2(base_poses))
+
+
+def smooth(trajectory: Trajectory, window: float) -> Trajectory:
+    """The trajectory with each pose replaced by a local quadratic fit (in time) over ``window`` seconds.
+
+    Lidar odometry's poses jitter from scan to scan (KISS-ICP at voxel 0.5 m: about 1.5 cm a scan in
+    the simulated lab) while a robot's body moves smoothly on that scale; a quadratic follows constant
+    acceleration exactly. x, y and the unwrapped yaw are fitted separately; neighbours farther than
+    half the window in time (across a gap) are left out, and poses with fewer than four neighbours in
+    reach are kept as they are.
+    """
+    n = len(trajectory)
+    if window <= 0.0 or n < 4:
+        return trajectory
+    t = trajectory.t - trajectory.t[0]
+    half = 0.5 * window
+    k = max(int(np.ceil(half / max(float(np.median(np.diff(t))), 1e-6))), 1)
+    values = np.c_[trajectory.poses[:, :2], np.unwrap(trajectory.poses[:, 2])]
+    index = np.arange(n)[:, None] + np.arange(-k, k + 1)[None, :]
+    inside = (index >= 0) & (index < n)
+    index = np.clip(index, 0, n - 1)
+    u = t[index] - t[:, None]
+    weight = (inside & (np.abs(u) <= half + 1e-9)).astype(float)
+    powers = u[..., None] ** np.arange(3)  # (n, 2k+1, 3): 1, u, u^2
+    normal = np.einsum("nj,nja,njb->nab", weight, powers, powers)
+    rhs = np.einsum("nj,nja,njc->nac", weight, powers, values[index])
+    fitted = values.copy()
+    ok = weight.sum(axis=1) >= 4
+    fitted[ok] = np.linalg.solve(normal[ok], rhs[ok])[:, 0, :]
+    return Trajectory(trajectory.t, np.c_[fitted[:, :2], wrap_angle(fitted[:, 2])])

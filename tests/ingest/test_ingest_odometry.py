@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 from bagtools import arc, lab_scan
 
-from mplog.geometry import se2_relative, se3_from_xyz_rpy, se3_to_se2
+from mplog.geometry import se2_relative, se3_from_xyz_rpy, se3_to_se2, wrap_angle
 from mplog.io.pointcloud import Scan
 from mplog.odometry.accuracy import align_se2, trajectory_error
 from mplog.odometry.extrinsic import static_extrinsic
 from mplog.odometry.ground import estimate_ground
 from mplog.odometry.lidar import LidarOdometry, level, normalised_times
+from mplog.odometry.trajectory import smooth
 from mplog.timeseries import Trajectory
 
 B = se3_from_xyz_rpy([0.0, 0.0, 0.4], [0.0, 0.0, 0.0])
@@ -79,6 +80,20 @@ def test_levelling_puts_the_base_back_on_the_floor():
     sensor = np.linalg.inv(mount) @ tilted_base @ mount
     base = mount @ level(sensor, mount) @ np.linalg.inv(mount)
     assert np.allclose(base, se3_from_xyz_rpy([1.0, 2.0, 0.0], [0.0, 0.0, 0.8]))
+
+
+def test_smoothing_removes_jitter_keeps_constant_acceleration_and_respects_gaps():
+    t = np.r_[np.arange(0.0, 5.0, 0.1), np.arange(8.0, 10.0, 0.1)]  # a 3 s gap
+    exact = np.c_[0.2 * t**2, 1.0 - 0.5 * t, np.sin(0.3 * t)]
+    assert np.allclose(smooth(Trajectory(t, exact), 1.1).poses[:, :2], exact[:, :2])  # quadratics stay
+    noisy = exact + np.c_[np.random.default_rng(2).normal(0.0, 0.01, (t.size, 2)), np.zeros(t.size)]
+    smoothed = smooth(Trajectory(t, noisy), 1.1).poses
+    assert np.std(smoothed[:, :2] - exact[:, :2]) < 0.6 * np.std(noisy[:, :2] - exact[:, :2])
+    yaw = np.c_[np.zeros((t.size, 2)), np.pi - 0.01 + 0.2 * t]  # wraps through +-pi
+    assert np.allclose(wrap_angle(smooth(Trajectory(t, yaw), 1.1).poses[:, 2] - yaw[:, 2]), 0.0, atol=1e-9)
+    assert smooth(Trajectory(t, noisy), 0.0) is not None and np.array_equal(
+        smooth(Trajectory(t, noisy), 0.0).poses, noisy
+    )
 
 
 def test_too_few_points_are_skipped_and_counted():
