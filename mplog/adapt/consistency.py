@@ -8,13 +8,16 @@ Both compare end poses relative to where the motion started (the frame primitive
   candidate made of the same commands, within ``candidate_xy`` and ``candidate_yaw``.
 
 The defaults come from measurement (``mplog bench consistency``, ``mplog/adapt/calibrate.py``): with the
-library learned from a healthy 200 s synthesized lab teleop log (186 MPs, 40 clusters), 30 plans between
-random free poses in each of ``lab`` and ``open`` were replayed open loop on the healthy DART robot, 767
-steps up to each plan's first collision. Their end-pose errors had a median of 0.013 m and 0.011 rad, a
-95th percentile of 0.049 m and 0.107 rad, a 99th of 0.068 m and 0.183 rad and a maximum of 0.073 m and
-0.205 rad (the largest at the first step, from rest: the exemplars were recorded at speed). The thresholds
-are the 99th percentiles rounded up: 1.3% of those steps fail CCDMP. CCCMP compares
-two observations of the same commands, which vary as much, so it uses the same numbers.
+library learned from a healthy 200 s synthesized lab teleop log (``mplog synth --duration 200 --seed 0
+--azimuth-step 1``, ``mplog extract``, ``mplog cluster --clusters 40``: 186 MPs, 41 clusters), 30 plans
+between random free poses in each of ``lab`` and ``open`` were replayed open loop on the healthy DART robot,
+739 steps up to each plan's first collision. Their end-pose errors had a median of 0.012 m and 0.014 rad,
+a 95th percentile of 0.045 m and 0.116 rad, a 99th of 0.081 m and 0.167 rad and a maximum of 0.119 m and
+0.192 rad: a healthy robot does not land exactly where an exemplar did, because the exemplar was recorded
+at whatever speed the robot had then (from rest, the first steps' median heading error was 0.040 rad
+against 0.013 rad for steps chained after another). The thresholds are the 99th percentiles rounded up:
+1.8% of those healthy steps fail CCDMP. CCCMP compares two observations of the same commands, which vary as
+much, so it uses the same numbers.
 """
 
 from __future__ import annotations
@@ -31,10 +34,10 @@ from mplog.geometry import wrap_angle
 
 PERCENTILE = 99.0
 """The thresholds are this percentile of the healthy robot's end-pose errors (rounded up)."""
-DEFAULT_XY = 0.07
-"""Metres: the 99th percentile of healthy end-position errors was 0.068 m (see the module docstring)."""
-DEFAULT_YAW = 0.19
-"""Radians: the 99th percentile of healthy end-heading errors was 0.183 rad."""
+DEFAULT_XY = 0.09
+"""Metres: the 99th percentile of healthy end-position errors was 0.081 m (see the module docstring)."""
+DEFAULT_YAW = 0.17
+"""Radians: the 99th percentile of healthy end-heading errors was 0.167 rad."""
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
 from mplog.adapt.localization import GroundTruth, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
@@ -54,6 +54,10 @@ REPLAN_TIME_LIMIT = 0.25
 gives up): two searches and a rebuild stay under one primitive's second."""
 
 
+FIRST_PLAN_TIME_LIMIT = PlannerSettings().time_limit
+"""Seconds the first plan of a run may take (the robot is at rest): the planner's own default."""
+
+
 def _navigation_planner(xy_tolerance: float = DEFAULT_PLAN_TOLERANCE) -> PlannerSettings:
     return PlannerSettings(xy_tolerance=xy_tolerance, time_limit=REPLAN_TIME_LIMIT)
 
@@ -73,6 +77,9 @@ class NavigatorSettings:
     penalty_radius: float = DEFAULT_RADIUS
     resolution: float = 0.05
     """Cell size (m) of the world's ground-truth grid the costmap is made from."""
+    adapt: bool = True
+    """Vote and adapt the library; False keeps it as it is and only replans from the observed pose (the same
+    loop without the paper's adaptation, for comparison)."""
 
     def __post_init__(self) -> None:
         for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
@@ -206,7 +213,7 @@ def _drive(
             planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
             planned_with = ids
         try:
-            plan = _plan(planners, pose, goal, penalty, greedy=bool(state.plans))
+            plan = _plan(planners, pose, goal, penalty, first=not state.plans)
         except PlanningError as exc:
             if not state.plans:
                 raise  # before anything was driven or learned: the request itself cannot be planned
@@ -254,9 +261,14 @@ def _drive(
         }
         if len(poses) == step.commands.shape[0]:
             observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
-            outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
-            record.update(outcome.to_dict())
-            _record_failure(state, penalty, settings, sim, t0, record, outcome.error[0])
+            if settings.adapt:
+                outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
+                record.update(outcome.to_dict())
+                error = outcome.error
+            else:
+                error = end_pose_error(exemplar.end_pose, observed.end_pose)
+                record["error"] = error
+            _record_failure(state, penalty, settings, sim, t0, record, error[0])
         elif collided:
             _record_failure(state, penalty, settings, sim, t0, record, 0.0)
         state.steps.append(record)
@@ -267,13 +279,14 @@ def _drive(
             return stopped, sim.time if stopped == "goal reached" else None
 
 
-def _plan(
-    planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, greedy: bool
-) -> Plan:
-    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, if
-    ``greedy``, the one collision-free primitive that ends nearest the goal (so the robot keeps moving and
-    learning). A ``PlanningError`` when there is none of these. The first plan of a run is not greedy: if the
-    request cannot be planned before anything moved, the request is at fault (a blocked goal...)."""
+def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
+    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, the
+    one collision-free primitive that ends nearest the goal (so the robot keeps moving and learning).
+
+    The first plan of a run is made at rest, before anything was learned: it gets the planner's full time
+    limit instead of a greedy step, and if it still fails the request is at fault (a blocked goal...), so the
+    ``PlanningError`` is raised.
+    """
     tight, loose = planners
     try:
         return tight.plan(pose, goal, penalty=penalty)
@@ -282,7 +295,12 @@ def _plan(
     try:
         return loose.plan(pose, goal, penalty=penalty)
     except PlanningError as exc:
-        step = _greedy_plan(loose, pose, goal, penalty) if greedy else None
+        if first:
+            patient = MotionPlanner(
+                loose.primitives, loose.costmap, replace(loose.settings, time_limit=FIRST_PLAN_TIME_LIMIT)
+            )
+            return patient.plan(pose, goal, penalty=penalty)
+        step = _greedy_plan(loose, pose, goal, penalty)
         if step is None:
             raise
         return replace(step, settings={**step.settings, "fallback": str(exc)})
@@ -410,6 +428,7 @@ def navigator_settings(
     promote_at: int = VotingSettings.promote_at,
     disable_at: int = VotingSettings.disable_at,
     vote_cap: int = VotingSettings.vote_cap,
+    adapt: bool = True,
 ) -> NavigatorSettings:
     """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
     return NavigatorSettings(
@@ -417,4 +436,5 @@ def navigator_settings(
         consistency=ConsistencySettings(consistency_xy, consistency_yaw, consistency_xy, consistency_yaw),
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
         stop_tolerance=plan_tolerance,
+        adapt=adapt,
     )

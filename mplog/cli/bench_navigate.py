@@ -16,6 +16,7 @@ LIBRARY = typer.Option(
     None, "--library", help="Library to navigate with (mplog.library); default the designed library of the robot."
 )
 TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given.")
+NO_ADAPT = typer.Option(False, "--no-adapt", help="Replan after every primitive but never vote (for comparison).")
 HEALTHY_LIBRARY = typer.Option(..., "--library", help="A library learned on a healthy robot (mplog.library).")
 WORLDS = typer.Option("lab,open", "--worlds", help="Comma-separated worlds to plan in.")
 PAIRS = typer.Option(30, "--pairs", help="Random start/goal pairs per world.")
@@ -36,16 +37,27 @@ def bench_navigate(
     world: str = options.WORLD,
     robot: str = options.ROBOT,
     time_limit: float = TIME_LIMIT,
+    no_adapt: bool = NO_ADAPT,
 ) -> None:
     """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""
     from mplog.adapt.benchmark import FAULT_SETS, GOALS, benchmark_navigate
+    from mplog.adapt.navigate import NavigatorSettings
     from mplog.progress import task
     from mplog.world import World
 
     lib = _library(library, robot)
     with task("bench navigate (runs)", total=len(FAULT_SETS) * len(GOALS)) as advance:
-        timings = benchmark_navigate(lib, World.load(world), time_limit=time_limit, on_run=lambda _: advance(1))
-    typer.echo(f"library: {library or 'designed'} ({len(lib.enabled_exemplars())} enabled clusters); ground truth")
+        timings = benchmark_navigate(
+            lib,
+            World.load(world),
+            time_limit=time_limit,
+            settings=NavigatorSettings(adapt=not no_adapt),
+            on_run=lambda _: advance(1),
+        )
+    typer.echo(
+        f"library: {library or 'designed'} ({len(lib.enabled_exemplars())} enabled clusters); ground truth; "
+        f"{'no adaptation (replanning only)' if no_adapt else 'adapting'}"
+    )
     typer.echo("condition     goal      result   dist m  sim s  wall s  x real time  replans  replan max ms  median ms")
     for t in timings:
         r = t.run

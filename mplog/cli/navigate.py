@@ -40,11 +40,12 @@ BASELINE_LOCALIZATION = typer.Option(
     "wheel-odometry", "--baseline-localization", help="dwa: wheel-odometry (encoders, the default) or ground-truth."
 )
 PLAN_TOLERANCE = typer.Option(0.15, "--plan-tolerance", help="mp: plans aim this close to the goal (m).")
-CONSISTENCY_XY = typer.Option(0.07, "--consistency-xy", help="mp: CCDMP/CCCMP position threshold (m).")
-CONSISTENCY_YAW = typer.Option(0.19, "--consistency-yaw", help="mp: CCDMP/CCCMP heading threshold (rad).")
+CONSISTENCY_XY = typer.Option(0.09, "--consistency-xy", help="mp: CCDMP/CCCMP position threshold (m).")
+CONSISTENCY_YAW = typer.Option(0.17, "--consistency-yaw", help="mp: CCDMP/CCCMP heading threshold (rad).")
 PROMOTE_AT = typer.Option(2, "--promote-at", help="mp: a candidate with this many votes becomes a cluster.")
 DISABLE_AT = typer.Option(-2, "--disable-at", help="mp: a cluster whose votes fall to this is disabled.")
 VOTE_CAP = typer.Option(3, "--vote-cap", help="mp: votes never rise above this.")
+NO_ADAPT = typer.Option(False, "--no-adapt", help="mp: replan from the observed pose but never vote (for comparison).")
 
 
 @app.command("navigate")
@@ -73,6 +74,7 @@ def navigate_command(
     promote_at: int = PROMOTE_AT,
     disable_at: int = DISABLE_AT,
     vote_cap: int = VOTE_CAP,
+    no_adapt: bool = NO_ADAPT,
 ) -> None:
     """Navigate to --goal in the simulation under --fault ..., re-planning after every primitive (mp) or with DWA."""
     from mplog.errors import InputError
@@ -123,6 +125,7 @@ def navigate_command(
                 promote_at=promote_at,
                 disable_at=disable_at,
                 vote_cap=vote_cap,
+                adapt=not no_adapt,
             )
             localizer = _localizer(localization, pose_noise, the_task)
             result = run_adaptive(the_task, lib, settings, localizer, log=log, on_progress=advance)

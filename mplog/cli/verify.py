@@ -17,12 +17,12 @@ PLOT = typer.Option(
 LOG = typer.Option(None, "--log", help="Also write the run as a rosbag2 MCAP (commands, ground truth, wheels, plan).")
 XY_TOLERANCE = typer.Option(0.25, "--xy-tolerance", help="The goal counts as reached within this distance (m).")
 CONSISTENCY_XY = typer.Option(
-    None, "--consistency-xy", help="CCDMP position threshold (m) a step's motion must keep; default the measured 0.07"
+    None, "--consistency-xy", help="CCDMP position threshold (m) a step's motion must keep; default the measured 0.09"
 )
 CONSISTENCY_YAW = typer.Option(
     None,
     "--consistency-yaw",
-    help="CCDMP heading threshold (rad) a step's motion must keep; default the measured 0.19",
+    help="CCDMP heading threshold (rad) a step's motion must keep; default the measured 0.17",
 )
 
 
