@@ -125,3 +125,24 @@ def test_cli_navigate_saves_result_library_and_plot(tmp_path, monkeypatch, capsy
             main()
         err = capsys.readouterr().err
         assert exit_info.value.code == 2 and message in err and err.count("\n") == 1, err
+
+
+def test_kiss_icp_closes_the_loop_and_logs_its_scans(tmp_path) -> None:
+    from mplog.adapt.localization import LidarLocalizer
+    from mplog.io.bag import open_bag
+    from mplog.sim.lidar import Vlp16
+
+    library = observed_library()
+    world = World.load("lab")
+    task = NavigationTask(world, library.robot, goal=(2.0, -1.0), faults=Faults(right_speed_cap=4.0), time_limit=10.0)
+    localizer = LidarLocalizer(world, library.robot, np.random.default_rng(0), Vlp16(azimuth_step_deg=2.0))
+    run = run_adaptive(task, library, localizer=localizer, log=tmp_path / "k.mcap")
+    assert run.localization == "kiss-icp" and run.estimate is not None
+    truth = run.trajectory.interpolate(run.estimate.t)
+    error = np.hypot(*(run.estimate.poses[:, :2] - truth[:, :2]).T)
+    assert np.median(error) < 0.05 and error.max() < 0.15
+    assert run.success
+    with open_bag(tmp_path / "k.mcap") as bag:
+        scans = bag.topics["/velodyne_points"].count
+    assert scans == localizer.odometry.stats.scans + localizer.odometry.stats.too_few_points
+    assert scans == round((run.run_time - STOP_TIME) / 0.1)  # one a period, the standstill one included

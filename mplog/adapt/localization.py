@@ -3,17 +3,31 @@
 A localizer is asked for the pose at the start of the run (``start``, which may let the simulator run a
 little, e.g. to take a first scan standing still) and after every command sample (``pose``). Each answer
 is x, y, yaw in the world (map) frame. The navigator sees nothing else of the simulator.
+
+``LidarLocalizer`` closes the loop through the simulated VLP-16 and KISS-ICP (``mplog.odometry.lidar``, the
+same wrapper, floor filter and levelling ``mplog extract`` uses): every scan period the revolution is cast
+from the simulator's record, registered, and the sensor pose turned into base_link in the map. The
+odometry frame is anchored by one scan taken standing still at the known start pose, so the run starts one
+scan period (0.1 s) late. The pose reported after a sample is the latest registered scan's, which ends
+exactly then when samples are whole scan periods (the 0.2 s of 5-sample, 1 s primitives).
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from mplog.errors import InputError
-from mplog.geometry import FloatArray, wrap_angle
-from mplog.sim.dart_robot import SkidSteerSim
+from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2, wrap_angle
+from mplog.odometry.trajectory import sensor_to_base
+from mplog.robot import Robot
+from mplog.sim.lidar import Vlp16
+from mplog.world import World
+
+if TYPE_CHECKING:
+    from mplog.sim.dart_robot import SkidSteerSim
 
 
 class Localizer(Protocol):
@@ -54,3 +68,52 @@ class NoisyGroundTruth:
         pose = np.array(sim.pose) + self.rng.normal(0.0, 1.0, 3) * self.sigma
         pose[2] = float(wrap_angle(pose[2]))
         return pose
+
+
+class LidarLocalizer:
+    """KISS-ICP on simulated VLP-16 scans; ``scan_sink(t0, points)`` (if set) receives every scan (for the log)."""
+
+    name = "kiss-icp"
+
+    def __init__(self, world: World, robot: Robot, rng: np.random.Generator, lidar: Vlp16 | None = None) -> None:
+        from mplog.odometry.lidar import LidarOdometry
+
+        self.world = world
+        self.lidar = lidar or Vlp16()
+        self.rng = rng
+        self.extrinsic = robot.lidar_extrinsic
+        self.odometry = LidarOdometry()
+        self.scan_sink: Callable[[float, np.ndarray], None] | None = None
+        self._ground = None
+        self._next_scan = 0.0
+        self._anchor = np.eye(4)
+        self._pose = np.zeros(3)
+
+    def start(self, sim: SkidSteerSim) -> FloatArray:
+        """Stand still for one scan at the start pose and anchor the odometry frame there."""
+        self._anchor = se2_to_se3(np.array(sim.pose))
+        self._next_scan = sim.time
+        sim.step(0.0, 0.0, self.lidar.period)
+        self._pose = np.array(sim.pose)
+        return self.pose(sim)
+
+    def pose(self, sim: SkidSteerSim) -> FloatArray:
+        """Register every scan that has ended since the last call; the pose after the latest."""
+        from mplog.io.pointcloud import Scan
+        from mplog.odometry.ground import estimate_ground
+
+        period, record = self.lidar.period, sim.record
+        while self._next_scan + period <= sim.time + 1e-9:
+            t0 = self._next_scan
+            points = self.lidar.scan(self.world, lambda t: record.pose_se3_at(t) @ self.extrinsic, t0, self.rng)
+            self._next_scan = t0 + period
+            if self.scan_sink is not None:
+                self.scan_sink(t0, points)
+            xyz = np.column_stack([points["x"], points["y"], points["z"]]).astype(float)
+            scan = Scan(t0, t0, xyz, points["time"].astype(float), "velodyne")
+            if self._ground is None:
+                self._ground = estimate_ground(xyz, self.extrinsic)
+            registered = self.odometry.register(scan, self._ground)
+            if registered is not None:
+                self._pose = se3_to_se2(self._anchor @ sensor_to_base(registered.pose, self.extrinsic))
+        return self._pose.copy()

@@ -9,8 +9,9 @@ against a primitive's second (``mplog bench navigate``), so a real robot would p
 while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
-that is within ``stop_tolerance``, or within the task's tolerance and the plan's next sample would take it
-farther, and then holds a zero command for ``STOP_TIME`` seconds to come to rest. Plans aim at
+that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
+(Stopping as well at the closest approach inside the task's tolerance saved up to 4 s of 20 in the bench
+but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
 plan that lands at its edge still succeeds; where that search hits its time limit (``REPLAN_TIME_LIMIT``,
 near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
@@ -32,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
-from mplog.adapt.localization import GroundTruth, Localizer
+from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
 from mplog.errors import ConfigError, PlanningError
@@ -133,10 +134,11 @@ def run_adaptive(
     if log is not None:
         from mplog.sim.run_log import RunLog
 
-        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic).__enter__()
+        lidar = isinstance(localizer, LidarLocalizer)
+        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic, lidar).__enter__()
+        if lidar:
+            localizer.scan_sink = run_log.scan
     try:
-        if run_log is not None:
-            run_log.states(sim.record)
         end_reason, reached_at = _drive(
             task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress
         )
@@ -192,9 +194,15 @@ def _drive(
 ) -> tuple[str, float | None]:
     """The loop; returns why it ended and when the goal was reached (None if it was not)."""
     goal = np.asarray(task.goal, dtype=float)
+    before = sim.time
     pose = localizer.start(sim)
+    if sim.time > before:  # the localizer let the robot stand still a moment (a first scan)
+        state.sent.append((before, 0.0, 0.0))
     state.believed.append((sim.time, pose))
     if run_log is not None:
+        if sim.time > before:
+            run_log.command(before, 0.0, 0.0)
+        run_log.states(sim.record)
         run_log.localization(sim.time, pose)
     planners: list[MotionPlanner] = []
     planned_with: tuple[int, ...] | None = None
@@ -229,7 +237,7 @@ def _drive(
         poses: list[FloatArray] = []
         collided = False
         stopped = ""
-        for k, ((v, w), dt) in enumerate(zip(step.commands, step.dt, strict=True)):
+        for (v, w), dt in zip(step.commands, step.dt, strict=True):
             if sim.time + dt > task.time_limit + 1e-9:
                 stopped = "time limit"
                 break
@@ -246,7 +254,7 @@ def _drive(
                 run_log.localization(sim.time, pose)
             if on_progress is not None:
                 on_progress(float(dt))
-            if _should_stop(pose, goal, settings, task.xy_tolerance, start, exemplar.path, k):
+            if float(np.hypot(*(pose[:2] - goal))) <= settings.stop_tolerance:
                 stopped = "goal reached"
                 break
         record: dict[str, Any] = {
@@ -327,25 +335,6 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
     )
     settings = {**planner.settings.to_dict(), "greedy": True}
     return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
-
-
-def _should_stop(
-    pose: FloatArray,
-    goal: FloatArray,
-    settings: NavigatorSettings,
-    tolerance: float,
-    start: FloatArray,
-    path: FloatArray,
-    k: int,
-) -> bool:
-    """Stop within ``stop_tolerance``, or within the task's tolerance where the next sample would lead away."""
-    distance = float(np.hypot(*(pose[:2] - goal)))
-    if distance <= settings.stop_tolerance:
-        return True
-    if distance > tolerance or k + 1 >= len(path):
-        return False
-    following = se2_compose(start, path[k + 1])
-    return float(np.hypot(*(following[:2] - goal))) > distance
 
 
 def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: float) -> None:

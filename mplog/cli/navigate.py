@@ -45,6 +45,9 @@ CONSISTENCY_YAW = typer.Option(0.17, "--consistency-yaw", help="mp: CCDMP/CCCMP 
 PROMOTE_AT = typer.Option(2, "--promote-at", help="mp: a candidate with this many votes becomes a cluster.")
 DISABLE_AT = typer.Option(-2, "--disable-at", help="mp: a cluster whose votes fall to this is disabled.")
 VOTE_CAP = typer.Option(3, "--vote-cap", help="mp: votes never rise above this.")
+AZIMUTH_STEP = typer.Option(
+    0.2, "--azimuth-step", help="mp, kiss-icp: degrees between the simulated VLP-16's firings (0.2 as the real one)."
+)
 NO_ADAPT = typer.Option(False, "--no-adapt", help="mp: replan from the observed pose but never vote (for comparison).")
 
 
@@ -75,6 +78,7 @@ def navigate_command(
     disable_at: int = DISABLE_AT,
     vote_cap: int = VOTE_CAP,
     no_adapt: bool = NO_ADAPT,
+    azimuth_step: float = AZIMUTH_STEP,
 ) -> None:
     """Navigate to --goal in the simulation under --fault ..., re-planning after every primitive (mp) or with DWA."""
     from mplog.errors import InputError
@@ -127,7 +131,7 @@ def navigate_command(
                 vote_cap=vote_cap,
                 adapt=not no_adapt,
             )
-            localizer = _localizer(localization, pose_noise, the_task)
+            localizer = _localizer(localization, pose_noise, azimuth_step, the_task)
             result = run_adaptive(the_task, lib, settings, localizer, log=log, on_progress=advance)
     written = [result.save(output)]
     if log is not None:
@@ -152,7 +156,7 @@ def navigate_command(
     typer.echo(f"{result.describe()}{extra} -> " + ", ".join(str(w) for w in written))
 
 
-def _localizer(name: str, pose_noise: tuple[float, float], the_task):  # -> mplog.adapt.localization.Localizer
+def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, the_task):  # -> Localizer
     import numpy as np
 
     from mplog.adapt import localization
@@ -166,7 +170,9 @@ def _localizer(name: str, pose_noise: tuple[float, float], the_task):  # -> mplo
             raise InputError(
                 "--pose-noise adds noise to the ground truth; it does not apply to --localization kiss-icp"
             )
-        return localization.LidarLocalizer(the_task.world, the_task.robot, rng)
+        from mplog.sim.lidar import Vlp16
+
+        return localization.LidarLocalizer(the_task.world, the_task.robot, rng, Vlp16(azimuth_step_deg=azimuth_step))
     if any(pose_noise):
         return localization.NoisyGroundTruth(pose_noise[0], pose_noise[1], rng)
     return localization.GroundTruth()
