@@ -62,3 +62,16 @@ def test_extract_reads_the_run_like_any_log(run_log) -> None:
     # It moved forward and turned left (a skid steer turns less than the command asks).
     x, y, yaw = first.end_pose
     assert 0.3 < x < 0.55 and y > 0 and 0.1 < yaw < 0.3
+
+
+def test_mplog_extract_command_reads_the_run_log(run_log, tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from mplog.cli import app
+    from mplog.primitives.primitive import load_primitives
+
+    path, _ = run_log
+    result = CliRunner().invoke(app, ["extract", str(path), "--pose-topic", GROUND_TRUTH, "-o", str(tmp_path / "x")])
+    assert result.exit_code == 0, result.output
+    primitives, _ = load_primitives(tmp_path / "x" / "primitives.json")
+    assert len(primitives) == 2 and np.allclose(primitives[1].commands, [[0.5, 0.3]] * 5)

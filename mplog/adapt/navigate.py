@@ -23,6 +23,7 @@ what was learned.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable
@@ -130,15 +131,16 @@ def run_adaptive(
     enabled_before = [cid for cid, _ in library.enabled_exemplars()]
     clusters_before = len(library)
     state = _Run()
-    run_log = None
+    lidar = isinstance(localizer, LidarLocalizer)
     if log is not None:
         from mplog.sim.run_log import RunLog
 
-        lidar = isinstance(localizer, LidarLocalizer)
-        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic, lidar).__enter__()
-        if lidar:
+        recorder: Any = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic, lidar)
+    else:
+        recorder = contextlib.nullcontext()
+    with recorder as run_log:
+        if lidar and run_log is not None:
             localizer.scan_sink = run_log.scan
-    try:
         end_reason, reached_at = _drive(
             task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress
         )
@@ -149,11 +151,6 @@ def run_adaptive(
             run_log.command(stop_from, 0.0, 0.0)
             run_log.states(chunk)
             run_log.event(stop_from, {"kind": "end", "reason": end_reason})
-            run_log.__exit__(None, None, None)
-    except BaseException as exc:
-        if run_log is not None:
-            run_log.__exit__(type(exc), exc, exc.__traceback__)
-        raise
     summary = _adaptation_summary(library, state, enabled_before, clusters_before)
     library.record("navigate", world=task.world.name, goal=list(task.goal), faults=task.faults.describe(), **summary)
     t, v, w = (np.array(c) for c in zip(*state.sent, strict=True))
@@ -210,6 +207,8 @@ def _drive(
         distance = float(np.hypot(*(pose[:2] - goal)))
         if distance <= settings.stop_tolerance:
             return "goal reached", sim.time
+        if sim.time >= task.time_limit - 1e-9:
+            return "time limit", None
         enabled = library.enabled_exemplars()
         if not enabled:
             return "no enabled primitives left", None
