@@ -45,9 +45,12 @@ from mplog.odometry.ground import estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
 from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base, smooth
+from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.extract import ExtractConfig, ExtractStats, extract_primitives
+from mplog.primitives.library import Library, source_record
 from mplog.primitives.primitive import MotionPrimitive, save_primitives
 from mplog.progress import task
+from mplog.robot import Robot
 from mplog.timeseries import Commands, Trajectory
 
 SUMMARY_FORMAT_VERSION = 1
@@ -57,6 +60,7 @@ OUTPUT_NAMES = (
     "map.pgm",
     "map.yaml",
     "primitives.json",
+    "library.json",
     "summary.json",
     "results.mcap",
 )
@@ -430,8 +434,20 @@ def _refuse_overwriting_input(bag_path: Path, output: Path) -> None:
         raise InputError(f"--output {output} would overwrite or write into the input bag {bag_path}; choose another")
 
 
-def write_outputs(result: ExtractResult, output: str | Path) -> list[Path]:
-    """Write every output into ``output``, replacing the previous run's files together."""
+def learn_library(
+    result: ExtractResult, output: str | Path, settings: ClusterSettings | None = None, robot: Robot | None = None
+) -> Library | None:
+    """The library clustered from the extracted primitives (None without any), with ``output``'s
+    ``primitives.json`` as its source, as ``mplog cluster`` on that file would make it."""
+    if not result.primitives:
+        return None
+    source = source_record(Path(output) / "primitives.json", result.primitives, _primitive_metadata(result))
+    return build_library(result.primitives, settings, robot, [source])
+
+
+def write_outputs(result: ExtractResult, output: str | Path, library: Library | None = None) -> list[Path]:
+    """Write every output (and ``library.json`` when a library is given) into ``output``, replacing the
+    previous run's files together."""
     output = Path(output)
     _refuse_overwriting_input(result.bag, output)
     start = time.perf_counter()
@@ -453,6 +469,8 @@ def write_outputs(result: ExtractResult, output: str | Path) -> list[Path]:
             save_map(stage / "map.yaml", result.grid)
         if result.primitives is not None:
             save_primitives(stage / "primitives.json", result.primitives, _primitive_metadata(result))
+        if library is not None:
+            library.save(stage / "library.json")
         write_results_mcap(stage / "results.mcap", t, result.sensor_t, result.sensor_poses, result.grid)
         result.summary["timings"]["write"] = round(time.perf_counter() - start, 6)
         write_document(stage / "summary.json", "extract_summary", SUMMARY_FORMAT_VERSION, result.summary)

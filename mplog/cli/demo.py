@@ -14,6 +14,7 @@ from mplog.cli import options
 from mplog.cli.app import app
 
 DEMO_OUTPUT = typer.Option(Path("mplog-demo"), "--output", "-o", help="Folder the demo writes everything into.")
+DEMO_GOAL = (3.0, 2.0)
 DEMO_DURATION = typer.Option(45.0, "--duration", help="Simulated seconds of the synthesized teleop log.")
 
 
@@ -35,16 +36,31 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
     typer.echo(f"1. synthesized a healthy teleop log: {log.describe()}")
 
     # 2. Where the robot went, the lab's map and the motions it made, from the log alone: mplog extract.
-    from mplog.extraction import extract, write_outputs
+    #    The primitives are clustered into a library with affinity propagation, as mplog cluster does.
+    from mplog.extraction import extract, learn_library, write_outputs
 
     extracted = extract(log.output)
     folder = output / "extract"
-    write_outputs(extracted, folder)
+    library = learn_library(extracted, folder)
+    write_outputs(extracted, folder, library)
     s = extracted.summary
     typer.echo(
         f"2. extracted {log.output.name} into {folder}/: {s['trajectory']['poses']} poses over "
         f"{s['trajectory']['path_length']:.1f} m (trajectory.tum), map.pgm + map.yaml, "
-        f"{len(extracted.primitives or [])} motion primitives (primitives.json), summary.json, results.mcap"
+        f"{len(extracted.primitives or [])} motion primitives (primitives.json) in "
+        f"{len(library) if library else 0} clusters (library.json), summary.json, results.mcap"
+    )
+
+    # 3. A plan made of the motions the robot really made, on the map it saw: mplog plan.
+    from mplog.planning.pipeline import plan_from_files, write_plan_outputs
+
+    planned = plan_from_files(folder / "library.json", goal=DEMO_GOAL, map_file=folder / "map.yaml")
+    write_plan_outputs(planned, output / "plan.json", plot=output / "plan.png")
+    p = planned.plan
+    typer.echo(
+        f"3. planned (0, 0) -> {DEMO_GOAL} with the library on the extracted map: {len(p.steps)} primitives, "
+        f"{p.length:.2f} m, {p.duration:.1f} s expected, {p.expansions} expansions in "
+        f"{1000 * p.planning_time:.0f} ms (plan.json, plan.png)"
     )
 
     typer.echo(

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 
+from mplog.cli import options
 from mplog.cli.app import app
 
 
@@ -58,13 +59,22 @@ def extract(
     map_max_height: Annotated[
         float, typer.Option("--map-max-height", help="Obstacles end this high above the floor.")
     ] = 1.5,
+    library: Annotated[
+        bool, typer.Option("--library/--no-library", help="Cluster the primitives into library.json (mplog cluster).")
+    ] = True,
+    clusters: Annotated[
+        int | None, typer.Option("--clusters", help="Aim the library at about this many clusters (default: median).")
+    ] = None,
+    robot: str = options.ROBOT,
 ) -> None:
     """Recover the trajectory (KISS-ICP), the occupancy map and the motion primitives of a bag."""
     from mplog.errors import InputError
-    from mplog.extraction import ExtractOptions, extract, write_outputs
+    from mplog.extraction import ExtractOptions, extract, learn_library, write_outputs
     from mplog.odometry.lidar import OdometryConfig
     from mplog.odometry.occupancy import MapConfig
+    from mplog.primitives.cluster import ClusterSettings
     from mplog.primitives.extract import ExtractConfig
+    from mplog.robot import Robot
 
     if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0 and smooth >= 0):
         raise InputError("--voxel-size, --mp-duration, --mp-samples, --map-resolution must be positive, --smooth >= 0")
@@ -82,15 +92,18 @@ def extract(
         map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
         primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),
     )
+    robot_description = Robot.load(robot)
     result = extract(bag, options)
-    # The library step (clustering the primitives into library.json) belongs here, after extraction.
     out = output if output is not None else Path(f"{bag.name.split('.')[0]}-extract")
-    write_outputs(result, out)
+    learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description) if library else None
+    write_outputs(result, out, learned)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
     for note in result.notes:
         err.print(f"note: {note}")
     s = result.summary
     prims = "no motion primitives" if result.primitives is None else f"{len(result.primitives)} motion primitives"
+    if learned is not None:
+        prims += f" in {len(learned)} clusters"
     rate = s["scans"]["read"] / max(s["timings"]["total_extract"], 1e-9)
     typer.echo(
         f"{out}: {s['trajectory']['poses']} poses over {s['trajectory']['duration']:.1f} s "

@@ -1,13 +1,21 @@
-"""``mplog demo`` now extracts the log it synthesized."""
+"""``mplog demo`` synthesizes a log, extracts it into a library and plans with it."""
 
 from __future__ import annotations
 
+import json
 
-def test_demo_synthesizes_and_extracts(tmp_path, mplog):
-    code, stdout, _ = mplog("demo", "--duration", "3", "--output", tmp_path / "demo")
+import pytest
+
+
+@pytest.mark.slow
+def test_demo_synthesizes_extracts_and_plans(tmp_path, mplog):
+    code, stdout, _ = mplog("demo", "--duration", "30", "--output", tmp_path / "demo")
     assert code == 0
     folder = tmp_path / "demo" / "extract"
-    assert {"trajectory.tum", "map.yaml", "map.pgm", "summary.json", "results.mcap"} <= {
+    assert {"trajectory.tum", "map.yaml", "map.pgm", "summary.json", "results.mcap", "library.json"} <= {
         p.name for p in folder.iterdir()
     }
-    assert "2. extracted healthy.mcap" in stdout and "mplog eval" in stdout
+    assert "2. extracted healthy.mcap" in stdout and "3. planned" in stdout
+    plan = json.loads((tmp_path / "demo" / "plan.json").read_text())
+    assert plan["format"] == "mplog.plan" and plan["steps"]
+    assert (tmp_path / "demo" / "plan.png").stat().st_size > 10_000

@@ -18,6 +18,7 @@ from mplog.io.map_files import load_map
 from mplog.io.series import read_poses
 from mplog.io.topics import choose_ground_truth_topic
 from mplog.io.tum import read_tum
+from mplog.primitives.library import Library
 from mplog.primitives.primitive import load_primitives
 from mplog.timeseries import Trajectory
 
@@ -273,11 +274,15 @@ def test_without_commands_trajectory_and_map_are_still_written(tmp_path, mplog):
 
 def test_rerun_replaces_outputs_whole_and_a_failed_run_leaves_them(tmp_path, mplog, synth_bag):
     out = tmp_path / "out"
-    assert mplog("extract", synth_bag, "--output", out)[0] == 0
+    code, stdout, _ = mplog("extract", synth_bag, "--output", out)
+    assert code == 0 and "clusters" in stdout
     assert (out / "primitives.json").exists()
+    library = Library.load(out / "library.json")  # extract clusters its primitives into a library by default
+    assert len(library) >= 1 and library.provenance["sources"][0]["primitives_file"] == str(out / "primitives.json")
     scans_only = _bag(tmp_path, "scans", scan_messages(arc(0.3, 0.0, (-1.0, 0.0, 0.0)), 1.5))
     assert mplog("extract", scans_only, "--output", out)[0] == 0
     assert not (out / "primitives.json").exists()  # the previous run's primitives do not linger
+    assert not (out / "library.json").exists()
     state = file_state(out)
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(synth_bag.read_bytes()[:100_000])
