@@ -232,11 +232,10 @@ def test_builtin_square_script_reads():
     assert square.t[-1] == pytest.approx(19.0) and set(np.unique(square.w)) == {-1.0, 0.0}
 
 
-def test_demo_writes_a_log_and_says_so(tmp_path, capsys):
-    code, stdout, _ = run_mplog(capsys, "demo", "--duration", "0.5", "--output", str(tmp_path / "demo"))
-    assert code == 0
-    assert (tmp_path / "demo" / "healthy.mcap").is_file()
-    assert "healthy.mcap" in stdout and "1. synthesized" in stdout
+def test_demo_refuses_a_log_too_short_to_plan_with(tmp_path, capsys):
+    code, _, stderr = run_mplog(capsys, "demo", "--duration", "0.5", "--output", str(tmp_path / "demo"))
+    assert code == 2 and "too short" in stderr and len(stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "demo").exists()
 
 
 def test_bench_synth_prints_the_split(capsys):

@@ -15,17 +15,24 @@ from mplog.cli.app import app
 
 DEMO_OUTPUT = typer.Option(Path("mplog-demo"), "--output", "-o", help="Folder the demo writes everything into.")
 DEMO_GOAL = (3.0, 2.0)
+MIN_DURATION = 20.0
 DEMO_DURATION = typer.Option(45.0, "--duration", help="Simulated seconds of the synthesized teleop log.")
 
 
 @app.command()
 def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int = options.SEED) -> None:
     """Run mplog end to end on built-in data (the lab world, a Jackal) and print what each step wrote."""
+    from mplog.errors import InputError
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.sim.synth import SynthSettings, synthesize
     from mplog.world import World
 
+    if duration < MIN_DURATION:
+        raise InputError(
+            f"--duration {duration:g} s is too short: the demo plans with the motions of its log, and logs shorter "
+            f"than {MIN_DURATION:g} s hold too few of them"
+        )
     output.mkdir(parents=True, exist_ok=True)
     typer.echo(f"mplog demo: writing into {output}/")
 
