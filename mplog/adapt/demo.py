@@ -14,6 +14,7 @@ from mplog.adapt.plot import plot_run
 from mplog.adapt.verify import verify_plan, write_verification
 from mplog.planning.astar import MotionPlanner
 from mplog.planning.costmap import Costmap
+from mplog.planning.plan import Plan
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask
@@ -29,16 +30,23 @@ def verify_under_fault(
     folder: str | Path,
     goal: tuple[float, float] = (3.0, 2.0),
     faults: Faults = DEMO_FAULTS,
+    plan: Plan | None = None,
 ) -> list[str]:
-    """Plan, verify healthy and faulty, navigate adaptively under ``faults``; one line per output written."""
+    """Verify a plan healthy and under ``faults``, then navigate adaptively under them; one line per output.
+
+    ``plan`` (from the origin to ``goal``, e.g. the demo's plan on the extracted map) is planned on the
+    world's ground truth when not given.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    costmap = Costmap.from_world(world, library.robot.footprint_radius)
-    plan = MotionPlanner(library.enabled_exemplars(), costmap).plan((0.0, 0.0, 0.0), goal)
-    plan.save(folder / "plan.json")
-    lines = [f"planned {len(plan.steps)} primitives, {plan.length:.2f} m to {goal} ({folder / 'plan.json'})"]
+    lines = []
+    if plan is None:
+        costmap = Costmap.from_world(world, library.robot.footprint_radius)
+        plan = MotionPlanner(library.enabled_exemplars(), costmap).plan((0.0, 0.0, 0.0), goal)
+        plan.save(folder / "plan.json")
+        lines.append(f"planned {len(plan.steps)} primitives, {plan.length:.2f} m to {goal} ({folder / 'plan.json'})")
     for name, condition in (("healthy", Faults()), ("fault", faults)):
-        task = NavigationTask(world, library.robot, goal=goal, faults=condition)
+        task = NavigationTask(world, library.robot, goal=goal, start=tuple(plan.start), faults=condition)
         checked = verify_plan(plan, task)
         plot = folder / f"verify_{name}.png"
         written = write_verification(checked, folder / f"verify_{name}.json", plot)
