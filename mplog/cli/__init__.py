@@ -16,14 +16,17 @@ from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
     bench_extract,  # noqa: F401
+    bench_navigate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
     evaluate,  # noqa: F401
     extract,  # noqa: F401
     info,  # noqa: F401
     library,  # noqa: F401
+    navigate,  # noqa: F401
     plan,  # noqa: F401
     synth,  # noqa: F401
+    verify,  # noqa: F401
 )
 from mplog.cli.app import app
 from mplog.errors import MplogError
