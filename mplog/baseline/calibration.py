@@ -1,0 +1,186 @@
+"""The effective track width of a skid steer, measured once on the healthy robot.
+
+A skid steer turns less than its wheel speeds say a differential drive would, because its wheels scrub
+sideways; real controllers make up for it with a wheel separation multiplier (Jackal's
+diff_drive_controller uses 1.5) in both directions: twist to wheel speeds, and wheel speeds to odometry.
+The multiplier is measured here the way one measures it on a real robot: drive the healthy robot on the
+floor through a set of turns, and compare the yaw rate its wheel commands stand for on the nominal track
+with the yaw rate it really achieved (the simulator's ground truth). The least-squares ratio is the
+``track_scale``; the effective track is ``track_scale * robot.track_width``.
+
+Where it is stored and why: a calibration is a measurement of one robot on one floor, not part of the
+robot's description (which holds what its URDF and spec sheet say), so it is a file of its own, versioned
+JSON ``mplog.calibration``. ``mplog calibrate`` writes one; the Jackal's ships in
+``data/calibration/jackal.json`` and is what the baseline uses unless it is given another.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mplog.errors import ConfigError, InputError
+from mplog.io.jsonfile import read_document, write_document
+from mplog.resources import data_dir
+from mplog.robot import Robot
+from mplog.sim.faults import Faults
+
+CALIBRATION_FORMAT_VERSION = 1
+SPEEDS = (0.0, 0.5, 1.0)
+"""m/s: forward speeds of the calibration turns (0 turns on the spot)."""
+TURN_RATES = (0.5, 1.0, 2.0)
+"""rad/s: commanded yaw rates of the calibration turns, each driven both ways."""
+HOLD = 4.0
+"""Seconds each calibration turn is held."""
+SETTLE = 1.5
+"""Seconds at the start of each turn left out of the fit, so it measures the steady turn."""
+
+
+@dataclass(frozen=True)
+class TurnSample:
+    """One calibration turn: the twist set point, and the steady yaw rates (rad/s) it gave."""
+
+    v: float
+    w: float
+    commanded_yaw_rate: float
+    """What the controller's wheel commands stand for on the nominal track."""
+    encoder_yaw_rate: float
+    """What the wheels' measured speeds stand for on the nominal track."""
+    achieved_yaw_rate: float
+    """What the robot really did (ground truth)."""
+
+
+@dataclass(frozen=True)
+class TrackCalibration:
+    """The measured track scale of one robot on one floor."""
+
+    robot: str
+    track_scale: float
+    """Effective track over the nominal one, fitted on the commanded yaw rates."""
+    encoder_track_scale: float
+    """The same fit on the encoders' yaw rates (what odometry sees); close to ``track_scale`` when healthy."""
+    friction: float
+    """Ground-wheel friction of the floor it was measured on."""
+    samples: tuple[TurnSample, ...] = ()
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.track_scale) and self.track_scale > 0):
+            raise ConfigError(f"calibration for '{self.robot}': track scale must be positive, got {self.track_scale}")
+
+    def effective_track(self, robot: Robot) -> float:
+        """Metres: the track width a differential-drive model of this robot should use."""
+        return self.track_scale * robot.track_width
+
+    def describe(self) -> str:
+        return (
+            f"track scale {self.track_scale:.3f} (encoders {self.encoder_track_scale:.3f}) for '{self.robot}' "
+            f"at friction {self.friction:g}, from {len(self.samples)} turns"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "robot": self.robot,
+            "track_scale": self.track_scale,
+            "encoder_track_scale": self.encoder_track_scale,
+            "friction": self.friction,
+            "samples": [vars(s) for s in self.samples],
+        }
+
+    def save(self, path: str | Path) -> Path:
+        return write_document(path, "calibration", CALIBRATION_FORMAT_VERSION, self.to_dict())
+
+    @classmethod
+    def load(cls, path: str | Path) -> TrackCalibration:
+        doc = read_document(path, "calibration", CALIBRATION_FORMAT_VERSION)
+        try:
+            return cls(
+                robot=str(doc["robot"]),
+                track_scale=float(doc["track_scale"]),
+                encoder_track_scale=float(doc["encoder_track_scale"]),
+                friction=float(doc["friction"]),
+                samples=tuple(TurnSample(**{k: float(v) for k, v in s.items()}) for s in doc.get("samples", [])),
+                source=str(path),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{path}: malformed mplog.calibration file ({exc})") from None
+
+
+def fit_track_scale(model_yaw_rates: ArrayLike, achieved_yaw_rates: ArrayLike) -> float:
+    """The scale ``s`` that best explains ``achieved = model / s`` in least squares (model: the yaw rate on
+    the nominal track)."""
+    model = np.asarray(model_yaw_rates, dtype=float).reshape(-1)
+    achieved = np.asarray(achieved_yaw_rates, dtype=float).reshape(-1)
+    if model.shape != achieved.shape or model.size == 0:
+        raise InputError("track calibration needs as many achieved yaw rates as model ones, and at least one")
+    turned = float(model @ achieved)
+    if not (np.all(np.isfinite(model)) and np.all(np.isfinite(achieved)) and turned > 0):
+        raise InputError("track calibration: the robot did not turn the way it was commanded; cannot fit a scale")
+    return float(model @ model) / turned
+
+
+def calibrate_track(
+    robot: Robot,
+    faults: Faults | None = None,
+    speeds: Sequence[float] = SPEEDS,
+    turn_rates: Sequence[float] = TURN_RATES,
+    hold: float = HOLD,
+    settle: float = SETTLE,
+    on_progress: Callable[[int], None] | None = None,
+) -> TrackCalibration:
+    """Drive ``robot`` in DART on a bare floor through every speed x (+-) turn rate and fit the track scale.
+
+    ``faults`` defaults to a healthy robot, which is what a calibration is for.
+    """
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    if not (hold > settle >= 0):
+        raise InputError(f"calibration turns must be held ({hold} s) longer than they settle ({settle} s)")
+    faults = faults or Faults()
+    sim = SkidSteerSim(robot, None, faults)
+    samples = []
+    for v in speeds:
+        for w in (s * rate for rate in turn_rates for s in (1.0, -1.0)):
+            sim.reset((0.0, 0.0, 0.0))
+            record = sim.step(float(v), float(w), hold)
+            steady = record.t >= settle
+            t = record.t[steady]
+            yaw = np.unwrap(record.poses[:, 2])[steady]
+            samples.append(
+                TurnSample(
+                    v=float(v),
+                    w=float(w),
+                    commanded_yaw_rate=_nominal_yaw_rate(robot, record.wheel_cmd[steady]),
+                    encoder_yaw_rate=_nominal_yaw_rate(robot, record.wheel_actual[steady]),
+                    achieved_yaw_rate=float(np.polyfit(t, yaw, 1)[0]),
+                )
+            )
+            if on_progress is not None:
+                on_progress(1)
+    achieved = [s.achieved_yaw_rate for s in samples]
+    return TrackCalibration(
+        robot=robot.name,
+        track_scale=fit_track_scale([s.commanded_yaw_rate for s in samples], achieved),
+        encoder_track_scale=fit_track_scale([s.encoder_yaw_rate for s in samples], achieved),
+        friction=faults.friction,
+        samples=tuple(samples),
+    )
+
+
+def builtin_calibration(robot: Robot) -> TrackCalibration | None:
+    """The calibration shipped for a built-in robot of this name, if there is one."""
+    path = data_dir() / "calibration" / f"{robot.name}.json"
+    return TrackCalibration.load(path) if path.is_file() else None
+
+
+def _nominal_yaw_rate(robot: Robot, wheel_speeds: np.ndarray) -> float:
+    """Mean yaw rate (rad/s) that wheel speeds (N, 4; fl fr rl rr) stand for on the nominal track."""
+    left = 0.5 * (wheel_speeds[:, 0] + wheel_speeds[:, 2])
+    right = 0.5 * (wheel_speeds[:, 1] + wheel_speeds[:, 3])
+    return float(np.mean(robot.wheel_speeds_to_twist(left, right)[:, 1]))
