@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -67,12 +67,18 @@ class TrackCalibration:
     """The same fit on the encoders' yaw rates (what odometry sees); close to ``track_scale`` when healthy."""
     friction: float
     """Ground-wheel friction of the floor it was measured on."""
+    robot_description: dict[str, Any] = field(default_factory=dict)
+    """The description (``Robot.to_dict``) of the robot it was measured on."""
     samples: tuple[TurnSample, ...] = ()
     source: str = ""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.track_scale) and self.track_scale > 0):
             raise ConfigError(f"calibration for '{self.robot}': track scale must be positive, got {self.track_scale}")
+
+    def fits(self, robot: Robot) -> bool:
+        """Whether this calibration was measured on a robot of exactly this description."""
+        return self.robot_description == robot.to_dict()
 
     def effective_track(self, robot: Robot) -> float:
         """Metres: the track width a differential-drive model of this robot should use."""
@@ -90,6 +96,7 @@ class TrackCalibration:
             "track_scale": self.track_scale,
             "encoder_track_scale": self.encoder_track_scale,
             "friction": self.friction,
+            "robot_description": self.robot_description,
             "samples": [vars(s) for s in self.samples],
         }
 
@@ -105,6 +112,7 @@ class TrackCalibration:
                 track_scale=float(doc["track_scale"]),
                 encoder_track_scale=float(doc["encoder_track_scale"]),
                 friction=float(doc["friction"]),
+                robot_description=dict(doc.get("robot_description") or {}),
                 samples=tuple(TurnSample(**{k: float(v) for k, v in s.items()}) for s in doc.get("samples", [])),
                 source=str(path),
             )
@@ -169,14 +177,18 @@ def calibrate_track(
         track_scale=fit_track_scale([s.commanded_yaw_rate for s in samples], achieved),
         encoder_track_scale=fit_track_scale([s.encoder_yaw_rate for s in samples], achieved),
         friction=faults.friction,
+        robot_description=robot.to_dict(),
         samples=tuple(samples),
     )
 
 
 def builtin_calibration(robot: Robot) -> TrackCalibration | None:
-    """The calibration shipped for a built-in robot of this name, if there is one."""
+    """The calibration shipped for a built-in robot, if there is one measured on exactly this description."""
     path = data_dir() / "calibration" / f"{robot.name}.json"
-    return TrackCalibration.load(path) if path.is_file() else None
+    if not path.is_file():
+        return None
+    calibration = TrackCalibration.load(path)
+    return calibration if calibration.fits(robot) else None
 
 
 def _nominal_yaw_rate(robot: Robot, wheel_speeds: np.ndarray) -> float:

@@ -1,0 +1,164 @@
+"""Normal navigation in the simulator: move_base with a grid global planner and the DWA, on wheel odometry.
+
+``run_dwa`` drives one ``NavigationTask`` in DART at the DWA's control rate (20 Hz) until move_base says
+the goal is reached, gives up, or the time limit comes, and records the run in the shared ``mplog.run``
+format (and, on request, its MCAP log).
+
+The global planner is the 8-connected grid A* (``mplog.planning.grid_search``) on the same costmap the
+motion-primitive planner uses (cells whose clearance holds the robot's circumscribed disk): the global
+planner on an inflated costmap. The plan ends exactly at the goal, as navfn's and global_planner's do.
+
+The DWA forward-simulates the nominal unicycle and knows nothing of faults. Its twist reaches the wheels
+through a diff-drive layer calibrated once on the healthy robot (``mplog.baseline.calibration``): the
+robot's own controller turns twists into wheel speeds on the nominal track, so the baseline sends it
+``track_scale`` times the yaw rate it wants, which yields exactly the wheel speeds of the effective track,
+as Jackal's diff_drive_controller with its wheel separation multiplier would. Feedback is wheel odometry
+on the same effective track (``--baseline-localization wheel-odometry``, the default), or the simulator's
+pose (``ground-truth``); the velocity the DWA starts its window from is odometry's in both cases, as
+move_base reads it from the odometry topic.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from mplog.baseline.calibration import TrackCalibration, builtin_calibration, calibrate_track
+from mplog.baseline.dwa import DwaSettings
+from mplog.baseline.local_costmap import CostmapSettings, LocalCostmap
+from mplog.baseline.local_planner import LocalPlanner
+from mplog.baseline.move_base import MoveBase, MoveBaseSettings
+from mplog.baseline.odometry import WheelOdometry
+from mplog.errors import ConfigError
+from mplog.geometry import FloatArray
+from mplog.planning.costmap import Costmap
+from mplog.planning.grid_search import grid_astar
+from mplog.robot import Robot
+from mplog.sim.run_result import NavigationTask, RunResult
+from mplog.timeseries import Commands
+
+Localization = Literal["wheel-odometry", "ground-truth"]
+LOCALIZATIONS = ("wheel-odometry", "ground-truth")
+
+
+def default_calibration(robot: Robot) -> TrackCalibration:
+    """The shipped calibration of this exact robot, or a fresh one measured now on the healthy robot."""
+    return builtin_calibration(robot) or calibrate_track(robot)
+
+
+def run_dwa(
+    task: NavigationTask,
+    *,
+    log: Path | None = None,
+    on_progress: Callable[[float], None] | None = None,
+    localization: Localization = "wheel-odometry",
+    calibration: TrackCalibration | None = None,
+    dwa: DwaSettings | None = None,
+    move_base: MoveBaseSettings | None = None,
+    costmap: CostmapSettings | None = None,
+) -> RunResult:
+    """Drive ``task`` with normal navigation and return its result.
+
+    ``dwa`` defaults to dwa_local_planner's defaults with the robot's limits and the task's xy tolerance;
+    ``calibration`` to ``default_calibration``. An unreachable goal raises ``PlanningError`` before the
+    run starts; planning failures during the run are move_base's to handle.
+    """
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    if localization not in LOCALIZATIONS:
+        raise ConfigError(f"baseline localization '{localization}': use one of {', '.join(LOCALIZATIONS)}")
+    wall_start = time.perf_counter()
+    robot, goal = task.robot, np.asarray(task.goal, dtype=float)
+    calibration = calibration or default_calibration(robot)
+    scale = calibration.track_scale
+    dwa = dwa or DwaSettings.for_robot(robot, scale, xy_goal_tolerance=task.xy_tolerance)
+    move_base = move_base or MoveBaseSettings()
+    grid = Costmap.from_world(task.world, robot.footprint_radius)
+    local_costmap = LocalCostmap(grid, robot.footprint, costmap)
+    grid_astar(grid, task.start[:2], goal)  # an unreachable goal is the user's to fix, not a run outcome
+
+    clock = [0.0]
+    events: list[dict[str, Any]] = []
+    plans: list[dict[str, Any]] = []
+
+    def make_plan(pose: FloatArray) -> FloatArray:
+        path = grid_astar(grid, pose[:2], goal)
+        plan = np.concatenate([path.xy, goal[None, :]])
+        plans.append({"t": clock[0], "length": path.length, "expansions": path.expansions, "xy": plan})
+        if run_log is not None:
+            run_log.plan(clock[0], np.full(len(plan), clock[0]), _with_headings(plan))
+        return plan
+
+    def on_event(t: float, doc: dict[str, Any]) -> None:
+        events.append({"t": t, **doc})
+        if run_log is not None:
+            run_log.event(t, doc)
+
+    sim = SkidSteerSim(robot, task.world, task.faults, start=task.start)
+    odometry = WheelOdometry(robot, scale, task.start)
+    navigator = MoveBase(move_base, LocalPlanner(dwa, local_costmap), make_plan, on_event)
+    period = dwa.sim_period
+    sent: list[tuple[float, float, float]] = []
+    end_reason = "time limit"
+    run_log = None
+    if log is not None:
+        from mplog.sim.run_log import RunLog
+
+        run_log = RunLog(log, task.truth("dwa", localization), robot.lidar_extrinsic).__enter__()
+    try:
+        while task.time_limit - sim.time > 1e-9:
+            t = clock[0] = sim.time
+            pose = odometry.pose if localization == "wheel-odometry" else np.array(sim.pose)
+            cycle = navigator.cycle(t, pose, odometry.twist)
+            if cycle.done:
+                end_reason = cycle.outcome
+                break
+            sent.append((t, cycle.v, cycle.w))
+            chunk = sim.step(cycle.v, cycle.w * scale, min(period, task.time_limit - t))
+            odometry.update(chunk)
+            if run_log is not None:
+                run_log.command(t, cycle.v, cycle.w)
+                run_log.localization(t, pose)
+                run_log.states(chunk)
+                run_log.flush()
+            if on_progress is not None:
+                on_progress(sim.time - t)
+    finally:
+        if run_log is not None:
+            run_log.__exit__(None, None, None)
+
+    t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
+    details = {
+        "outcome": end_reason,
+        "cycles": len(sent),
+        "plans": plans,
+        "local_planner_failures": navigator.local_failures,
+        "recoveries": navigator.recoveries_run,
+        "events": events,
+        "calibration": {"source": calibration.source or "measured for this run", **calibration.to_dict()},
+        "settings": {"dwa": asdict(dwa), "move_base": asdict(move_base), "costmap": asdict(local_costmap.settings)},
+    }
+    return RunResult.from_record(
+        task,
+        "dwa",
+        sim.record,
+        Commands(t_sent, v_sent, w_sent),
+        localization=localization,
+        estimate=odometry.trajectory if localization == "wheel-odometry" else None,
+        end_reason=end_reason,
+        wall_time=time.perf_counter() - wall_start,
+        details=details,
+    )
+
+
+def _with_headings(xy: FloatArray) -> FloatArray:
+    """(N, 3) plan poses facing along the path (the last keeps its predecessor's heading)."""
+    step = np.diff(xy, axis=0)
+    yaw = np.arctan2(step[:, 1], step[:, 0]) if len(step) else np.zeros(0)
+    yaw = np.concatenate([yaw, yaw[-1:] if len(yaw) else [0.0]])
+    return np.column_stack([xy, yaw])
