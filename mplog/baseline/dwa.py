@@ -41,6 +41,10 @@ from mplog.geometry import FloatArray
 from mplog.robot import Robot
 
 _EPS = 1e-4
+DWA_ACC_LIM_X = 2.5
+"""m/s^2: dwa_local_planner's default acc_lim_x."""
+DWA_ACC_LIM_THETA = 3.2
+"""rad/s^2: dwa_local_planner's default acc_lim_theta."""
 
 
 @dataclass(frozen=True)
@@ -91,17 +95,22 @@ class DwaSettings:
 
     @classmethod
     def for_robot(cls, robot: Robot, track_scale: float = 1.0, **overrides: Any) -> DwaSettings:
-        """Settings with the robot description's speed and acceleration limits.
+        """Settings with the robot description's speed limits and dwa_local_planner's acceleration limits.
 
-        Yaw limits are divided by ``track_scale``: the baseline asks the robot's controller for
-        ``track_scale`` times the yaw rate it wants, and that must stay within the controller's limits.
+        Speeds: the description's top linear and angular speed, the yaw limit divided by ``track_scale``
+        (the baseline asks the robot's controller for ``track_scale`` times the yaw rate it wants, which
+        must stay within the controller's limit). Accelerations: dwa_local_planner's defaults
+        (``DWA_ACC_LIM_X``, ``DWA_ACC_LIM_THETA``), or the description's if lower. The description's own
+        (the Jackal's controller ramps at 20 m/s^2 and 25 rad/s^2) would make the window one control period
+        wide +-1 m/s, and with 3 vx samples nothing between 0 and 0.5 m/s is ever tried: the robot cannot
+        creep up to a goal (see the README for what that did, measured).
         """
         limits = cls(
             max_vel_x=robot.max_linear_speed,
             max_vel_trans=robot.max_linear_speed,
             max_vel_theta=robot.max_angular_speed / track_scale,
-            acc_lim_x=robot.max_linear_accel,
-            acc_lim_theta=robot.max_angular_accel / track_scale,
+            acc_lim_x=min(DWA_ACC_LIM_X, robot.max_linear_accel),
+            acc_lim_theta=min(DWA_ACC_LIM_THETA, robot.max_angular_accel / track_scale),
         )
         try:
             return replace(limits, **overrides)

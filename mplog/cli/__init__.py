@@ -15,6 +15,7 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    calibrate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
     library,  # noqa: F401
