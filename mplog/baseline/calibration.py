@@ -8,6 +8,11 @@ floor through a set of turns, and compare the yaw rate its wheel commands stand 
 with the yaw rate it really achieved (the simulator's ground truth). The least-squares ratio is the
 ``track_scale``; the effective track is ``track_scale * robot.track_width``.
 
+Each turn is timed over a whole ``SWEEP`` of heading (half a turn) after it settles, not over a fixed time:
+DART's friction pyramid is aligned with the world axes, so a turn on the spot runs at about 0.92 of its
+steady rate with the robot square to the axes and 0.65 at 45 degrees (measured), and only whole quarter
+turns average that out.
+
 Where it is stored and why: a calibration is a measurement of one robot on one floor, not part of the
 robot's description (which holds what its URDF and spec sheet say), so it is a file of its own, versioned
 JSON ``mplog.calibration``. ``mplog calibrate`` writes one; the Jackal's ships in
@@ -26,20 +31,24 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mplog.errors import ConfigError, InputError
+from mplog.geometry import wrap_angle
 from mplog.io.jsonfile import read_document, write_document
 from mplog.resources import data_dir
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
+from mplog.sim.record import SimRecord
 
 CALIBRATION_FORMAT_VERSION = 1
 SPEEDS = (0.0, 0.5, 1.0)
 """m/s: forward speeds of the calibration turns (0 turns on the spot)."""
 TURN_RATES = (0.5, 1.0, 2.0)
 """rad/s: commanded yaw rates of the calibration turns, each driven both ways."""
-HOLD = 4.0
-"""Seconds each calibration turn is held."""
-SETTLE = 1.5
+SETTLE = 1.0
 """Seconds at the start of each turn left out of the fit, so it measures the steady turn."""
+SWEEP = math.pi
+"""Radians of heading each turn is timed over after it settled (a whole number of quarter turns)."""
+MAX_TURN_TIME = 60.0
+"""Seconds a calibration turn may take before the robot is deemed not to turn."""
 
 
 @dataclass(frozen=True)
@@ -138,8 +147,8 @@ def calibrate_track(
     faults: Faults | None = None,
     speeds: Sequence[float] = SPEEDS,
     turn_rates: Sequence[float] = TURN_RATES,
-    hold: float = HOLD,
     settle: float = SETTLE,
+    sweep: float = SWEEP,
     on_progress: Callable[[int], None] | None = None,
 ) -> TrackCalibration:
     """Drive ``robot`` in DART on a bare floor through every speed x (+-) turn rate and fit the track scale.
@@ -148,27 +157,26 @@ def calibrate_track(
     """
     from mplog.sim.dart_robot import SkidSteerSim
 
-    if not (hold > settle >= 0):
-        raise InputError(f"calibration turns must be held ({hold} s) longer than they settle ({settle} s)")
+    if not (settle >= 0 and sweep > 0):
+        raise InputError(f"calibration turns need settle >= 0 s and a positive sweep, got {settle} and {sweep}")
     faults = faults or Faults()
     sim = SkidSteerSim(robot, None, faults)
     samples = []
     for v in speeds:
-        for w in (s * rate for rate in turn_rates for s in (1.0, -1.0)):
+        for w in (sign * rate for rate in turn_rates for sign in (1.0, -1.0)):
             sim.reset((0.0, 0.0, 0.0))
-            record = sim.step(float(v), float(w), hold)
-            steady = record.t >= settle
-            t = record.t[steady]
-            yaw = np.unwrap(record.poses[:, 2])[steady]
-            samples.append(
-                TurnSample(
-                    v=float(v),
-                    w=float(w),
-                    commanded_yaw_rate=_nominal_yaw_rate(robot, record.wheel_cmd[steady]),
-                    encoder_yaw_rate=_nominal_yaw_rate(robot, record.wheel_actual[steady]),
-                    achieved_yaw_rate=float(np.polyfit(t, yaw, 1)[0]),
-                )
-            )
+            if settle > 0:
+                sim.step(float(v), float(w), settle)
+            start, turned = sim.time, 0.0
+            while abs(turned) < sweep:
+                if sim.time - start > MAX_TURN_TIME:
+                    raise InputError(
+                        f"calibration: at v={v:g} m/s, w={w:g} rad/s the robot turned {abs(turned):.2f} of "
+                        f"{sweep:.2f} rad in {MAX_TURN_TIME:g} s; it does not turn as commanded"
+                    )
+                chunk = sim.step(float(v), float(w), 0.5)
+                turned += float(np.sum(wrap_angle(np.diff(chunk.poses[:, 2]))))
+            samples.append(_turn_sample(robot, sim.record, float(v), float(w), start, sweep))
             if on_progress is not None:
                 on_progress(1)
     achieved = [s.achieved_yaw_rate for s in samples]
@@ -189,6 +197,24 @@ def builtin_calibration(robot: Robot) -> TrackCalibration | None:
         return None
     calibration = TrackCalibration.load(path)
     return calibration if calibration.fits(robot) else None
+
+
+def _turn_sample(robot: Robot, record: SimRecord, v: float, w: float, start: float, sweep: float) -> TurnSample:
+    """The rates of one turn from ``start`` to the moment its heading had changed by ``sweep``."""
+    after = record.t >= start
+    t = record.t[after]
+    turned = np.abs(np.unwrap(record.poses[after, 2]) - record.poses[after, 2][0])
+    k = int(np.argmax(turned >= sweep))
+    # The moment the sweep was completed, between samples k - 1 and k.
+    end = t[k - 1] + (sweep - turned[k - 1]) / (turned[k] - turned[k - 1]) * (t[k] - t[k - 1])
+    during = slice(0, k + 1)
+    return TurnSample(
+        v=v,
+        w=w,
+        commanded_yaw_rate=_nominal_yaw_rate(robot, record.wheel_cmd[after][during]),
+        encoder_yaw_rate=_nominal_yaw_rate(robot, record.wheel_actual[after][during]),
+        achieved_yaw_rate=float(np.sign(w) * sweep / (end - t[0])),
+    )
 
 
 def _nominal_yaw_rate(robot: Robot, wheel_speeds: np.ndarray) -> float:

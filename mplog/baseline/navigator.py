@@ -104,6 +104,7 @@ def run_dwa(
     navigator = MoveBase(move_base, LocalPlanner(dwa, local_costmap), make_plan, on_event)
     period = dwa.sim_period
     sent: list[tuple[float, float, float]] = []
+    cycle_times: list[float] = []
     end_reason = "time limit"
     run_log = None
     if log is not None:
@@ -114,7 +115,9 @@ def run_dwa(
         while task.time_limit - sim.time > 1e-9:
             t = clock[0] = sim.time
             pose = odometry.pose if localization == "wheel-odometry" else np.array(sim.pose)
+            tick = time.perf_counter()
             cycle = navigator.cycle(t, pose, odometry.twist)
+            cycle_times.append(time.perf_counter() - tick)
             if cycle.done:
                 end_reason = cycle.outcome
                 break
@@ -136,6 +139,7 @@ def run_dwa(
     details = {
         "outcome": end_reason,
         "cycles": len(sent),
+        "cycle_time": {"mean": float(np.mean(cycle_times)), "max": float(np.max(cycle_times))},
         "plans": plans,
         "local_planner_failures": navigator.local_failures,
         "recoveries": navigator.recoveries_run,

@@ -12,16 +12,12 @@ from mplog.cli.app import app
 OUTPUT = typer.Option(
     Path("calibration.json"), "--output", "-o", help="Calibration file to write (mplog.calibration JSON)."
 )
-HOLD = typer.Option(4.0, "--hold", help="Seconds each calibration turn is held.")
-SETTLE = typer.Option(1.5, "--settle", help="Seconds at the start of each turn left out of the fit.")
 
 
 @app.command("calibrate")
 def calibrate_command(
     robot: str = options.ROBOT,
     output: Path = OUTPUT,
-    hold: float = HOLD,
-    settle: float = SETTLE,
 ) -> None:
     """Drive the healthy robot in DART through turns and fit its track scale (the baseline's kinematics)."""
     from mplog.baseline.calibration import SPEEDS, TURN_RATES, calibrate_track
@@ -30,7 +26,7 @@ def calibrate_command(
 
     bot = Robot.load(robot)
     with task("calibrating", len(SPEEDS) * len(TURN_RATES) * 2) as advance:
-        calibration = calibrate_track(bot, hold=hold, settle=settle, on_progress=advance)
+        calibration = calibrate_track(bot, on_progress=advance)
     calibration.save(output)
     effective = calibration.effective_track(bot)
     typer.echo(f"{calibration.describe()}: effective track {effective:.3f} m; wrote {output}")
