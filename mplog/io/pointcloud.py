@@ -112,10 +112,13 @@ def _scan(
 ) -> Scan:
     """A ``Scan`` from raw coordinates and per-point times (absolute, or offsets from the header stamp)."""
     xyz = np.asarray(xyz, dtype=np.float64)
-    finite = np.all(np.isfinite(xyz), axis=1)
-    if times is not None:
-        finite &= np.isfinite(times)
-    dropped = int(finite.size - np.count_nonzero(finite))
+    dropped = 0
+    # One sum tells whether anything is NaN or infinite (they propagate); only then find which points.
+    if not (np.isfinite(xyz.sum()) and (times is None or np.isfinite(times.sum()))):
+        finite = np.all(np.isfinite(xyz), axis=1)
+        if times is not None:
+            finite &= np.isfinite(times)
+        dropped = int(finite.size - np.count_nonzero(finite))
     if dropped:
         xyz = xyz[finite]
         times = None if times is None else times[finite]
@@ -126,13 +129,26 @@ def _scan(
     return Scan(stamp, stamp + offset, np.ascontiguousarray(xyz), times - first, frame_id, dropped)
 
 
+def _xyz(cloud: np.ndarray) -> np.ndarray:
+    """x, y, z as (N, 3) float64; one strided copy where they are adjacent fields of one type (the usual)."""
+    fields = cloud.dtype.fields
+    assert fields is not None
+    (tx, ox), (ty, oy), (tz, oz) = (fields[n][:2] for n in ("x", "y", "z"))
+    if tx == ty == tz and oy == ox + tx.itemsize and oz == oy + tx.itemsize and cloud.size:
+        raw = np.ndarray(
+            (cloud.size, 3), dtype=tx, buffer=cloud, offset=ox, strides=(cloud.dtype.itemsize, tx.itemsize)
+        )
+        return raw.astype(np.float64)
+    return np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1).astype(np.float64)
+
+
 def decode_pointcloud2(msg: Any, stamp: float) -> Scan:
     """A ``Scan`` from a ``sensor_msgs/PointCloud2``; ``stamp`` is the time the caller files it under."""
     cloud = _structured(msg)
     names = cloud.dtype.names or ()
     if not {"x", "y", "z"} <= set(names):
         raise BagError(f"PointCloud2 has fields {', '.join(names)}; x, y and z are needed")
-    xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=-1)
+    xyz = _xyz(cloud)
     timing = _point_times(cloud)
     times, absolute = (None, False) if timing is None else timing
     return _scan(xyz, times, absolute, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)

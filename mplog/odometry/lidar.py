@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mplog.errors import BagError
-from mplog.geometry import FloatArray
+from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
 from mplog.io.pointcloud import Scan
+from mplog.odometry.ground import Ground
 
 MAX_SCAN_SPAN = 1.0
 """Seconds; per-point times spanning longer than this are not a single sweep and are not trusted."""
@@ -36,6 +37,18 @@ class OdometryConfig:
     """Metres; returns closer than this (the robot's own body) are ignored."""
     deskew: bool = True
     """Deskew scans that carry usable per-point times."""
+    ground_clearance: float | None = 0.1
+    """Metres; returns lower than this above the floor are left out of registration (None keeps them).
+
+    A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
+    pull point-to-point ICP towards standing still: driving straight across the simulated lab, KISS-ICP
+    (voxel 0.5 m) reported 37 % to 97 % of the distance with them, 100 % to 103 % without them (tests'
+    ray-cast scans, five starts). Walls and objects constrain x, y and yaw."""
+    level: bool = True
+    """After each scan, put the base back on the floor plane (height, roll and pitch zeroed) before the
+    next scan starts from it: a ground robot drives on a level floor, and without this the tilt and
+    height KISS-ICP cannot pin down drift (by 4 degrees and 0.8 m over 200 s in the simulated lab) and
+    leak into x and y through the lever arm of the sensor's mount."""
 
 
 @dataclass
@@ -57,8 +70,6 @@ class RegisteredScan:
     """The instant ``pose`` refers to, seconds."""
     pose: FloatArray
     """4 x 4 sensor pose in the odometry frame (the sensor's frame at the first scan)."""
-    frame: FloatArray
-    """(N, 3) the deskewed, range-filtered points in the sensor frame at ``t``."""
     deskewed: bool
 
 
@@ -87,6 +98,20 @@ def normalised_times(scan: Scan, deskew: bool) -> tuple[FloatArray | None, str]:
     return (scan.times - scan.times.min()) / span, ""
 
 
+def _in_range(points: FloatArray, lo: float, hi: float) -> int:
+    """How many points lie between ``lo`` and ``hi`` metres from the sensor (counted only when it may matter)."""
+    if len(points) >= 10 * MIN_POINTS:
+        return len(points)  # KISS-ICP drops the out-of-range ones itself; there are plenty either way
+    r2 = np.einsum("ij,ij->i", points, points)
+    return int(np.count_nonzero((r2 > lo * lo) & (r2 < hi * hi)))
+
+
+def level(sensor_pose: FloatArray, base_t_sensor: FloatArray) -> FloatArray:
+    """The sensor pose with its base put back on the floor plane: base height, roll and pitch zeroed."""
+    base = se2_to_se3(se3_to_se2(base_t_sensor @ sensor_pose @ np.linalg.inv(base_t_sensor)))
+    return np.linalg.inv(base_t_sensor) @ base @ base_t_sensor
+
+
 def _rigid_scan_time(scan: Scan, reason: str) -> float:
     """The instant a scan registered without deskewing stands for: mid-sweep where its times span one."""
     if reason in ("off", "equal_times"):
@@ -104,25 +129,60 @@ class LidarOdometry:
         self._kiss = KissICP(kiss_config(self.config))
         self.stats = OdometryStats()
         self._no_times = np.zeros(0)
+        self._used_delta = np.eye(4)
+        self._used_times: FloatArray | None = None
 
-    def register(self, scan: Scan) -> RegisteredScan | None:
-        """The sensor pose after ``scan``, or None if the scan has too few points to register."""
-        in_range = np.linalg.norm(scan.points, axis=1) if len(scan) else np.zeros(0)
-        usable = int(np.count_nonzero((in_range > self.config.min_range) & (in_range < self.config.max_range)))
-        if usable < MIN_POINTS:
+    def register(self, scan: Scan, ground: Ground | None = None) -> RegisteredScan | None:
+        """The sensor pose after ``scan``, or None if the scan has too few points to register.
+
+        With ``ground`` and a ``ground_clearance``, floor returns are left out (see ``OdometryConfig``).
+        """
+        points, times, reason = scan.points, *normalised_times(scan, self.config.deskew)
+        if ground is not None and self.config.ground_clearance is not None and len(scan):
+            keep = ground.heights(points) > self.config.ground_clearance
+            points = points[keep]
+            times = None if times is None else times[keep]
+        if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
             self.stats.too_few_points += 1
             return None
-        times, reason = normalised_times(scan, self.config.deskew)
         if reason and reason != "off":
             setattr(self.stats, reason, getattr(self.stats, reason) + 1)
+        self._used_delta = np.array(self._kiss.last_delta)
+        self._used_times = times
+        previous = np.array(self._kiss.last_pose, dtype=float)
         start = time.perf_counter()
-        frame, _ = self._kiss.register_frame(scan.points, self._no_times if times is None else times)
+        self._kiss.register_frame(points, self._no_times if times is None else times)
         self.stats.register_seconds += time.perf_counter() - start
         self.stats.scans += 1
         pose = np.array(self._kiss.last_pose, dtype=float)
         if not np.all(np.isfinite(pose)):
             raise BagError(f"lidar odometry diverged at the scan of {scan.stamp:.3f} s (non-finite pose)")
+        if self.config.level and ground is not None:
+            pose = level(pose, ground.base_t_sensor)
+            self._kiss.last_pose = pose
+            self._kiss.last_delta = np.linalg.inv(previous) @ pose
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
-        return RegisteredScan(t, pose, np.asarray(frame), times is not None)
+        return RegisteredScan(t, pose, times is not None)
+
+    def deskewed(self, scan: Scan) -> FloatArray:
+        """All of the last registered scan's points in the sensor frame at its pose time, for the map.
+
+        The motion KISS-ICP deskewed the scan with, to first order in the plane (rotation about the
+        sensor's z and translation in x, y, spread linearly over the sweep): a map of 5 cm cells needs no
+        more, and it costs a fifth of KISS-ICP's own deskewing.
+        """
+        times, _ = normalised_times(scan, self.config.deskew)
+        if self._used_times is None or times is None:
+            return scan.points
+        back = times - 1.0  # the pose refers to the sweep's end
+        delta = self._used_delta
+        angle = back * np.arctan2(delta[1, 0], delta[0, 0])
+        c, s = np.cos(angle), np.sin(angle)
+        p = scan.points
+        out = np.empty_like(p)
+        out[:, 0] = c * p[:, 0] - s * p[:, 1] + back * delta[0, 3]
+        out[:, 1] = s * p[:, 0] + c * p[:, 1] + back * delta[1, 3]
+        out[:, 2] = p[:, 2] + back * delta[2, 3]
+        return out
