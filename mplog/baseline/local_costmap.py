@@ -60,7 +60,7 @@ class LocalCostmap:
         self.inscribed_radius = _inscribed_radius(self.footprint)
         self.costs = inflated_costs(costmap, self.inscribed_radius, self.settings)
         """(rows, cols) uint8 costmap_2d cost of every cell."""
-        self._perimeter = _perimeter_points(self.footprint, 0.5 * self.resolution)
+        self._perimeter = _perimeter_points(self.footprint, self.resolution)
         self._reach = float(np.max(np.hypot(*self.footprint.T)))
         self._costs_flat = self.costs.ravel()
         self._clearance_flat = costmap.clearance.ravel()
@@ -94,11 +94,14 @@ class LocalCostmap:
         return out.reshape(shape)
 
     def _laid_footprint_cost(self, poses: FloatArray, scale: FloatArray) -> FloatArray:
-        """``footprint_cost`` by laying the footprint's outline on the grid at every pose (N, 3)."""
+        """``footprint_cost`` by laying the footprint's outline on the grid at every pose (N, 3): points one
+        cell apart along each edge, the cells an 8-connected line through them (costmap_2d's Bresenham) covers."""
         c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
         px = scale[:, None] * self._perimeter[:, 0]
         py = scale[:, None] * self._perimeter[:, 1]
-        outline = np.stack([poses[:, :1] + c * px - s * py, poses[:, 1:2] + s * px + c * py], axis=-1)
+        outline = np.empty((len(poses), len(self._perimeter), 2))
+        np.add(poses[:, :1], c * px - s * py, out=outline[..., 0])
+        np.add(poses[:, 1:2], s * px + c * py, out=outline[..., 1])
         edge = self.cost_at(outline)
         highest = np.maximum(edge.max(axis=-1), self.cost_at(poses[:, :2])).astype(float)
         out = np.where((edge == LETHAL).any(axis=-1), -1.0, highest)

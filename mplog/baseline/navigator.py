@@ -89,9 +89,18 @@ def run_dwa(
     def make_plan(pose: FloatArray) -> FloatArray:
         path = grid_astar(grid, pose[:2], goal)
         plan = np.concatenate([path.xy, goal[None, :]])
-        plans.append({"t": clock[0], "length": path.length, "expansions": path.expansions, "xy": plan})
+        poses = _with_headings(plan)
+        plans.append(
+            {
+                "t": clock[0],
+                "length": path.length,
+                "expansions": path.expansions,
+                "planning_time": path.planning_time,
+                "poses": poses,
+            }
+        )
         if run_log is not None:
-            run_log.plan(clock[0], np.full(len(plan), clock[0]), _with_headings(plan))
+            run_log.plan(clock[0], np.full(len(plan), clock[0]), poses)
         return plan
 
     def on_event(t: float, doc: dict[str, Any]) -> None:
