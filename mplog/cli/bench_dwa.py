@@ -42,15 +42,13 @@ def bench_dwa(
             on_run=lambda _: advance(1),
         )
     typer.echo(f"dwa baseline, {baseline_localization}; control period 50 ms")
-    typer.echo(
-        "condition     goal      result   dist m  sim s  wall s  x real time  cycles  cycle mean ms  max ms  end"
-    )
+    typer.echo("condition     goal      result   dist m  sim s  wall s  x real time  cycles  mean ms  max ms  end")
     for t in timings:
         r = t.run
         typer.echo(
-            f"{t.condition:12s}  ({t.goal[0]:g}, {t.goal[1]:g})  {'reached' if r.success else 'missed':7s}  "
+            f"{t.condition:12s}  {f'({t.goal[0]:g}, {t.goal[1]:g})':8s}  {'reached' if r.success else 'missed':7s}  "
             f"{r.distance_to_goal:6.3f}  {r.run_time:5.1f}  {t.wall:6.2f}  {t.real_time_factor:11.1f}  "
-            f"{r.details['cycles']:6d}  {t.cycle_mean * 1e3:8.2f}  {t.cycle_max * 1e3:6.1f}  {r.end_reason}"
+            f"{r.details['cycles']:6d}  {t.cycle_mean * 1e3:7.2f}  {t.cycle_max * 1e3:6.1f}  {r.end_reason}"
         )
     sim = sum(t.run.run_time for t in timings)
     wall = sum(t.wall for t in timings)
