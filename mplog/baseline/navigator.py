@@ -20,11 +20,12 @@ move_base reads it from the odometry topic.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -41,6 +42,9 @@ from mplog.planning.grid_search import grid_astar
 from mplog.robot import Robot
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
+
+if TYPE_CHECKING:
+    from mplog.sim.run_log import RunLog
 
 Localization = Literal["wheel-odometry", "ground-truth"]
 LOCALIZATIONS = ("wheel-odometry", "ground-truth")
@@ -115,13 +119,14 @@ def run_dwa(
     sent: list[tuple[float, float, float]] = []
     cycle_times: list[float] = []
     end_reason = "time limit"
-    run_log = None
-    if log is not None:
-        from mplog.sim.run_log import RunLog
+    run_log: RunLog | None = None
+    with contextlib.ExitStack() as stack:
+        if log is not None:
+            from mplog.sim.run_log import RunLog
 
-        run_log = RunLog(log, task.truth("dwa", localization), robot.lidar_extrinsic).__enter__()
-    try:
-        while task.time_limit - sim.time > 1e-9:
+            run_log = stack.enter_context(RunLog(log, task.truth("dwa", localization), robot.lidar_extrinsic))
+        # Stop when less than half a DART step is left: the simulator cannot step for less.
+        while task.time_limit - sim.time > 0.5 * sim.time_step:
             t = clock[0] = sim.time
             pose = odometry.pose if localization == "wheel-odometry" else np.array(sim.pose)
             tick = time.perf_counter()
@@ -140,15 +145,12 @@ def run_dwa(
                 run_log.flush()
             if on_progress is not None:
                 on_progress(sim.time - t)
-    finally:
-        if run_log is not None:
-            run_log.__exit__(None, None, None)
 
     t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
     details = {
         "outcome": end_reason,
         "cycles": len(sent),
-        "cycle_time": {"mean": float(np.mean(cycle_times)), "max": float(np.max(cycle_times))},
+        "cycle_time": {"mean": float(np.mean(cycle_times or [0.0])), "max": float(np.max(cycle_times or [0.0]))},
         "plans": plans,
         "local_planner_failures": navigator.local_failures,
         "recoveries": navigator.recoveries_run,
