@@ -9,8 +9,9 @@ against a primitive's second (``mplog bench navigate``), so a real robot would p
 while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
-that is within ``stop_tolerance``, or within the task's tolerance and the plan's next sample would take it
-farther, and then holds a zero command for ``STOP_TIME`` seconds to come to rest. Plans aim at
+that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
+(Stopping as well at the closest approach inside the task's tolerance saved up to 4 s of 20 in the bench
+but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
 plan that lands at its edge still succeeds; where that search hits its time limit (``REPLAN_TIME_LIMIT``,
 near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
@@ -31,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings
-from mplog.adapt.localization import GroundTruth, Localizer
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
+from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
 from mplog.errors import ConfigError, PlanningError
@@ -54,6 +55,10 @@ REPLAN_TIME_LIMIT = 0.25
 gives up): two searches and a rebuild stay under one primitive's second."""
 
 
+FIRST_PLAN_TIME_LIMIT = PlannerSettings().time_limit
+"""Seconds the first plan of a run may take (the robot is at rest): the planner's own default."""
+
+
 def _navigation_planner(xy_tolerance: float = DEFAULT_PLAN_TOLERANCE) -> PlannerSettings:
     return PlannerSettings(xy_tolerance=xy_tolerance, time_limit=REPLAN_TIME_LIMIT)
 
@@ -73,6 +78,9 @@ class NavigatorSettings:
     penalty_radius: float = DEFAULT_RADIUS
     resolution: float = 0.05
     """Cell size (m) of the world's ground-truth grid the costmap is made from."""
+    adapt: bool = True
+    """Vote and adapt the library; False keeps it as it is and only replans from the observed pose (the same
+    loop without the paper's adaptation, for comparison)."""
 
     def __post_init__(self) -> None:
         for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
@@ -126,10 +134,11 @@ def run_adaptive(
     if log is not None:
         from mplog.sim.run_log import RunLog
 
-        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic).__enter__()
+        lidar = isinstance(localizer, LidarLocalizer)
+        run_log = RunLog(log, task.truth(PLANNER, localizer.name), task.robot.lidar_extrinsic, lidar).__enter__()
+        if lidar:
+            localizer.scan_sink = run_log.scan
     try:
-        if run_log is not None:
-            run_log.states(sim.record)
         end_reason, reached_at = _drive(
             task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress
         )
@@ -185,9 +194,15 @@ def _drive(
 ) -> tuple[str, float | None]:
     """The loop; returns why it ended and when the goal was reached (None if it was not)."""
     goal = np.asarray(task.goal, dtype=float)
+    before = sim.time
     pose = localizer.start(sim)
+    if sim.time > before:  # the localizer let the robot stand still a moment (a first scan)
+        state.sent.append((before, 0.0, 0.0))
     state.believed.append((sim.time, pose))
     if run_log is not None:
+        if sim.time > before:
+            run_log.command(before, 0.0, 0.0)
+        run_log.states(sim.record)
         run_log.localization(sim.time, pose)
     planners: list[MotionPlanner] = []
     planned_with: tuple[int, ...] | None = None
@@ -206,7 +221,7 @@ def _drive(
             planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
             planned_with = ids
         try:
-            plan = _plan(planners, pose, goal, penalty, greedy=bool(state.plans))
+            plan = _plan(planners, pose, goal, penalty, first=not state.plans)
         except PlanningError as exc:
             if not state.plans:
                 raise  # before anything was driven or learned: the request itself cannot be planned
@@ -222,7 +237,7 @@ def _drive(
         poses: list[FloatArray] = []
         collided = False
         stopped = ""
-        for k, ((v, w), dt) in enumerate(zip(step.commands, step.dt, strict=True)):
+        for (v, w), dt in zip(step.commands, step.dt, strict=True):
             if sim.time + dt > task.time_limit + 1e-9:
                 stopped = "time limit"
                 break
@@ -239,7 +254,7 @@ def _drive(
                 run_log.localization(sim.time, pose)
             if on_progress is not None:
                 on_progress(float(dt))
-            if _should_stop(pose, goal, settings, task.xy_tolerance, start, exemplar.path, k):
+            if float(np.hypot(*(pose[:2] - goal))) <= settings.stop_tolerance:
                 stopped = "goal reached"
                 break
         record: dict[str, Any] = {
@@ -254,9 +269,14 @@ def _drive(
         }
         if len(poses) == step.commands.shape[0]:
             observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
-            outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
-            record.update(outcome.to_dict())
-            _record_failure(state, penalty, settings, sim, t0, record, outcome.error[0])
+            if settings.adapt:
+                outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
+                record.update(outcome.to_dict())
+                error = outcome.error
+            else:
+                error = end_pose_error(exemplar.end_pose, observed.end_pose)
+                record["error"] = error
+            _record_failure(state, penalty, settings, sim, t0, record, error[0])
         elif collided:
             _record_failure(state, penalty, settings, sim, t0, record, 0.0)
         state.steps.append(record)
@@ -267,13 +287,14 @@ def _drive(
             return stopped, sim.time if stopped == "goal reached" else None
 
 
-def _plan(
-    planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, greedy: bool
-) -> Plan:
-    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, if
-    ``greedy``, the one collision-free primitive that ends nearest the goal (so the robot keeps moving and
-    learning). A ``PlanningError`` when there is none of these. The first plan of a run is not greedy: if the
-    request cannot be planned before anything moved, the request is at fault (a blocked goal...)."""
+def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
+    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, the
+    one collision-free primitive that ends nearest the goal (so the robot keeps moving and learning).
+
+    The first plan of a run is made at rest, before anything was learned: it gets the planner's full time
+    limit instead of a greedy step, and if it still fails the request is at fault (a blocked goal...), so the
+    ``PlanningError`` is raised.
+    """
     tight, loose = planners
     try:
         return tight.plan(pose, goal, penalty=penalty)
@@ -282,7 +303,12 @@ def _plan(
     try:
         return loose.plan(pose, goal, penalty=penalty)
     except PlanningError as exc:
-        step = _greedy_plan(loose, pose, goal, penalty) if greedy else None
+        if first:
+            patient = MotionPlanner(
+                loose.primitives, loose.costmap, replace(loose.settings, time_limit=FIRST_PLAN_TIME_LIMIT)
+            )
+            return patient.plan(pose, goal, penalty=penalty)
+        step = _greedy_plan(loose, pose, goal, penalty)
         if step is None:
             raise
         return replace(step, settings={**step.settings, "fallback": str(exc)})
@@ -309,25 +335,6 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
     )
     settings = {**planner.settings.to_dict(), "greedy": True}
     return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
-
-
-def _should_stop(
-    pose: FloatArray,
-    goal: FloatArray,
-    settings: NavigatorSettings,
-    tolerance: float,
-    start: FloatArray,
-    path: FloatArray,
-    k: int,
-) -> bool:
-    """Stop within ``stop_tolerance``, or within the task's tolerance where the next sample would lead away."""
-    distance = float(np.hypot(*(pose[:2] - goal)))
-    if distance <= settings.stop_tolerance:
-        return True
-    if distance > tolerance or k + 1 >= len(path):
-        return False
-    following = se2_compose(start, path[k + 1])
-    return float(np.hypot(*(following[:2] - goal))) > distance
 
 
 def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: float) -> None:
@@ -410,6 +417,7 @@ def navigator_settings(
     promote_at: int = VotingSettings.promote_at,
     disable_at: int = VotingSettings.disable_at,
     vote_cap: int = VotingSettings.vote_cap,
+    adapt: bool = True,
 ) -> NavigatorSettings:
     """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
     return NavigatorSettings(
@@ -417,4 +425,5 @@ def navigator_settings(
         consistency=ConsistencySettings(consistency_xy, consistency_yaw, consistency_xy, consistency_yaw),
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
         stop_tolerance=plan_tolerance,
+        adapt=adapt,
     )
