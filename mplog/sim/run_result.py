@@ -249,10 +249,13 @@ class RunResult:
         x, y, _ = self.end_point
         verdict = "reached" if self.success else "missed"
         hit = f", {self.collision_samples} collision samples" if self.collided else ""
+        reason = self.end_reason or "ended"
+        if reason == "goal reached" and not self.success:
+            reason = "stopped where its own localization put it at the goal"
         return (
             f"{self.planner}: {verdict} ({self.goal[0]:g}, {self.goal[1]:g}) within {self.xy_tolerance:g} m: ended at "
             f"({x:.2f}, {y:.2f}), {self.distance_to_goal:.2f} m from the goal, after {self.run_time:.1f} s and "
-            f"{self.path_length:.2f} m ({self.end_reason or 'ended'}{hit}); faults: {self.faults.describe()}"
+            f"{self.path_length:.2f} m ({reason}{hit}); faults: {self.faults.describe()}"
         )
 
     # --- file ----------------------------------------------------------------------------------
