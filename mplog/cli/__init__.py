@@ -22,6 +22,7 @@ from mplog.cli import (
     cluster,  # noqa: F401
     demo,  # noqa: F401
     evaluate,  # noqa: F401
+    experiment,  # noqa: F401
     extract,  # noqa: F401
     info,  # noqa: F401
     library,  # noqa: F401

@@ -1,0 +1,99 @@
+"""``mplog experiment table1|suite``: the paper's Table I, and randomized scenarios beyond it."""
+
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+from pathlib import Path
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+
+experiment_app = typer.Typer(
+    help="Reproduce the paper's Table I and run randomized scenarios: normal navigation against ours, in DART.",
+    no_args_is_help=True,
+)
+app.add_typer(experiment_app, name="experiment")
+
+
+def _default_cache() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "mplog" / "experiments"
+
+
+CACHE = typer.Option(
+    None,
+    "--cache",
+    help="Folder for the healthy log, its extraction and library (reused by later runs); default "
+    "$XDG_CACHE_HOME/mplog/experiments or ~/.cache/mplog/experiments.",
+)
+DURATION = typer.Option(200.0, "--duration", help="Simulated seconds of the healthy teleop log (the paper's 200 s).")
+CLUSTERS = typer.Option(40, "--clusters", help="Clusters the library aims at (the paper's 40).")
+AZIMUTH_STEP = typer.Option(1.0, "--azimuth-step", help="Degrees between the healthy log's VLP-16 firings.")
+LOCALIZATION = typer.Option(
+    "ground-truth",
+    "--localization",
+    help="ground-truth: both methods get the simulator's pose; onboard: ours KISS-ICP, normal navigation wheel "
+    "odometry.",
+)
+TABLE1_OUTPUT = typer.Option(Path("reports/table1"), "--output", "-o", help="Folder for table1.md, .json, figures.")
+CONDITION = typer.Option(
+    None, "--condition", help="Only these conditions (repeatable): normal, right, left, overload; default all."
+)
+GOAL = typer.Option(None, "--goal", help="Only these goals X,Y (repeatable); default 3,2 and 3,-2.")
+TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given.")
+JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
+
+
+def _command() -> str:
+    return shlex.join(["mplog", *sys.argv[1:]])
+
+
+def _goals(values: list[str] | None) -> tuple[tuple[float, float], ...] | None:
+    from mplog.errors import InputError
+
+    if not values:
+        return None
+    goals = []
+    for value in values:
+        parts = value.replace(",", " ").split()
+        try:
+            x, y = (float(p) for p in parts)
+        except ValueError:
+            raise InputError(f"--goal '{value}': give X,Y in metres, e.g. --goal 3,-2") from None
+        goals.append((x, y))
+    return tuple(goals)
+
+
+@experiment_app.command("table1")
+def table1_command(
+    output: Path = TABLE1_OUTPUT,
+    seed: int = options.SEED,
+    condition: list[str] = CONDITION,
+    goal: list[str] = GOAL,
+    time_limit: float = TIME_LIMIT,
+    duration: float = DURATION,
+    clusters: int = CLUSTERS,
+    azimuth_step: float = AZIMUTH_STEP,
+    localization: str = LOCALIZATION,
+    jobs: int = JOBS,
+    cache: Path = CACHE,
+) -> None:
+    """The paper's Table I: both methods to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
+    from mplog.experiments.healthy_log import HealthyLogSpec
+    from mplog.experiments.runner import check_localization
+    from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
+
+    check_localization(localization)
+    settings = Table1Settings(
+        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
+        conditions=tuple(condition) if condition else tuple(CONDITIONS),
+        goals=_goals(goal) or GOALS,
+        time_limit=time_limit,
+        localization=localization,
+        jobs=jobs,
+    )
+    result = run_table1(settings, output, cache or _default_cache(), _command())
+    typer.echo(result.describe())

@@ -1,0 +1,187 @@
+"""The experiments' figures: wheel speeds and paths per condition (the paper's Figures 8 to 11), the suite's plot.
+
+Colours follow the paper: the wheel speed the planner expected (what the robot's controller commanded) in
+green, the speed the wheels really turned in blue. Paths: normal navigation orange, ours blue.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mplog.io.atomic import atomic_path
+from mplog.sim.run_result import RunResult, WheelSpeeds
+from mplog.world import World
+
+EXPECTED, ACTUAL, CAP = "#2ca02c", "#1f5fbf", "#c00000"
+METHOD_COLOURS = {"dwa": "#e07000", "mp": "#1f5fbf"}
+METHOD_LABELS = {"dwa": "normal navigation (move_base + DWA)", "mp": "ours (adaptive MPs)"}
+SHORT_LABELS = {"dwa": "normal navigation", "mp": "ours"}
+DPI = 80
+
+Case = tuple[Sequence[float], Mapping[str, RunResult]]
+"""A goal and its runs by method."""
+
+
+def _pyplot() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    plt = _pyplot()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=DPI)
+    plt.close(fig)
+    return Path(path)
+
+
+def _goal(goal: Sequence[float]) -> str:
+    return f"({goal[0]:g}, {goal[1]:g})"
+
+
+def plot_condition_wheels(path: str | Path, title: str, cases: Sequence[Case]) -> Path:
+    """Per goal and method one row, per side one column: expected against actual wheel speed over time."""
+    plt = _pyplot()
+    from matplotlib.lines import Line2D
+
+    rows = [(goal, method, runs[method]) for goal, runs in cases for method in ("dwa", "mp") if method in runs]
+    fig, axes = plt.subplots(len(rows), 2, figsize=(12, 2.1 * len(rows) + 1.2), squeeze=False, sharey=True)
+    handles = [
+        Line2D([], [], color=EXPECTED, lw=1.6, label="expected (what the controller commanded)"),
+        Line2D([], [], color=ACTUAL, lw=1.6, label="actual"),
+    ]
+    caps = set()
+    for r, (goal, method, run) in enumerate(rows):
+        expected = WheelSpeeds.per_side(run.wheels.commanded)
+        actual = WheelSpeeds.per_side(run.wheels.actual)
+        for c, side in enumerate(("left", "right")):
+            ax = axes[r, c]
+            ax.plot(run.wheels.t, expected[:, c], color=EXPECTED, lw=1.3)
+            ax.plot(run.wheels.t, actual[:, c], color=ACTUAL, lw=1.1)
+            cap = run.faults.left_speed_cap if side == "left" else run.faults.right_speed_cap
+            if cap is not None:
+                caps.add(cap)
+                ax.axhline(cap, color=CAP, lw=0.9, ls=":")
+                ax.axhline(-cap, color=CAP, lw=0.9, ls=":")
+            verdict = "reached" if run.success else "missed"
+            ax.set_title(
+                f"{SHORT_LABELS[method]} to {_goal(goal)}, {side} wheels ({verdict}, {run.distance_to_goal:.2f} m)",
+                fontsize=10,
+            )
+            ax.set_ylabel("wheel speed (rad/s)")
+            ax.grid(True, color="#dddddd", lw=0.4)
+            ax.set_xlim(0, max(run.run_time, 1.0))
+            if r == len(rows) - 1:
+                ax.set_xlabel("time (s)")
+    handles += [Line2D([], [], color=CAP, lw=1.2, ls=":", label=f"speed cap {cap:g} rad/s") for cap in sorted(caps)]
+    fig.suptitle(f"{title}: expected and actual wheel speed", fontsize=12)
+    fig.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, 0.965), ncol=len(handles), fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.94))
+    return _save(fig, path)
+
+
+def _draw_world(ax: Any, world: World) -> None:
+    grid = world.occupancy_grid(0.05)
+    ax.imshow(grid.data > 50, origin="lower", extent=grid.extent, cmap="Greys", vmin=0, vmax=1.4)
+
+
+def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequence[Case]) -> Path:
+    """One map per goal with both methods' paths, the start, the goal and its tolerance circle; one scale."""
+    plt = _pyplot()
+    from matplotlib.patches import Circle
+
+    every = np.vstack(
+        [run.trajectory.poses[:, :2] for _, runs in cases for run in runs.values()]
+        + [[list(goal), list(next(iter(runs.values())).start[:2])] for goal, runs in cases]
+    )
+    xmin, xmax, ymin, ymax = world.bounds
+    lo, hi = every.min(axis=0) - 0.8, every.max(axis=0) + 0.8
+    limits = (max(lo[0], xmin), min(hi[0], xmax)), (max(lo[1], ymin), min(hi[1], ymax))
+    fig, axes = plt.subplots(1, len(cases), figsize=(6.0 * len(cases), 6.4), squeeze=False)
+    for ax, (goal, runs) in zip(axes[0], cases, strict=True):
+        _draw_world(ax, world)
+        first = next(iter(runs.values()))
+        sx, sy, _ = first.start
+        gx, gy = goal
+        for method, run in runs.items():
+            xy = run.trajectory.poses
+            verdict = "reached" if run.success else "missed"
+            label = f"{SHORT_LABELS[method]} ({verdict}, {run.distance_to_goal:.2f} m)"
+            ax.plot(xy[:, 0], xy[:, 1], color=METHOD_COLOURS[method], lw=1.8, label=label)
+            ax.plot(*run.end_point[:2], "x", color=METHOD_COLOURS[method], ms=10, mew=2)
+        ax.plot(sx, sy, "o", color="green", ms=8, label="start")
+        ax.plot(gx, gy, "*", color=CAP, ms=14, label=f"goal, {first.xy_tolerance:g} m tolerance")
+        ax.add_patch(Circle((gx, gy), first.xy_tolerance, fill=False, ec=CAP, ls="--", lw=1.2))
+        ax.set_xlim(*limits[0])
+        ax.set_ylim(*limits[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.grid(True, color="#dddddd", lw=0.4)
+        ax.legend(fontsize=9, loc="best")
+        ax.set_title(f"goal {_goal(goal)}", fontsize=11)
+    fig.suptitle(f"{title}: paths (x = where each run ended; grey: obstacles)", fontsize=12)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Sequence[str], tolerance: float) -> Path:
+    """Success rate per fault family and method (bars), and the distance to goal of every run (points, log)."""
+    plt = _pyplot()
+    fig, (ax_rate, ax_dist) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.0, 1.3]})
+    x = np.arange(len(families))
+    width = 0.38
+    rng = np.random.default_rng(0)  # jitter of the points only
+    for k, method in enumerate(("dwa", "mp")):
+        offset = (k - 0.5) * width
+        rates, counts = [], []
+        for family in families:
+            mine = [r for r in rows if r["family"] == family and r["method"] == method]
+            counts.append(len(mine))
+            rates.append(100.0 * np.mean([r["success"] for r in mine]) if mine else 0.0)
+            d = np.array([max(r["distance_to_goal"], 0.01) for r in mine])
+            jitter = rng.uniform(-0.12, 0.12, d.size)
+            fx = families.index(family) + offset
+            ax_dist.scatter(
+                fx + jitter,
+                d,
+                s=22,
+                color=METHOD_COLOURS[method],
+                alpha=0.75,
+                edgecolor="none",
+                label=METHOD_LABELS[method] if family == families[0] else None,
+            )
+            if d.size:
+                ax_dist.plot([fx - 0.16, fx + 0.16], [np.median(d)] * 2, color="black", lw=1.6)
+        bars = ax_rate.bar(x + offset, rates, width, color=METHOD_COLOURS[method], label=METHOD_LABELS[method])
+        for bar, rate, n in zip(bars, rates, counts, strict=True):
+            ax_rate.text(
+                bar.get_x() + bar.get_width() / 2,
+                rate + 1.5,
+                f"{rate:.0f}%\nof {n}",
+                ha="center",
+                va="bottom",
+                fontsize=8,
+            )
+    ax_rate.set_xticks(x, [f.replace(" ", "\n", 1) for f in families], fontsize=9)
+    ax_rate.set_ylabel(f"success rate (%, within {tolerance:g} m)")
+    ax_rate.set_ylim(0, 119)
+    ax_rate.legend(fontsize=9, loc="upper right")
+    ax_rate.set_title("success rate per fault family", fontsize=11)
+    ax_dist.axhline(tolerance, color="#c00000", ls="--", lw=1.0, label=f"tolerance {tolerance:g} m")
+    ax_dist.set_yscale("log")
+    ax_dist.set_xticks(x, [f.replace(" ", "\n", 1) for f in families], fontsize=9)
+    ax_dist.set_ylabel("distance to goal at the end (m, log scale)")
+    ax_dist.set_title("distance to goal of every run (bar: median)", fontsize=11)
+    ax_dist.grid(True, axis="y", color="#dddddd", lw=0.4, which="both")
+    ax_dist.legend(fontsize=9, loc="upper left")
+    fig.tight_layout()
+    return _save(fig, path)

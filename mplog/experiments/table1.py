@@ -1,0 +1,357 @@
+"""The paper's Table I: normal navigation against ours under the paper's four locomotion conditions.
+
+A library learned from a healthy 200 s teleop log in ``lab`` (``healthy_log``); then for each condition
+(normal; right constrained, ``right_speed_cap=5``; left constrained, ``left_speed_cap=5``; overload, both
+sides capped at 5 rad/s) and each goal ((3, 2) and (3, -2), from the origin facing +x), the DWA baseline and
+the adaptive MP navigator drive in DART with the same time limit. The table has the paper's columns (path
+length, end point, run time, distance to goal, result: 1 when the run ended within 0.25 m of the goal) with
+the paper's own numbers beside ours, and per condition the figures of the paper's Figures 8 to 11: expected
+against actual wheel speed per side over time for both methods, and both methods' paths on the map.
+
+The paper recorded move_base "at the end time of our method"; every baseline run here runs to its own end
+(move_base's goal reached or abort, or the time limit), and its state at the moment ours ended is given too.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mplog import __version__
+from mplog.errors import InputError
+from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
+from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
+from mplog.experiments.runner import METHODS, Trial, run_row, run_trials, state_at
+from mplog.io.atomic import write_text
+from mplog.io.jsonfile import write_document
+from mplog.progress import task
+from mplog.robot import Robot
+from mplog.sim.faults import Faults
+from mplog.sim.run_result import NavigationTask, RunResult
+from mplog.world import World
+
+TABLE_FORMAT_VERSION = 1
+WORLD = "lab"
+TIME_LIMIT = 20.0
+"""Simulated seconds each run is given (the navigate issue's 20 s; the paper's runs took up to 17 s)."""
+
+CONDITIONS: dict[str, tuple[str, Faults]] = {
+    "normal": ("Normal", Faults()),
+    "right": ("Right Constrained", Faults(right_speed_cap=5.0)),
+    "left": ("Left Constrained", Faults(left_speed_cap=5.0)),
+    "overload": ("Overload", Faults(left_speed_cap=5.0, right_speed_cap=5.0)),
+}
+"""The paper's conditions in its order: name on the command line -> (the paper's label, faults)."""
+GOALS: tuple[tuple[float, float], ...] = ((3.0, 2.0), (3.0, -2.0))
+
+PAPER: dict[tuple[str, str, tuple[float, float]], tuple[float, tuple[float, float], float, float, int]] = {
+    ("normal", "dwa", (3.0, 2.0)): (3.35, (3.05, 2.22), 6.87, 0.22, 1),
+    ("normal", "dwa", (3.0, -2.0)): (3.27, (2.52, -1.81), 6.67, 0.51, 1),
+    ("normal", "mp", (3.0, 2.0)): (3.91, (3.17, 2.03), 7.62, 0.27, 1),
+    ("normal", "mp", (3.0, -2.0)): (4.06, (3.25, -1.78), 7.62, 0.33, 1),
+    ("right", "dwa", (3.0, 2.0)): (6.01, (5.25, -0.74), 15.06, 3.54, 0),
+    ("right", "dwa", (3.0, -2.0)): (6.40, (3.70, -3.27), 15.10, 1.45, 0),
+    ("right", "mp", (3.0, 2.0)): (5.20, (3.65, 1.68), 15.01, 0.73, 1),
+    ("right", "mp", (3.0, -2.0)): (5.73, (3.29, -2.71), 15.01, 0.77, 1),
+    ("left", "dwa", (3.0, 2.0)): (7.12, (5.10, 2.96), 17.05, 2.31, 0),
+    ("left", "dwa", (3.0, -2.0)): (4.76, (4.19, 0.98), 12.04, 3.21, 0),
+    ("left", "mp", (3.0, 2.0)): (6.04, (2.55, 1.74), 17.00, 0.52, 1),
+    ("left", "mp", (3.0, -2.0)): (4.65, (3.15, -1.84), 12.01, 0.21, 1),
+    ("overload", "dwa", (3.0, 2.0)): (3.86, (3.65, 0.42), 10.04, 1.71, 0),
+    ("overload", "dwa", (3.0, -2.0)): (3.58, (3.55, -0.36), 8.06, 1.73, 0),
+    ("overload", "mp", (3.0, 2.0)): (3.74, (3.11, 1.77), 10.05, 0.25, 1),
+    ("overload", "mp", (3.0, -2.0)): (3.25, (2.66, -1.72), 8.00, 0.44, 1),
+}
+"""The paper's Table I: (condition, method, goal) -> path length (m), end point, run time (s), distance to goal
+(m), result (the paper's 1/0; it marked runs ending up to 0.77 m away as successes)."""
+
+
+@dataclass(frozen=True)
+class Table1Settings:
+    spec: HealthyLogSpec = field(default_factory=HealthyLogSpec)
+    conditions: tuple[str, ...] = tuple(CONDITIONS)
+    goals: tuple[tuple[float, float], ...] = GOALS
+    time_limit: float = TIME_LIMIT
+    localization: str = "ground-truth"
+    jobs: int = 1
+
+    def __post_init__(self) -> None:
+        unknown = [c for c in self.conditions if c not in CONDITIONS]
+        if unknown or not self.conditions:
+            raise InputError(f"condition {unknown or '(none)'}: use some of {', '.join(CONDITIONS)}")
+        if not self.goals:
+            raise InputError("give at least one goal")
+
+
+@dataclass(frozen=True)
+class Table1:
+    settings: Table1Settings
+    healthy: HealthyLog
+    trials: list[Trial]
+    runs: list[dict[str, RunResult]]
+    wall_time: float
+    written: list[Path]
+
+    def misses(self) -> list[str]:
+        """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
+        return [
+            f"{t.meta['label']} to {_goal(t.task.goal)}: {r['mp'].distance_to_goal:.2f} m"
+            for t, r in zip(self.trials, self.runs, strict=True)
+            if t.meta["condition"] != "normal" and not r["mp"].success
+        ]
+
+    def describe(self) -> str:
+        reached = {m: sum(r[m].success for r in self.runs) for m in METHODS}
+        misses = self.misses()
+        check = "ours reached every goal in every degraded condition" if not misses else f"ours missed {misses}"
+        return (
+            f"Table I: {len(self.runs)} cases; within {self.trials[0].task.xy_tolerance:g} m: normal navigation "
+            f"{reached['dwa']}/{len(self.runs)}, ours {reached['mp']}/{len(self.runs)}; {check}; "
+            f"{self.wall_time:.0f} s -> {self.written[0].parent}/"
+        )
+
+
+def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, command: str) -> Table1:
+    """Run every condition and goal with both methods and write ``table1.md``, ``table1.json`` and figures."""
+    start = time.perf_counter()
+    output = Path(output)
+    healthy = healthy_library(settings.spec, cache)
+    world, robot = World.load(WORLD), healthy.library.robot
+    trials = [
+        Trial(
+            f"{condition} {_goal(goal)}",
+            NavigationTask(
+                world,
+                robot,
+                goal=goal,
+                faults=CONDITIONS[condition][1],
+                time_limit=settings.time_limit,
+                seed=settings.spec.seed,
+            ),
+            {"condition": condition, "label": CONDITIONS[condition][0]},
+        )
+        for condition in settings.conditions
+        for goal in settings.goals
+    ]
+    with task("table1: runs", total=2 * len(trials)) as advance:
+        runs = run_trials(trials, healthy.library, settings.localization, settings.jobs, on_run=lambda *_: advance())
+    written = _write(output, settings, healthy, trials, runs, world, robot, command, start)
+    return Table1(settings, healthy, trials, runs, time.perf_counter() - start, written)
+
+
+def _write(
+    output: Path,
+    settings: Table1Settings,
+    healthy: HealthyLog,
+    trials: list[Trial],
+    runs: list[dict[str, RunResult]],
+    world: World,
+    robot: Robot,
+    command: str,
+    started: float,
+) -> list[Path]:
+    """Figures, then the JSON and the Markdown (whose wall time includes the figures)."""
+    figures = output / "figures"
+    written: list[Path] = []
+    figure_names: dict[str, tuple[str, str]] = {}
+    for condition in settings.conditions:
+        cases = [(t.task.goal, r) for t, r in zip(trials, runs, strict=True) if t.meta["condition"] == condition]
+        label, faults = CONDITIONS[condition]
+        wheels = plot_condition_wheels(figures / f"wheels_{condition}.png", f"{label} ({faults.describe()})", cases)
+        paths = plot_condition_paths(figures / f"paths_{condition}.png", f"{label} ({faults.describe()})", world, cases)
+        figure_names[condition] = (wheels.name, paths.name)
+        written += [wheels, paths]
+    rows = [_row(t, method, r) for t, r in zip(trials, runs, strict=True) for method in METHODS]
+    misses = [
+        f"{t.meta['label']} {_goal(t.task.goal)}"
+        for t, r in zip(trials, runs, strict=True)
+        if t.meta["condition"] != "normal" and not r["mp"].success
+    ]
+    body = {
+        "command": command,
+        "seed": settings.spec.seed,
+        "wall_time": time.perf_counter() - started,
+        "world": WORLD,
+        "robot": robot.name,
+        "time_limit": settings.time_limit,
+        "xy_tolerance": trials[0].task.xy_tolerance,
+        "localization": settings.localization,
+        "library": _library_doc(healthy),
+        "rows": rows,
+        "paper": [
+            {
+                "condition": c,
+                "method": m,
+                "goal": list(g),
+                "path_length": p[0],
+                "end_point": list(p[1]),
+                "run_time": p[2],
+                "distance_to_goal": p[3],
+                "result": p[4],
+            }
+            for (c, m, g), p in PAPER.items()
+        ],
+        "check": {"ours_reached_every_degraded_goal": not misses, "misses": misses},
+    }
+    written.insert(0, write_document(output / "table1.json", "table1", TABLE_FORMAT_VERSION, body))
+    written.insert(0, write_text(output / "table1.md", _markdown(body, trials, runs, figure_names)))
+    return written
+
+
+def _row(trial: Trial, method: str, runs: dict[str, RunResult]) -> dict[str, Any]:
+    run = runs[method]
+    row = {"condition": trial.meta["condition"], "faults": run.faults.to_dict(), "goal": list(run.goal), **run_row(run)}
+    if method == "dwa":
+        row["at_ours_end"] = state_at(run, runs["mp"].run_time)
+    return row
+
+
+def _library_doc(healthy: HealthyLog) -> dict[str, Any]:
+    history = healthy.library.to_dict().get("history", [])
+    clustering = next((h for h in history if h.get("action") == "cluster"), {})
+    return {
+        "spec": healthy.spec.to_dict(),
+        "primitives": healthy.library.member_count,
+        "clusters": len(healthy.library),
+        "clustering": clustering,
+        "cached": healthy.cached,
+        "build_seconds": healthy.build_seconds,
+        "file": str(healthy.library_file),
+    }
+
+
+def _goal(goal: Sequence[float]) -> str:
+    return f"({goal[0]:g}, {goal[1]:g})"
+
+
+def _f(value: float, digits: int = 2) -> str:
+    return f"{value:.{digits}f}" if math.isfinite(value) else "-"
+
+
+def _markdown(
+    body: dict[str, Any],
+    trials: list[Trial],
+    runs: list[dict[str, RunResult]],
+    figure_names: dict[str, tuple[str, str]],
+) -> str:
+    lib = body["library"]
+    spec = lib["spec"]
+    tol = body["xy_tolerance"]
+    built = (
+        "the library from the cache" if lib["cached"] else f"of which {lib['build_seconds']:.0f} s learning the library"
+    )
+    lines = [
+        "# Table I reproduced: normal navigation against ours under degraded locomotion",
+        "",
+        f"Command: `{body['command']}`  ",
+        f"Seed {body['seed']}, mplog {__version__}, {body['wall_time']:.0f} s wall time on this machine ({built}).",
+        "",
+        f"Library: a healthy {spec['duration']:g} s scripted teleop log of the {spec['robot']} in `{spec['world']}` "
+        f"(`mplog synth --world {spec['world']} --duration {spec['duration']:g} --seed {spec['seed']} "
+        f"--azimuth-step {spec['azimuth_step']:g}`), `mplog extract` (KISS-ICP) and clustering aimed at "
+        f"{spec['clusters']} clusters: {lib['primitives']} motion primitives in {lib['clusters']} clusters "
+        "(the paper: 138 in 40).",
+        "",
+        f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for both methods, "
+        f"success (Result 1) = ending within {tol:g} m of the goal. Localization: "
+        + (
+            "the simulator's pose for both methods, so only the planners differ."
+            if body["localization"] == "ground-truth"
+            else "on board: ours KISS-ICP on the simulated VLP-16, normal navigation wheel odometry."
+        )
+        + " Each cell is **paper / mplog**; the paper's Result column marks runs that ended up to 0.77 m away as "
+        "successes, here only those within the tolerance count.",
+        "",
+        "| Condition | Method | Goal | Path length (m) | End point | Run time (s) | Distance to goal (m) | Result "
+        "| Ended by (mplog) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for trial, pair in zip(trials, runs, strict=True):
+        for method in METHODS:
+            run = pair[method]
+            paper = PAPER.get((trial.meta["condition"], method, tuple(run.goal)))
+            x, y, _ = run.end_point
+            p_len, p_end, p_time, p_dist, p_res = (
+                (
+                    f"{paper[0]:.2f}",
+                    f"({paper[1][0]:.2f}, {paper[1][1]:.2f})",
+                    f"{paper[2]:.2f}",
+                    f"{paper[3]:.2f}",
+                    str(paper[4]),
+                )
+                if paper
+                else ("-",) * 5
+            )
+            name = "move_base (DWA)" if method == "dwa" else "ours"
+            reason = run.end_reason + (f", {run.collision_samples} collision samples" if run.collided else "")
+            lines.append(
+                f"| {trial.meta['label']} | {name} | {_goal(run.goal)} | {p_len} / {_f(run.path_length)} | "
+                f"{p_end} / ({x:.2f}, {y:.2f}) | {p_time} / {_f(run.run_time)} | {p_dist} / "
+                f"**{_f(run.distance_to_goal)}** | {p_res} / **{int(run.success)}** | {reason} |"
+            )
+    misses = body["check"]["misses"]
+    lines += [
+        "",
+        "Check: "
+        + (
+            f"in every degraded condition ours ended within {tol:g} m of both goals."
+            if not misses
+            else f"ours ended beyond {tol:g} m in {', '.join(misses)} (see below)."
+        ),
+        "",
+        "## Normal navigation at the moment ours ended (the paper's recording rule)",
+        "",
+        "The paper recorded move_base at the end time of its own method; the runs above go on to move_base's own "
+        "end. Where move_base was when ours stopped:",
+        "",
+        "| Condition | Goal | ours ended at (s) | move_base then at | its distance to goal (m) | its path length (m) |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for trial, pair in zip(trials, runs, strict=True):
+        at = state_at(pair["dwa"], pair["mp"].run_time)
+        ex, ey, _ = at["end_point"]
+        lines.append(
+            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {at['t']:.2f} | ({ex:.2f}, {ey:.2f}) | "
+            f"{at['distance_to_goal']:.2f} | {at['path_length']:.2f} |"
+        )
+    lines += [
+        "",
+        "## What ours learned on the way",
+        "",
+        "Each run starts from the healthy library; votes after every executed primitive (CCDMP), candidates born "
+        "from what the robot really did (CCCMP) and promoted to clusters, clusters disabled.",
+        "",
+        "| Condition | Goal | primitives driven | upvotes | downvotes | candidates born | promoted | disabled |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for trial, pair in zip(trials, runs, strict=True):
+        a = pair["mp"].details["adaptation"]
+        lines.append(
+            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {a['steps']} | {a['upvotes']} | {a['downvotes']} | "
+            f"{len(a['candidates_born'])} | {len(a['candidates_promoted'])} | {len(a['clusters_disabled'])} |"
+        )
+    lines += ["", "## Figures (the paper's Figures 8 to 11)", ""]
+    for condition, (wheels, paths) in figure_names.items():
+        label, faults = CONDITIONS[condition]
+        lines += [
+            f"### {label} ({faults.describe()})",
+            "",
+            "Expected (green: what the robot's controller commanded) against actual (blue) wheel speed per side, "
+            "both methods and both goals:",
+            "",
+            f"![wheel speeds, {label}](figures/{wheels})",
+            "",
+            "Both methods' paths on the map, with start, goal and the tolerance circle:",
+            "",
+            f"![paths, {label}](figures/{paths})",
+            "",
+        ]
+    lines += [
+        "Files: `table1.json` (`mplog.table1`: the same numbers, the paper's, the library and settings).",
+        "",
+    ]
+    return "\n".join(lines)
