@@ -97,3 +97,36 @@ def table1_command(
     )
     result = run_table1(settings, output, cache or _default_cache(), _command())
     typer.echo(result.describe())
+
+
+SUITE_OUTPUT = typer.Option(Path("reports/suite"), "--output", "-o", help="Folder for suite.md, suite.json, suite.png.")
+N = typer.Option(50, "--n", help="Scenarios to draw and run (each with both methods).")
+
+
+@experiment_app.command("suite")
+def suite_command(
+    n: int = N,
+    seed: int = options.SEED,
+    output: Path = SUITE_OUTPUT,
+    duration: float = DURATION,
+    clusters: int = CLUSTERS,
+    azimuth_step: float = AZIMUTH_STEP,
+    localization: str = LOCALIZATION,
+    jobs: int = JOBS,
+    cache: Path = CACHE,
+) -> None:
+    """Random reachable goals in lab and open under random faults of five families; both methods each time."""
+    from mplog.experiments.healthy_log import HealthyLogSpec
+    from mplog.experiments.runner import check_localization
+    from mplog.experiments.suite import SuiteSettings, run_suite
+
+    check_localization(localization)
+    settings = SuiteSettings(
+        n=n,
+        seed=seed,
+        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
+        localization=localization,
+        jobs=jobs,
+    )
+    result = run_suite(settings, output, cache or _default_cache(), _command())
+    typer.echo(result.describe())

@@ -136,52 +136,42 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
 def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Sequence[str], tolerance: float) -> Path:
     """Success rate per fault family and method (bars), and the distance to goal of every run (points, log)."""
     plt = _pyplot()
-    fig, (ax_rate, ax_dist) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.0, 1.3]})
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig, (ax_rate, ax_dist) = plt.subplots(1, 2, figsize=(13, 5.6), gridspec_kw={"width_ratios": [1.0, 1.3]})
     x = np.arange(len(families))
+    ticks = [f.replace(" ", "\n", 1) for f in families]
     width = 0.38
     rng = np.random.default_rng(0)  # jitter of the points only
+    every = [tolerance, *(max(float(r["distance_to_goal"]), 0.01) for r in rows)]
     for k, method in enumerate(("dwa", "mp")):
         offset = (k - 0.5) * width
-        rates, counts = [], []
-        for family in families:
+        for j, family in enumerate(families):
             mine = [r for r in rows if r["family"] == family and r["method"] == method]
-            counts.append(len(mine))
-            rates.append(100.0 * np.mean([r["success"] for r in mine]) if mine else 0.0)
-            d = np.array([max(r["distance_to_goal"], 0.01) for r in mine])
-            jitter = rng.uniform(-0.12, 0.12, d.size)
-            fx = families.index(family) + offset
+            hits = sum(bool(r["success"]) for r in mine)
+            rate = 100.0 * hits / len(mine) if mine else 0.0
+            ax_rate.bar(j + offset, rate, width, color=METHOD_COLOURS[method])
+            ax_rate.text(j + offset, rate + 1.5, f"{hits}/{len(mine)}", ha="center", va="bottom", fontsize=9)
+            d = np.array([max(float(r["distance_to_goal"]), 0.01) for r in mine])
             ax_dist.scatter(
-                fx + jitter,
-                d,
-                s=22,
-                color=METHOD_COLOURS[method],
-                alpha=0.75,
-                edgecolor="none",
-                label=METHOD_LABELS[method] if family == families[0] else None,
+                j + offset + rng.uniform(-0.12, 0.12, d.size), d, s=22, color=METHOD_COLOURS[method], alpha=0.75
             )
             if d.size:
-                ax_dist.plot([fx - 0.16, fx + 0.16], [np.median(d)] * 2, color="black", lw=1.6)
-        bars = ax_rate.bar(x + offset, rates, width, color=METHOD_COLOURS[method], label=METHOD_LABELS[method])
-        for bar, rate, n in zip(bars, rates, counts, strict=True):
-            ax_rate.text(
-                bar.get_x() + bar.get_width() / 2,
-                rate + 1.5,
-                f"{rate:.0f}%\nof {n}",
-                ha="center",
-                va="bottom",
-                fontsize=8,
-            )
-    ax_rate.set_xticks(x, [f.replace(" ", "\n", 1) for f in families], fontsize=9)
-    ax_rate.set_ylabel(f"success rate (%, within {tolerance:g} m)")
-    ax_rate.set_ylim(0, 119)
-    ax_rate.legend(fontsize=9, loc="upper right")
+                ax_dist.plot([j + offset - 0.16, j + offset + 0.16], [np.median(d)] * 2, color="black", lw=1.6)
+    ax_rate.set_xticks(x, ticks, fontsize=9)
+    ax_rate.set_ylabel(f"success rate (%, ending within {tolerance:g} m)")
+    ax_rate.set_ylim(0, 118)
     ax_rate.set_title("success rate per fault family", fontsize=11)
-    ax_dist.axhline(tolerance, color="#c00000", ls="--", lw=1.0, label=f"tolerance {tolerance:g} m")
+    ax_dist.axhline(tolerance, color=CAP, ls="--", lw=1.0)
     ax_dist.set_yscale("log")
-    ax_dist.set_xticks(x, [f.replace(" ", "\n", 1) for f in families], fontsize=9)
+    ax_dist.set_ylim(min(every) / 1.5, max(every) * 1.5)
+    ax_dist.set_xticks(x, ticks, fontsize=9)
     ax_dist.set_ylabel("distance to goal at the end (m, log scale)")
-    ax_dist.set_title("distance to goal of every run (bar: median)", fontsize=11)
+    ax_dist.set_title("distance to goal of every run (black bar: median)", fontsize=11)
     ax_dist.grid(True, axis="y", color="#dddddd", lw=0.4, which="both")
-    ax_dist.legend(fontsize=9, loc="upper left")
-    fig.tight_layout()
+    handles = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "mp")]
+    handles.append(Line2D([], [], color=CAP, ls="--", label=f"success tolerance {tolerance:g} m"))
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=10)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     return _save(fig, path)
