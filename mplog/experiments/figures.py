@@ -38,7 +38,7 @@ def _pyplot() -> Any:
 def _save(fig: Any, path: str | Path) -> Path:
     plt = _pyplot()
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=DPI)
+        fig.savefig(tmp, format="png", dpi=DPI, bbox_inches="tight")
     plt.close(fig)
     return Path(path)
 
@@ -105,13 +105,14 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
     xmin, xmax, ymin, ymax = world.bounds
     lo, hi = every.min(axis=0) - 0.8, every.max(axis=0) + 0.8
     limits = (max(lo[0], xmin), min(hi[0], xmax)), (max(lo[1], ymin), min(hi[1], ymax))
-    fig, axes = plt.subplots(1, len(cases), figsize=(6.0 * len(cases), 6.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(cases), figsize=(6.0 * len(cases), 7.0), squeeze=False)
     for ax, (goal, runs) in zip(axes[0], cases, strict=True):
         _draw_world(ax, world)
         first = next(iter(runs.values()))
         sx, sy, _ = first.start
         gx, gy = goal
-        for method, run in runs.items():
+        for method in ("dwa", "mp"):
+            run = runs[method]
             xy = run.trajectory.poses
             verdict = "reached" if run.success else "missed"
             label = f"{SHORT_LABELS[method]} ({verdict}, {run.distance_to_goal:.2f} m)"
@@ -126,10 +127,10 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
         ax.grid(True, color="#dddddd", lw=0.4)
-        ax.legend(fontsize=9, loc="best")
+        ax.legend(fontsize=9, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2)
         ax.set_title(f"goal {_goal(goal)}", fontsize=11)
     fig.suptitle(f"{title}: paths (x = where each run ended; grey: obstacles)", fontsize=12)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
     return _save(fig, path)
 
 

@@ -96,7 +96,7 @@ def run_trials(
         futures = {pool.submit(run_method, m, trials[i].task, doc, localization): (i, m) for i, m in work}
         for future in as_completed(futures):
             done(*futures[future], future.result())
-    return results
+    return [{m: r[m] for m in METHODS} for r in results]
 
 
 def run_row(run: RunResult) -> dict[str, Any]:
