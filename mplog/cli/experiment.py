@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import shlex
-import sys
 from pathlib import Path
 
 import typer
@@ -47,8 +46,18 @@ TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run
 JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
 
 
-def _command() -> str:
-    return shlex.join(["mplog", *sys.argv[1:]])
+def _command(ctx: typer.Context) -> str:
+    """The command line that was given, as a user would type it again (the options set on it, in order)."""
+    words = ["mplog", "experiment", str(ctx.info_name)]
+    for param in ctx.command.params:
+        source = ctx.get_parameter_source(param.name) if param.name else None
+        if source is None or source.name != "COMMANDLINE":
+            continue
+        value = ctx.params[param.name]
+        flag = max(param.opts, key=len)
+        for item in value if getattr(param, "multiple", False) else [value]:
+            words += [flag, str(item)]
+    return shlex.join(words)
 
 
 def _goals(values: list[str] | None) -> tuple[tuple[float, float], ...] | None:
@@ -69,6 +78,7 @@ def _goals(values: list[str] | None) -> tuple[tuple[float, float], ...] | None:
 
 @experiment_app.command("table1")
 def table1_command(
+    ctx: typer.Context,
     output: Path = TABLE1_OUTPUT,
     seed: int = options.SEED,
     condition: list[str] = CONDITION,
@@ -95,7 +105,7 @@ def table1_command(
         localization=localization,
         jobs=jobs,
     )
-    result = run_table1(settings, output, cache or _default_cache(), _command())
+    result = run_table1(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
 
 
@@ -105,6 +115,7 @@ N = typer.Option(50, "--n", help="Scenarios to draw and run (each with both meth
 
 @experiment_app.command("suite")
 def suite_command(
+    ctx: typer.Context,
     n: int = N,
     seed: int = options.SEED,
     output: Path = SUITE_OUTPUT,
@@ -128,5 +139,5 @@ def suite_command(
         localization=localization,
         jobs=jobs,
     )
-    result = run_suite(settings, output, cache or _default_cache(), _command())
+    result = run_suite(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())

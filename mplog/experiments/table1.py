@@ -96,23 +96,27 @@ class Table1:
     wall_time: float
     written: list[Path]
 
-    def misses(self) -> list[str]:
-        """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
-        return [
-            f"{t.meta['label']} to {_goal(t.task.goal)}: {r['mp'].distance_to_goal:.2f} m"
-            for t, r in zip(self.trials, self.runs, strict=True)
-            if t.meta["condition"] != "normal" and not r["mp"].success
-        ]
-
     def describe(self) -> str:
+        n = len(self.runs)
         reached = {m: sum(r[m].success for r in self.runs) for m in METHODS}
-        misses = self.misses()
-        check = "ours reached every goal in every degraded condition" if not misses else f"ours missed {misses}"
+        misses = _misses(self.trials, self.runs)
+        check = (
+            "ours reached every goal in every degraded condition" if not misses else f"ours missed {'; '.join(misses)}"
+        )
         return (
-            f"Table I: {len(self.runs)} cases; within {self.trials[0].task.xy_tolerance:g} m: normal navigation "
-            f"{reached['dwa']}/{len(self.runs)}, ours {reached['mp']}/{len(self.runs)}; {check}; "
+            f"Table I: {n} case{'' if n == 1 else 's'}; within {self.trials[0].task.xy_tolerance:g} m: normal "
+            f"navigation {reached['dwa']}/{n}, ours {reached['mp']}/{n}; {check}; "
             f"{self.wall_time:.0f} s -> {self.written[0].parent}/"
         )
+
+
+def _misses(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]]) -> list[str]:
+    """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
+    return [
+        f"{t.meta['label']} to {_goal(t.task.goal)} ({r['mp'].distance_to_goal:.2f} m)"
+        for t, r in zip(trials, runs, strict=True)
+        if t.meta["condition"] != "normal" and not r["mp"].success
+    ]
 
 
 def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, command: str) -> Table1:
@@ -166,11 +170,7 @@ def _write(
         figure_names[condition] = (wheels.name, paths.name)
         written += [wheels, paths]
     rows = [_row(t, method, r) for t, r in zip(trials, runs, strict=True) for method in METHODS]
-    misses = [
-        f"{t.meta['label']} {_goal(t.task.goal)}"
-        for t, r in zip(trials, runs, strict=True)
-        if t.meta["condition"] != "normal" and not r["mp"].success
-    ]
+    misses = _misses(trials, runs)
     body = {
         "command": command,
         "seed": settings.spec.seed,

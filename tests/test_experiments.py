@@ -1,0 +1,198 @@
+"""``mplog experiment table1`` and ``suite`` end to end on a tiny configuration; the suite's draws; helpers.
+
+The healthy log is 20 s with a coarse lidar (4 degrees), clustered into about 10: enough motion primitives
+to plan with, built once for the module in a shared cache (the second command finds it there).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mplog import __version__
+from mplog.cli import app, main
+from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
+from mplog.experiments.runner import state_at
+from mplog.experiments.suite import (
+    CAP_RANGE,
+    CLEARANCE,
+    DISTANCES,
+    FAMILIES,
+    PAYLOAD_RANGE,
+    TORQUE_RANGE,
+    TYRE_RANGE,
+    draw_faults,
+    draw_scenarios,
+)
+from mplog.experiments.table1 import PAPER
+from mplog.planning.costmap import Costmap
+from mplog.planning.grid_search import grid_astar
+from mplog.sim.faults import Faults
+from mplog.sim.run_result import RunResult, WheelSpeeds
+from mplog.timeseries import Commands, Trajectory
+from mplog.world import World
+
+TINY = ["--duration", "20", "--azimuth-step", "4", "--clusters", "10"]
+TINY_SPEC = HealthyLogSpec(duration=20.0, azimuth_step=4.0, clusters=10)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("experiment-cache")
+
+
+@pytest.fixture(scope="module")
+def library(cache):
+    return healthy_library(TINY_SPEC, cache).library
+
+
+def _run(args: list[str]):
+    result = CliRunner().invoke(app, ["experiment", *args])
+    assert result.exit_code == 0, result.output
+    return result.stdout
+
+
+def _table1(out, cache, *extra: str) -> str:
+    args = ["table1", "--output", str(out), "--cache", str(cache), *TINY, *extra]
+    return _run([*args, "--condition", "left", "--goal", "3,2", "--time-limit", "8"])
+
+
+@pytest.mark.slow
+def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
+    stdout = _table1(tmp_path / "a", cache)
+    assert stdout.startswith("Table I: 1 case; ") and stdout.count("\n") == 1
+    doc = json.loads((tmp_path / "a" / "table1.json").read_text())
+    assert doc["format"] == "mplog.table1" and doc["mplog_version"] == __version__ and doc["seed"] == 0
+    assert doc["command"].startswith("mplog experiment table1 --output ") and "--condition left" in doc["command"]
+    assert doc["library"]["cached"] and doc["library"]["clusters"] == len(library)
+    rows = doc["rows"]
+    assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [("left", "dwa", [3, 2]), ("left", "mp", [3, 2])]
+    for row in rows:
+        assert row["faults"]["left_speed_cap"] == 5.0 and row["faults"]["right_speed_cap"] is None
+        x, y, _ = row["end_point"]
+        assert row["distance_to_goal"] == pytest.approx(math.hypot(x - 3.0, y - 2.0))
+        assert row["success"] == (row["distance_to_goal"] <= 0.25)
+        assert 0.0 < row["run_time"] <= 8.0 + 0.6 and row["path_length"] > 0.5  # mp stops for 0.5 s at the end
+    assert "adaptation" in rows[1] and "recoveries" in rows[0]
+    assert rows[0]["at_ours_end"]["t"] == pytest.approx(min(rows[1]["run_time"], rows[0]["run_time"]))
+    md = (tmp_path / "a" / "table1.md").read_text()
+    assert f"Seed 0, mplog {__version__}" in md and doc["command"] in md
+    paper = PAPER[("left", "dwa", (3.0, 2.0))]
+    ours = rows[0]
+    assert f"| {paper[0]:.2f} / {ours['path_length']:.2f} |" in md  # the paper's number beside ours
+    assert f"| {paper[4]} / **{int(ours['success'])}** |" in md
+    for name in ("wheels_left.png", "paths_left.png"):
+        assert (tmp_path / "a" / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"figures/{name}" in md
+    # A second run (two processes this time) gives the same table.
+    _table1(tmp_path / "b", cache, "--jobs", "2")
+    again = json.loads((tmp_path / "b" / "table1.json").read_text())
+
+    def numbers(d):
+        return [{k: v for k, v in r.items() if k != "wall_time"} for r in d["rows"]]
+
+    assert numbers(again) == numbers(doc)
+
+
+@pytest.mark.slow
+def test_suite_end_to_end(tmp_path, cache, library) -> None:
+    out = tmp_path / "suite"
+    stdout = _run(["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(cache), *TINY, "-j", "2"])
+    assert stdout.startswith("suite: 2 scenarios in lab, open; ") and stdout.count("\n") == 1
+    doc = json.loads((out / "suite.json").read_text())
+    assert doc["format"] == "mplog.suite" and doc["n"] == 2
+    assert [s["world"] for s in doc["scenarios"]] == ["lab", "open"]
+    assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [(0, "dwa"), (0, "mp"), (1, "dwa"), (1, "mp")]
+    total = next(f for f in doc["families"] if f["family"] == "all")
+    assert total["mp"]["runs"] == 2 and total["mp"]["successes"] == sum(r["success"] for r in doc["runs"][1::2])
+    # The scenarios are the ones the library draws (the command drew them the same way).
+    drawn = draw_scenarios(2, 0, library)
+    assert json.loads(json.dumps([s.to_dict() for s in drawn])) == doc["scenarios"]
+    md = (out / "suite.md").read_text()
+    assert "| **all** | 2 |" in md and "suite.png" in md
+    assert (out / "suite.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_fault_draws_stay_in_their_ranges(family) -> None:
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        faults, words = draw_faults(family, rng)
+        caps = [c for c in (faults.left_speed_cap, faults.right_speed_cap) if c is not None]
+        scales = [s for s in faults.wheel_radius_scales if s != 1.0]
+        if family == "one side capped":
+            assert len(caps) == 1 and CAP_RANGE[0] <= caps[0] <= CAP_RANGE[1]
+        elif family == "both capped":
+            assert len(caps) == 2 and caps[0] == caps[1] and CAP_RANGE[0] <= caps[0] <= CAP_RANGE[1]
+        elif family == "soft tyres, one side":
+            fl, fr, rl, rr = faults.wheel_radius_scales
+            assert (fl == rl != 1.0 and fr == rr == 1.0) or (fr == rr != 1.0 and fl == rl == 1.0)
+            assert all(TYRE_RANGE[0] <= s <= TYRE_RANGE[1] for s in scales)
+        elif family == "payload":
+            assert PAYLOAD_RANGE[0] <= faults.payload_kg <= PAYLOAD_RANGE[1]
+        else:
+            assert TORQUE_RANGE[0] <= faults.torque_scale <= TORQUE_RANGE[1]
+        assert words and faults != Faults()
+        if family not in ("one side capped", "both capped"):
+            assert not caps
+        if family != "soft tyres, one side":
+            assert not scales
+
+
+def test_scenarios_are_reachable_seeded_and_prefix_stable(library) -> None:
+    five = draw_scenarios(5, 3, library)
+    assert [s.to_dict() for s in draw_scenarios(3, 3, library)] == [s.to_dict() for s in five[:3]]
+    assert [s.to_dict() for s in draw_scenarios(5, 4, library)] != [s.to_dict() for s in five]
+    assert [s.family for s in five] == [FAMILIES[0], FAMILIES[0], FAMILIES[1], FAMILIES[1], FAMILIES[2]]
+    for s in five:
+        world = World.load(s.world)
+        costmap = Costmap.from_world(world, library.robot.footprint_radius)
+        for xy in (s.start[:2], s.goal):
+            assert costmap.clearance_at(xy) >= library.robot.footprint_radius + CLEARANCE
+        lo, hi = DISTANCES[s.world]
+        assert lo <= math.hypot(s.goal[0] - s.start[0], s.goal[1] - s.start[1]) <= hi
+        assert grid_astar(costmap, s.start[:2], s.goal).length == pytest.approx(s.grid_path_length)
+        assert s.time_limit >= 10.0 + 5.0 * s.grid_path_length
+
+
+def test_state_at_a_time_inside_a_run() -> None:
+    t = np.linspace(0.0, 4.0, 9)
+    poses = np.column_stack([0.5 * t, np.zeros_like(t), np.zeros_like(t)])
+    run = RunResult(
+        planner="dwa", world="lab", robot="jackal", start=(0.0, 0.0, 0.0), goal=(3.0, 0.0),
+        trajectory=Trajectory(t, poses), commands=Commands(t, np.full(9, 0.5), np.zeros(9)),
+        wheels=WheelSpeeds(t, np.zeros((9, 4)), np.zeros((9, 4))),
+    )  # fmt: skip
+    at = state_at(run, 1.25)
+    assert at["t"] == 1.25 and at["end_point"][0] == pytest.approx(0.625)
+    assert at["path_length"] == pytest.approx(0.625) and at["distance_to_goal"] == pytest.approx(2.375)
+    end = state_at(run, 99.0)  # past the end: the run's end
+    assert end["t"] == 4.0 and end["path_length"] == pytest.approx(run.path_length)
+
+
+def test_cache_key_follows_the_spec() -> None:
+    assert HealthyLogSpec().key == HealthyLogSpec().key
+    assert len({HealthyLogSpec(seed=1).key, HealthyLogSpec().key, HealthyLogSpec(clusters=12).key}) == 3
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["table1", "--condition", "sideways"], "condition"),
+        (["table1", "--goal", "3"], "--goal '3'"),
+        (["table1", "--localization", "gps"], "--localization"),
+        (["suite", "--n", "0"], "--n must be at least 1"),
+        (["suite", "--duration", "2"], "at least 10 s"),
+    ],
+)
+def test_bad_options_are_one_line_errors(args, message, monkeypatch, capsys, tmp_path) -> None:
+    monkeypatch.setattr(sys, "argv", ["mplog", "experiment", *args, "--cache", str(tmp_path)])
+    with pytest.raises(SystemExit) as exit_info:
+        main()
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and message in err and err.count("\n") == 1
