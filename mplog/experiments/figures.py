@@ -73,7 +73,7 @@ def plot_condition_wheels(path: str | Path, title: str, cases: Sequence[Case]) -
                 ax.axhline(-cap, color=CAP, lw=0.9, ls=":")
             verdict = "reached" if run.success else "missed"
             ax.set_title(
-                f"{SHORT_LABELS[method]} to {_goal(goal)}, {side} wheels ({verdict}, {run.distance_to_goal:.2f} m)",
+                f"{SHORT_LABELS[method]} to {_goal(goal)}, {side} wheels ({verdict}, {run.distance_to_goal:.3f} m)",
                 fontsize=10,
             )
             ax.set_ylabel("wheel speed (rad/s)")
@@ -115,7 +115,7 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
             run = runs[method]
             xy = run.trajectory.poses
             verdict = "reached" if run.success else "missed"
-            label = f"{SHORT_LABELS[method]} ({verdict}, {run.distance_to_goal:.2f} m)"
+            label = f"{SHORT_LABELS[method]} ({verdict}, {run.distance_to_goal:.3f} m)"
             ax.plot(xy[:, 0], xy[:, 1], color=METHOD_COLOURS[method], lw=1.8, label=label)
             ax.plot(*run.end_point[:2], "x", color=METHOD_COLOURS[method], ms=10, mew=2)
         ax.plot(sx, sy, "o", color="green", ms=8, label="start")

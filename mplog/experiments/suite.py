@@ -362,7 +362,7 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         for method in METHODS:
             run = pair[method]
             mark = "ok" if run.success else "**miss**"
-            cells.append(f"{mark} {run.distance_to_goal:.2f} m, {run.run_time:.1f} s ({run.end_reason})")
+            cells.append(f"{mark} {run.distance_to_goal:.3f} m, {run.run_time:.1f} s ({run.end_reason})")
         lines.append(
             f"| {s.index} | {s.world} | {s.fault} | ({s.start[0]:.2f}, {s.start[1]:.2f}, {s.start[2]:.2f}) | "
             f"({s.goal[0]:.2f}, {s.goal[1]:.2f}) | {s.grid_path_length:.2f} | {s.time_limit:g} | "

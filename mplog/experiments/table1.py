@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from mplog import __version__
 from mplog.errors import InputError
 from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
@@ -113,7 +115,7 @@ class Table1:
 def _misses(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]]) -> list[str]:
     """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
     return [
-        f"{t.meta['label']} to {_goal(t.task.goal)} ({r['mp'].distance_to_goal:.2f} m)"
+        f"{t.meta['label']} to {_goal(t.task.goal)} ({r['mp'].distance_to_goal:.3f} m)"
         for t, r in zip(trials, runs, strict=True)
         if t.meta["condition"] != "normal" and not r["mp"].success
     ]
@@ -232,6 +234,42 @@ def _f(value: float, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "-"
 
 
+def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol: float) -> list[str]:
+    """A few sentences that read the degraded rows against the paper's, computed from the runs."""
+    degraded = [(t, r) for t, r in zip(trials, runs, strict=True) if t.meta["condition"] != "normal"]
+    if not degraded:
+        return []
+    n = len(degraded)
+    hits = {m: sum(r[m].success for _, r in degraded) for m in METHODS}
+    paper_by = {
+        m: [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], m, tuple(t.task.goal))))] for m in METHODS
+    }
+    extra = np.array([r["dwa"].path_length - r["mp"].path_length for _, r in degraded])
+    behind = np.array([state_at(r["dwa"], r["mp"].run_time)["distance_to_goal"] for _, r in degraded])
+    stopped = [r["dwa"].distance_to_goal for _, r in degraded if r["dwa"].end_reason == "goal reached"]
+    lines = [
+        "Reading it: in the degraded conditions normal navigation ended within "
+        f"{tol:g} m in {hits['dwa']} of {n} runs and ours in {hits['mp']} of {n}"
+        + (
+            f" (the paper's move_base: {sum(p[3] <= tol for p in paper_by['dwa'])} of {len(paper_by['dwa'])}, "
+            f"its own method {sum(p[3] <= tol for p in paper_by['mp'])} of {len(paper_by['mp'])} within "
+            f"{tol:g} m, {sum(p[4] for p in paper_by['mp'])} of {len(paper_by['mp'])} by its Result column)"
+            if paper_by["dwa"] and paper_by["mp"]
+            else ""
+        )
+        + f". Normal navigation drove {extra.min():.2f} to {extra.max():.2f} m further than ours (median "
+        f"{np.median(extra):.2f} m), and when ours stopped it was {behind.min():.2f} to {behind.max():.2f} m from "
+        "the goal: under the caps the DWA asks for wheel speeds the capped side cannot give, overshoots and loops "
+        "back on its closed-loop feedback.",
+    ]
+    if stopped:
+        lines[0] += (
+            f" Where it says the goal was reached it stopped as soon as it believed it was within {tol:g} m "
+            f"(move_base's xy_goal_tolerance), so it ended just inside ({min(stopped):.3f} to {max(stopped):.3f} m)."
+        )
+    return lines
+
+
 def _markdown(
     body: dict[str, Any],
     trials: list[Trial],
@@ -291,7 +329,7 @@ def _markdown(
             lines.append(
                 f"| {trial.meta['label']} | {name} | {_goal(run.goal)} | {p_len} / {_f(run.path_length)} | "
                 f"{p_end} / ({x:.2f}, {y:.2f}) | {p_time} / {_f(run.run_time)} | {p_dist} / "
-                f"**{_f(run.distance_to_goal)}** | {p_res} / **{int(run.success)}** | {reason} |"
+                f"**{_f(run.distance_to_goal, 3)}** | {p_res} / **{int(run.success)}** | {reason} |"
             )
     misses = body["check"]["misses"]
     lines += [
@@ -300,8 +338,10 @@ def _markdown(
         + (
             f"in every degraded condition ours ended within {tol:g} m of both goals."
             if not misses
-            else f"ours ended beyond {tol:g} m in {', '.join(misses)} (see below)."
+            else f"ours ended beyond {tol:g} m in {', '.join(misses)}."
         ),
+        "",
+        *_reading(trials, runs, tol),
         "",
         "## Normal navigation at the moment ours ended (the paper's recording rule)",
         "",
