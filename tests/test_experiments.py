@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -37,6 +40,7 @@ from mplog.sim.run_result import RunResult, WheelSpeeds
 from mplog.timeseries import Commands, Trajectory
 from mplog.world import World
 
+REPO = Path(__file__).resolve().parents[1]
 TINY = ["--duration", "20", "--azimuth-step", "4", "--clusters", "10"]
 TINY_SPEC = HealthyLogSpec(duration=20.0, azimuth_step=4.0, clusters=10)
 
@@ -173,6 +177,35 @@ def test_state_at_a_time_inside_a_run() -> None:
     assert at["path_length"] == pytest.approx(0.625) and at["distance_to_goal"] == pytest.approx(2.375)
     end = state_at(run, 99.0)  # past the end: the run's end
     assert end["t"] == 4.0 and end["path_length"] == pytest.approx(run.path_length)
+
+
+REBUILD = """
+import sys
+from pathlib import Path
+import numpy as np
+from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
+spec = HealthyLogSpec(duration=20.0, azimuth_step=4.0, clusters=10)
+a, b = (healthy_library(spec, Path(sys.argv[1]) / name).library for name in ("a", "b"))
+same = [c.id for c in a] == [c.id for c in b] and all(
+    np.array_equal(x.exemplar.path, y.exemplar.path) and np.array_equal(x.exemplar.commands, y.exemplar.commands)
+    and [(m.end_pose, m.distance) for m in x.members] == [(m.end_pose, m.distance) for m in y.members]
+    for x, y in zip(a, b)
+)
+print("same" if same else "different")
+"""
+
+
+@pytest.mark.slow
+def test_the_library_is_rebuilt_bit_for_bit(tmp_path) -> None:
+    """Two builds from nothing (synthesis, extraction with one KISS-ICP thread, clustering) give the same
+    library: closed-loop runs amplify even last-bit differences in the primitives. In a fresh process, since
+    KISS-ICP fixes its thread count at the first registration a process makes (other tests made theirs)."""
+    env = {**os.environ, "PYTHONPATH": str(REPO), "MPLOG_NO_PROGRESS": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", REBUILD, str(tmp_path)], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "same"
 
 
 def test_cache_key_follows_the_spec() -> None:

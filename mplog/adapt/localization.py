@@ -27,6 +27,7 @@ from mplog.sim.lidar import Vlp16
 from mplog.world import World
 
 if TYPE_CHECKING:
+    from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.dart_robot import SkidSteerSim
 
 
@@ -75,14 +76,21 @@ class LidarLocalizer:
 
     name = "kiss-icp"
 
-    def __init__(self, world: World, robot: Robot, rng: np.random.Generator, lidar: Vlp16 | None = None) -> None:
+    def __init__(
+        self,
+        world: World,
+        robot: Robot,
+        rng: np.random.Generator,
+        lidar: Vlp16 | None = None,
+        odometry: OdometryConfig | None = None,
+    ) -> None:
         from mplog.odometry.lidar import LidarOdometry
 
         self.world = world
         self.lidar = lidar or Vlp16()
         self.rng = rng
         self.extrinsic = robot.lidar_extrinsic
-        self.odometry = LidarOdometry()
+        self.odometry = LidarOdometry(odometry)
         self.scan_sink: Callable[[float, np.ndarray], None] | None = None
         self._ground = None
         self._next_scan = 0.0

@@ -145,7 +145,7 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     ticks = [f.replace(" ", "\n", 1) for f in families]
     width = 0.38
     rng = np.random.default_rng(0)  # jitter of the points only
-    every = [tolerance, *(max(float(r["distance_to_goal"]), 0.01) for r in rows)]
+    every = [tolerance, *(max(float(r["distance_to_goal"]), 1e-3) for r in rows)]
     for k, method in enumerate(("dwa", "mp")):
         offset = (k - 0.5) * width
         for j, family in enumerate(families):
@@ -154,7 +154,7 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
             rate = 100.0 * hits / len(mine) if mine else 0.0
             ax_rate.bar(j + offset, rate, width, color=METHOD_COLOURS[method])
             ax_rate.text(j + offset, rate + 1.5, f"{hits}/{len(mine)}", ha="center", va="bottom", fontsize=9)
-            d = np.array([max(float(r["distance_to_goal"]), 0.01) for r in mine])
+            d = np.array([max(float(r["distance_to_goal"]), 1e-3) for r in mine])
             ax_dist.scatter(
                 j + offset + rng.uniform(-0.12, 0.12, d.size), d, s=22, color=METHOD_COLOURS[method], alpha=0.75
             )

@@ -43,6 +43,8 @@ class HealthyLogSpec:
     and the library the adaptive navigator was measured with; KISS-ICP tracks it to about 1 cm."""
     clusters: int = 40
     robot: str = "jackal"
+    odometry_threads: int = 1
+    """KISS-ICP threads for the extraction: one makes the library repeatable bit for bit (``OdometryConfig``)."""
 
     def __post_init__(self) -> None:
         if not self.duration >= MIN_DURATION:
@@ -91,7 +93,8 @@ class HealthyLog:
 
 def healthy_library(spec: HealthyLogSpec, cache: str | Path) -> HealthyLog:
     """The library of ``spec``'s healthy log, from ``cache`` or built there (with progress bars)."""
-    from mplog.extraction import extract, learn_library, write_outputs
+    from mplog.extraction import ExtractOptions, extract, learn_library, write_outputs
+    from mplog.odometry.lidar import OdometryConfig
     from mplog.primitives.cluster import ClusterSettings
     from mplog.robot import Robot
     from mplog.sim.lidar import Vlp16
@@ -118,7 +121,7 @@ def healthy_library(spec: HealthyLogSpec, cache: str | Path) -> HealthyLog:
     )
     with task("synthesize the healthy log (simulated s)", total=spec.duration, unit="s") as advance:
         log = synthesize(settings, folder / "healthy.mcap", on_progress=advance)
-    extracted = extract(log.output)
+    extracted = extract(log.output, ExtractOptions(odometry=OdometryConfig(threads=spec.odometry_threads)))
     library = learn_library(extracted, folder / "extract", ClusterSettings(clusters=spec.clusters), robot)
     if library is None:
         raise InputError(f"the healthy log {log.output} gave no motion primitives; give a longer --duration")

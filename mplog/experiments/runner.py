@@ -12,6 +12,7 @@ the simulated VLP-16 (the paper localized with lidar, BLAM), the baseline wheel 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -53,12 +54,14 @@ def run_method(method: str, task: NavigationTask, library: dict[str, Any], local
         return run_dwa(task, localization="ground-truth" if localization == "ground-truth" else "wheel-odometry")
     from mplog.adapt.localization import GroundTruth, LidarLocalizer
     from mplog.adapt.navigate import run_adaptive
+    from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.lidar import Vlp16
 
     localizer: Any = GroundTruth()
     if localization == "onboard":
         rng = np.random.default_rng(task.seed)
-        localizer = LidarLocalizer(task.world, task.robot, rng, Vlp16(azimuth_step_deg=LIDAR_AZIMUTH_STEP))
+        lidar = Vlp16(azimuth_step_deg=LIDAR_AZIMUTH_STEP)
+        localizer = LidarLocalizer(task.world, task.robot, rng, lidar, OdometryConfig(threads=1))  # repeatable
     return run_adaptive(task, Library.from_dict(library), localizer=localizer)
 
 
@@ -120,7 +123,16 @@ def run_row(run: RunResult) -> dict[str, Any]:
     if "recoveries" in run.details:
         row["recoveries"] = list(run.details["recoveries"])
         row["local_planner_failures"] = run.details["local_planner_failures"]
+        failed = [e for e in run.details.get("events", []) if e.get("event") == "planning failed"]
+        row["planning_failures"] = len(failed)
+        row["last_planning_failure"] = failed[-1].get("reason", "") if failed else ""
     return row
+
+
+def reason_kind(reason: str) -> str:
+    """A run's end reason without its particulars (coordinates, counts): what to group runs by."""
+    head = reason.split(":")[0].strip()
+    return re.sub(r"\s+", " ", re.sub(r"\([^()]*\)", "", head)).strip() or "ended"
 
 
 def state_at(run: RunResult, t: float) -> dict[str, Any]:

@@ -27,7 +27,9 @@ that differs between the two halves.
 from __future__ import annotations
 
 import math
+import re
 import time
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -39,7 +41,7 @@ from mplog import __version__
 from mplog.errors import InputError, PlanningError
 from mplog.experiments.figures import plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
-from mplog.experiments.runner import METHODS, Trial, run_row, run_trials
+from mplog.experiments.runner import METHOD_NAMES, METHODS, Trial, reason_kind, run_row, run_trials
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import write_document
 from mplog.planning.astar import MotionPlanner, PlannerSettings
@@ -296,6 +298,37 @@ def _family_stats(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return stats
 
 
+def _end_reasons(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """How the runs ended, per method, and why normal navigation's global planner last failed where it aborted."""
+    lines = []
+    for method in METHODS:
+        mine = [r for r in rows if r["method"] == method]
+        kinds = Counter(reason_kind(r["end_reason"]) for r in mine)
+        parts = []
+        for kind, count in kinds.most_common():
+            hits = sum(r["success"] for r in mine if reason_kind(r["end_reason"]) == kind)
+            parts.append(f"{kind} {count} ({hits} within the tolerance)")
+        lines.append(f"- {METHOD_NAMES[method]} ended by: " + "; ".join(parts) + ".")
+    aborted = [r for r in rows if r["method"] == "dwa" and reason_kind(r["end_reason"]) == "aborted"]
+    if aborted:
+        last = Counter(
+            reason_kind(r.get("last_planning_failure", ""))
+            + ": "
+            + _particulars_removed(r.get("last_planning_failure", ""))
+            for r in aborted
+        )
+        lines.append(
+            f"- normal navigation's {len(aborted)} aborts: move_base ran its recoveries and gave up after the global "
+            "planner kept failing; its last failure: " + "; ".join(f"{k} ({n})" for k, n in last.most_common()) + "."
+        )
+    return lines
+
+
+def _particulars_removed(reason: str) -> str:
+    tail = reason.split(":", 1)[1] if ":" in reason else reason
+    return " ".join(re.sub(r"\([^()]*\)", "", re.sub(r"np\.float64\(([^()]*)\)", r"\1", tail)).split())
+
+
 def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[str, RunResult]]) -> str:
     lib, draws = body["library"], body["draws"]
     spec = lib["spec"]
@@ -348,9 +381,8 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
             cells += [rate, dist]
         name = f"**{entry['family']}**" if entry["family"] == "all" else entry["family"]
         lines.append(f"| {name} | {entry['dwa']['runs']} | " + " | ".join(cells) + " |")
+    lines += ["", *_end_reasons(body["runs"]), "", "![success rate and distance to goal per fault family](suite.png)"]
     lines += [
-        "",
-        "![success rate and distance to goal per fault family](suite.png)",
         "",
         "## Every scenario",
         "",
@@ -362,7 +394,8 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         for method in METHODS:
             run = pair[method]
             mark = "ok" if run.success else "**miss**"
-            cells.append(f"{mark} {run.distance_to_goal:.3f} m, {run.run_time:.1f} s ({run.end_reason})")
+            reason = run.end_reason if len(run.end_reason) <= 50 else run.end_reason[:48].rstrip() + "..."
+            cells.append(f"{mark} {run.distance_to_goal:.3f} m, {run.run_time:.1f} s ({reason})")
         lines.append(
             f"| {s.index} | {s.world} | {s.fault} | ({s.start[0]:.2f}, {s.start[1]:.2f}, {s.start[2]:.2f}) | "
             f"({s.goal[0]:.2f}, {s.goal[1]:.2f}) | {s.grid_path_length:.2f} | {s.time_limit:g} | "

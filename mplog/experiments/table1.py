@@ -263,9 +263,10 @@ def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol:
         "back on its closed-loop feedback.",
     ]
     if stopped:
+        where = "just inside" if max(stopped) <= tol else "in truth"
         lines[0] += (
-            f" Where it says the goal was reached it stopped as soon as it believed it was within {tol:g} m "
-            f"(move_base's xy_goal_tolerance), so it ended just inside ({min(stopped):.3f} to {max(stopped):.3f} m)."
+            f" Where it says the goal was reached it stopped as soon as its localization put it within {tol:g} m "
+            f"(move_base's xy_goal_tolerance); it ended {where} {min(stopped):.3f} to {max(stopped):.3f} m from it."
         )
     return lines
 

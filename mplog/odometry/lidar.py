@@ -49,6 +49,13 @@ class OdometryConfig:
     next scan starts from it: a ground robot drives on a level floor, and without this the tilt and
     height KISS-ICP cannot pin down drift (by 4 degrees and 0.8 m over 200 s in the simulated lab) and
     leak into x and y through the lever arm of the sensor's mount."""
+    threads: int = 0
+    """KISS-ICP's registration threads; 0 uses every core (its default). 1 makes registration repeatable bit
+    for bit: with more, its parallel sums come out in varying order and the poses differ in the last bits
+    (3e-15 m between two extractions of one 20 s log), which closed-loop runs with a library learned from them
+    can amplify into different runs. One thread took 1.6 s against 1.0 s on that log. KISS-ICP fixes the count
+    for the whole process at its first registration (a static ``tbb::global_control``), so this takes effect
+    only in the first ``LidarOdometry`` a process makes."""
 
 
 @dataclass
@@ -81,6 +88,7 @@ def kiss_config(config: OdometryConfig):  # -> kiss_icp.config.KISSConfig (impor
     kiss.data.max_range = config.max_range
     kiss.data.min_range = config.min_range
     kiss.data.deskew = config.deskew
+    kiss.registration.max_num_threads = config.threads
     return kiss
 
 
