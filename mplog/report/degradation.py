@@ -22,7 +22,7 @@ Nothing here reads the ground truth or the wheel encoders: a degraded robot's en
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -54,8 +54,6 @@ class DegradationConfig:
     """Bootstrap replicates for the uncertainties."""
     min_moving_seconds: float = 10.0
     """Below this much commanded motion the estimates are refused."""
-    achieved_percentile: float = 99.0
-    """The largest achieved wheel speed is this percentile of the trajectory-derived speeds (noise-robust)."""
 
 
 @dataclass(frozen=True)
@@ -84,8 +82,6 @@ class SideResponse:
     side: str
     max_commanded: float
     """rad/s, the largest commanded wheel speed (as filtered)."""
-    max_achieved: Estimate
-    """rad/s, the largest wheel speed the trajectory shows (a high percentile, over the side's effective radius)."""
     saturated: bool
     """Whether the response goes flat while the command rises."""
     cap: Estimate | None
@@ -95,9 +91,15 @@ class SideResponse:
     effective_radius: Estimate
     """m, the radius the side rolls on."""
 
+    @property
+    def top_speed(self) -> float:
+        """rad/s, the largest wheel speed the side achieves: its cap, or (not saturating) the largest it was
+        commanded and followed, a lower bound."""
+        return self.cap.value if self.cap is not None else self.max_commanded
+
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
-        d["max_achieved"] = self.max_achieved.to_dict()
+        d["top_speed"] = self.top_speed
         d["cap"] = None if self.cap is None else self.cap.to_dict()
         d["effective_radius"] = self.effective_radius.to_dict()
         return d
@@ -361,11 +363,9 @@ def _bootstrap(
     caps_free: tuple[bool, bool],
     seed: int,
 ) -> FloatArray:
-    """Parameter replicates (B, len(params)) refitted on resampled one-second windows, plus each side's
-    largest achieved speed (two more columns)."""
+    """Parameter replicates (B, len(params)) refitted on resampled one-second windows."""
     rng = np.random.default_rng(seed)
     blocks = np.unique(response.block[response.valid])
-    fit = _as_fit(response, robot, params, caps_free)
     out = []
     for _ in range(config.bootstrap):
         drawn = rng.choice(blocks, size=blocks.size, replace=True)
@@ -373,19 +373,8 @@ def _bootstrap(
         weights = np.zeros(len(response.t))
         inside = response.valid
         weights[inside] = counts[np.searchsorted(blocks, response.block[inside])]
-        p = _Problem(response, robot, caps_free, weights).solve(params, config.robust_scale, max_nfev=20)
-        refit = replace(fit, radii=(float(p[0]), float(p[1])), inverse_track=float(p[2]))
-        out.append(np.concatenate([p, _max_achieved(refit, config, weights)]))
+        out.append(_Problem(response, robot, caps_free, weights).solve(params, config.robust_scale, max_nfev=20))
     return np.array(out)
-
-
-def _max_achieved(fit: Fit, config: DegradationConfig, weights: FloatArray | None = None) -> FloatArray:
-    """Each side's largest achieved wheel speed (rad/s): a high percentile of the trajectory-derived speeds."""
-    used = fit.used if weights is None else fit.used & (weights > 0)
-    achieved = np.abs(fit.achieved_wheels()[used])
-    if weights is not None:
-        achieved = np.repeat(achieved, weights[used].astype(int), axis=0)
-    return np.percentile(achieved, config.achieved_percentile, axis=0)
 
 
 def _summarise(
@@ -394,7 +383,6 @@ def _summarise(
     robot, response = fit.robot, fit.response
     kl, kr, g = fit.radii[0], fit.radii[1], fit.inverse_track
     rep_kl, rep_kr, rep_g = replicates[:, 0], replicates[:, 1], replicates[:, 2]
-    achieved = _max_achieved(fit, config)
     commanded = np.abs(fit.commanded_wheels()[fit.used]).max(axis=0)
     sides = []
     column = 3
@@ -407,7 +395,6 @@ def _summarise(
             SideResponse(
                 side=name,
                 max_commanded=float(commanded[s]),
-                max_achieved=Estimate.from_samples(float(achieved[s]), replicates[:, -2 + s]),
                 saturated=caps_free[s],
                 cap=cap,
                 seconds_past_cap=_seconds_past(response, s, fit.caps[s], config) if caps_free[s] else 0.0,

@@ -1,0 +1,179 @@
+"""The report's figures (PNG): what a person would rather look at than read.
+
+Each function draws one figure into one file (written atomically) and returns its path. Units are
+on every axis; every figure has a legend.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from mplog.grid import OCCUPIED, UNKNOWN, OccupancyGrid
+from mplog.io.atomic import atomic_path
+from mplog.primitives.primitive import MotionPrimitive
+from mplog.report.degradation import SIDES, Fit
+from mplog.report.inputs import WheelSpeeds
+from mplog.timeseries import Trajectory
+
+DPI = 110
+LOG_COLOUR, REF_COLOUR, CMD_COLOUR, MODEL_COLOUR, ENCODER_COLOUR = (
+    "tab:blue",
+    "tab:orange",
+    "0.35",
+    "tab:red",
+    "tab:green",
+)
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=DPI)
+    plt.close(fig)
+    return path
+
+
+def twist_figure(fit: Fit, path: Path, title: str) -> Path:
+    """Commanded against observed forward speed and yaw rate over time, with the fitted model's prediction."""
+    r = fit.response
+    commanded = r.commanded_twist(fit.robot)
+    predicted = fit.predicted_twist()
+    observed = np.stack([r.v_obs, r.w_obs], axis=-1)
+    t = r.t - r.t[0]
+    fig, axes = plt.subplots(2, 1, figsize=(12, 6), sharex=True, layout="constrained")
+    for i, (ax, label, unit) in enumerate(zip(axes, ("forward speed v", "yaw rate w"), ("m/s", "rad/s"), strict=True)):
+        ax.plot(t, commanded[:, i], color=CMD_COLOUR, lw=1.0, label="commanded (cmd_vel)")
+        ax.plot(t, observed[:, i], color=LOG_COLOUR, lw=1.0, label="observed (trajectory)")
+        ax.plot(t, predicted[:, i], color=MODEL_COLOUR, lw=0.8, ls="--", label="fitted model")
+        ax.set_ylabel(f"{label} ({unit})")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="upper right", ncols=3, fontsize=9)
+    axes[-1].set_xlabel("time since the start of the log (s)")
+    axes[0].set_title(f"{title}: commanded and observed motion (command shifted by the {r.lag:.2f} s lag)")
+    return _save(fig, path)
+
+
+def wheels_figure(
+    fit: Fit,
+    path: Path,
+    title: str,
+    reference: Fit | None = None,
+    encoders: WheelSpeeds | None = None,
+) -> Path:
+    """Commanded against achieved wheel speed per side: trajectory-derived points, the fitted response (and the
+    reference's), and the joint states where the log has them."""
+    r = fit.response
+    commanded = fit.commanded_wheels()
+    achieved = fit.achieved_wheels()
+    used = fit.used & (np.abs(commanded).max(axis=1) > 0.2)
+    encoder = r.filtered(encoders.at(r.fine_t)) if encoders is not None else None
+    reach = max(float(np.nanmax(np.abs(commanded[used]))), 1.0) * 1.05
+    x = np.linspace(-reach, reach, 400)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5.5), sharey=True, layout="constrained")
+    for s, (ax, name) in enumerate(zip(axes, SIDES, strict=True)):
+        ax.scatter(
+            commanded[used, s], achieved[used, s], s=3, alpha=0.35, color=LOG_COLOUR, label="from the trajectory"
+        )
+        if encoder is not None:
+            ax.scatter(
+                commanded[used, s],
+                encoder[used, s],
+                s=2,
+                alpha=0.25,
+                color=ENCODER_COLOUR,
+                label="joint states (encoders)",
+            )
+        ax.plot(x, x, color=CMD_COLOUR, lw=1.0, ls=":", label="ideal (achieved = commanded)")
+        ax.plot(x, np.clip(x, -fit.caps[s], fit.caps[s]), color=MODEL_COLOUR, lw=1.8, label="fitted response")
+        if reference is not None:
+            ax.plot(
+                x,
+                np.clip(x, -reference.caps[s], reference.caps[s]),
+                color=REF_COLOUR,
+                lw=1.4,
+                ls="--",
+                label="reference's fitted response",
+            )
+        cap = fit.caps[s]
+        ax.set_title(f"{name} side" + (f": saturates at {cap:.2f} rad/s" if np.isfinite(cap) else ": no saturation"))
+        ax.set_xlabel(f"commanded {name} wheel speed (rad/s)")
+        ax.grid(alpha=0.3)
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
+        ax.set_aspect("equal")
+    axes[0].set_ylabel("achieved wheel speed (rad/s)")
+    axes[1].legend(loc="lower right", fontsize=9, markerscale=4)
+    fig.suptitle(f"{title}: commanded against achieved wheel speed")
+    return _save(fig, path)
+
+
+def library_figure(
+    log: Sequence[MotionPrimitive],
+    path: Path,
+    title: str,
+    reference: Sequence[MotionPrimitive] = (),
+    log_exemplars: Sequence[MotionPrimitive] = (),
+    reference_exemplars: Sequence[MotionPrimitive] = (),
+) -> Path:
+    """End poses of the log's motion primitives against the reference's, relative to each MP's start; exemplars bold."""
+    fig, ax = plt.subplots(figsize=(7.5, 7), layout="constrained")
+    for prims, exemplars, colour, name in (
+        (reference, reference_exemplars, REF_COLOUR, "reference"),
+        (log, log_exemplars, LOG_COLOUR, "this log"),
+    ):
+        if prims:
+            end = np.array([mp.end_pose for mp in prims])
+            ax.scatter(
+                end[:, 0], end[:, 1], s=8, alpha=0.35, color=colour, label=f"{name}: {len(prims)} MPs' end poses"
+            )
+        if exemplars:
+            end = np.array([mp.end_pose for mp in exemplars])
+            ax.quiver(
+                end[:, 0],
+                end[:, 1],
+                np.cos(end[:, 2]),
+                np.sin(end[:, 2]),
+                color=colour,
+                angles="xy",
+                scale_units="xy",
+                scale=8.0,
+                width=0.004,
+                label=f"{name}: {len(exemplars)} exemplars (end pose, heading)",
+            )
+    ax.scatter([0.0], [0.0], marker="s", color="k", s=30, label="MP start (x forward)")
+    ax.set_xlabel("end x, forward of the start pose (m)")
+    ax.set_ylabel("end y, left of the start pose (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{title}: motion primitive end poses")
+    return _save(fig, path)
+
+
+def trajectory_figure(trajectory: Trajectory, grid: OccupancyGrid | None, path: Path, title: str) -> Path:
+    """The trajectory on the log's map (occupied black, free white, unknown grey)."""
+    fig, ax = plt.subplots(figsize=(8, 7), layout="constrained")
+    if grid is not None:
+        shade = np.full(grid.shape, 0.75)
+        shade[grid.data == 0] = 1.0
+        shade[grid.data >= OCCUPIED // 2] = 0.0
+        shade[grid.data == UNKNOWN] = 0.75
+        ax.imshow(shade, cmap="gray", vmin=0.0, vmax=1.0, origin="lower", extent=grid.extent, interpolation="nearest")
+        ax.plot([], [], "s", color="k", label="occupied (map)")
+    xy = trajectory.poses[:, :2]
+    ax.plot(xy[:, 0], xy[:, 1], color=LOG_COLOUR, lw=1.2, label=f"trajectory ({trajectory.path_length():.1f} m)")
+    ax.plot(*xy[0], "o", color="tab:green", ms=8, label="start")
+    ax.plot(*xy[-1], "X", color="tab:red", ms=9, label="end")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    ax.set_title(f"{title}: trajectory on the map" if grid is not None else f"{title}: trajectory (no map)")
+    return _save(fig, path)

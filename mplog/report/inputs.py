@@ -1,0 +1,57 @@
+"""What a report is made from: one log's commands, trajectory and what else it carries.
+
+Kept free of bag reading, so the estimates and figures can be driven from any source (an extract
+output folder, a bag, or a simulator record in the tests).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mplog.geometry import FloatArray
+from mplog.grid import OccupancyGrid
+from mplog.primitives.primitive import MotionPrimitive
+from mplog.timeseries import Commands, Trajectory
+
+
+@dataclass(frozen=True)
+class WheelSpeeds:
+    """Per-side wheel speeds over time (rad/s), e.g. the mean of each side's joint states."""
+
+    t: FloatArray
+    left: FloatArray
+    right: FloatArray
+
+    def at(self, t: FloatArray) -> FloatArray:
+        """Left and right speeds (..., 2) at times ``t``, linearly interpolated (zero outside the span)."""
+        t = np.asarray(t, dtype=float)
+        return np.stack(
+            [
+                np.interp(t, self.t, self.left, left=0.0, right=0.0),
+                np.interp(t, self.t, self.right, left=0.0, right=0.0),
+            ],
+            axis=-1,
+        )
+
+
+@dataclass(frozen=True)
+class LogData:
+    """One log, ready to be estimated and drawn."""
+
+    name: str
+    """A short name for titles and legends."""
+    source: str
+    """Where it came from (a bag, an extract folder)."""
+    trajectory: Trajectory
+    commands: Commands
+    localization: str
+    """How the trajectory was obtained (``kiss-icp``, ``given``, ...): said in the report."""
+    primitives: tuple[MotionPrimitive, ...] = ()
+    grid: OccupancyGrid | None = None
+    joint_states: WheelSpeeds | None = None
+    """The wheel encoders' view, where the bag has joint states: shown, labelled, never estimated from."""
+    truth: dict[str, Any] | None = None
+    """The simulator's ``mplog.truth`` document where the bag carries one: shown, never estimated from."""
