@@ -112,10 +112,7 @@ def observe(
     w_obs = np.full(n, np.nan)
     idx = np.nonzero(valid)[0]
     window = idx[:, None] + np.arange(-half, half + 1)[None, :]
-    dx = poses[window, 0] - poses[idx, 0][:, None]
-    dy = poses[window, 1] - poses[idx, 1][:, None]
-    heading = poses[idx, 2][:, None]
-    v_obs[idx] = (np.cos(heading) * dx + np.sin(heading) * dy) @ coeffs
+    v_obs[idx] = _arc_lengths(poses, yaw, idx, window) @ coeffs
     w_obs[idx] = yaw[window] @ coeffs
     block = np.floor((t - t[0]) / config.block_seconds).astype(int)
     blank = Response(
@@ -132,6 +129,24 @@ def observe(
         _taps=np.zeros((n, 2 * half + 1), dtype=int),
     )
     return _with_command(blank, commands, robot, lag, config.fine_step)
+
+
+def _arc_lengths(poses: FloatArray, yaw: FloatArray, idx: np.ndarray, window: np.ndarray) -> FloatArray:
+    """Signed distance along the path from each sample ``idx`` to its neighbours ``window`` (n, taps).
+
+    On a circular arc the chord to a neighbour points half its heading change off the heading, so its
+    forward component times turn / sin(turn) is the arc length: a constant speed on a curve then
+    differentiates to that speed, where the bare forward component loses speed on curves (1.2% at
+    1 rad/s through a 0.6 s filter, on an exact kinematic plant). The correction stays linear in the
+    positions, so pose noise does not bias it (the chord's length would: noise only adds to it).
+    """
+    dx = poses[window, 0] - poses[idx, 0][:, None]
+    dy = poses[window, 1] - poses[idx, 1][:, None]
+    heading = poses[idx, 2][:, None]
+    turn = np.clip(yaw[window] - yaw[idx][:, None], -1.2, 1.2)
+    safe = np.where(np.abs(turn) < 1e-6, 1.0, turn)
+    arc_over_forward = np.where(np.abs(turn) < 1e-6, 1.0, safe / np.sin(safe))
+    return (np.cos(heading) * dx + np.sin(heading) * dy) * arc_over_forward
 
 
 def _with_command(
