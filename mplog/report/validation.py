@@ -1,0 +1,155 @@
+"""``mplog bench report``: the degradation estimates against the truth on synthesized logs with known faults.
+
+The issue's check, end to end: synthesize a healthy reference and one log per fault (left cap 5,
+right cap 5, both 5, left tyres 0.9, a 10 kg payload) and a second healthy log, each its own seed;
+extract each (KISS-ICP on the simulated VLP-16); estimate; judge against the reference; compare with
+the truth each bag carries. A log passes when its verdict names its fault (and only it), its caps are
+within 10% of the truth and its radius ratio within 2%; the second healthy log passes when the
+verdict finds no degradation. More healthy logs (``healthy_extra``) show the spread of each estimate
+over healthy seeds, which is what the verdict's thresholds stand on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from mplog.report.degradation import Degradation, DegradationConfig, estimate_degradation
+from mplog.report.inputs import LogData
+from mplog.report.logs import load_log
+from mplog.report.truth import TruthValues
+from mplog.report.verdict import Thresholds, Verdict, judge
+from mplog.robot import Robot
+from mplog.sim.faults import Faults
+from mplog.sim.lidar import Vlp16
+from mplog.sim.synth import SynthSettings, synthesize
+from mplog.world import World
+
+CAP_TOLERANCE = 0.10
+RATIO_TOLERANCE = 0.02
+"""The issue's accuracy targets: caps within 10% of the truth (rad/s), the radius ratio within 2%."""
+
+CASES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "left cap 5": (("left_speed_cap=5",), ("speed_cap:left",)),
+    "right cap 5": (("right_speed_cap=5",), ("speed_cap:right",)),
+    "both caps 5": (("left_speed_cap=5", "right_speed_cap=5"), ("speed_cap:both",)),
+    "left radius 0.9": (("wheel_radius_scale_fl=0.9", "wheel_radius_scale_rl=0.9"), ("radius_ratio:left",)),
+    "payload 10 kg": (("payload_kg=10",), ("track_scale:",)),
+    "healthy": ((), ()),
+}
+"""Case name: (faults, the findings (kind:side) its verdict must make, and no others). A soft tyre may also
+slow the robot (speed_gain), which the verdict is allowed to say."""
+ALLOWED_EXTRA = {"left radius 0.9": ("speed_gain:",)}
+
+
+@dataclass
+class CaseResult:
+    name: str
+    seed: int
+    faults: str
+    truth: TruthValues
+    estimates: Degradation
+    verdict: Verdict
+    expected: tuple[str, ...]
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        return not self.problems
+
+
+@dataclass
+class Validation:
+    reference: Degradation
+    cases: list[CaseResult]
+    healthy: list[tuple[int, Degradation]]
+    """Every healthy log's estimates (the reference first), by seed: the spread behind the thresholds."""
+
+
+def validate(
+    workdir: str | Path,
+    robot: Robot,
+    world: World,
+    duration: float = 200.0,
+    seed: int = 0,
+    azimuth_step: float = 0.4,
+    healthy_extra: int = 0,
+    keep_bags: bool = False,
+    reuse: bool = False,
+    config: DegradationConfig | None = None,
+    thresholds: Thresholds | None = None,
+    on_case: Callable[[str], None] | None = None,
+) -> Validation:
+    """Run every case (and ``healthy_extra`` more healthy logs) in ``workdir``; seeds ``seed``, ``seed + 1``, ...
+
+    ``reuse`` takes the extractions a previous run left in ``workdir`` instead of synthesizing again (the
+    caller vouches that they were made with the same settings)."""
+    workdir = Path(workdir)
+    config = config or DegradationConfig()
+    say = on_case or (lambda text: None)
+
+    def make(name: str, faults: tuple[str, ...], case_seed: int) -> LogData:
+        slug = name.replace(" ", "_")
+        bag = workdir / f"{slug}.mcap"
+        folder = workdir / f"{slug}-extract"
+        if not (reuse and (folder / "source.json").is_file()):
+            say(f"synthesize {name} (seed {case_seed})")
+            settings = SynthSettings(
+                world=world,
+                robot=robot,
+                duration=duration,
+                seed=case_seed,
+                faults=Faults.parse(list(faults)),
+                lidar=Vlp16(azimuth_step_deg=azimuth_step),
+            )
+            synthesize(settings, bag)
+            say(f"extract {name}")
+        log = load_log(bag, folder, name=name) if bag.exists() else load_log(folder, folder, name=name)
+        if not keep_bags:
+            bag.unlink(missing_ok=True)
+        return log
+
+    def estimate(log: LogData) -> Degradation:
+        return estimate_degradation(log.trajectory, log.commands, robot, config, seed)[0]
+
+    reference = estimate(make("reference", (), seed))
+    healthy = [(seed, reference)]
+    cases = []
+    for i, (name, (faults, expected)) in enumerate(CASES.items(), start=1):
+        log = make(name, faults, seed + i)
+        estimates = estimate(log)
+        verdict = judge(estimates, robot, reference, thresholds)
+        assert log.truth is not None, "synthesized bags carry their truth"
+        truth = TruthValues.from_truth(log.truth, robot.max_wheel_speed)
+        result = CaseResult(name, seed + i, truth.faults, truth, estimates, verdict, expected)
+        result.problems = _problems(result)
+        cases.append(result)
+        say(f"{name}: {'pass' if result.passed else 'FAIL: ' + '; '.join(result.problems)}")
+        if not faults:
+            healthy.append((seed + i, estimates))
+    for k in range(healthy_extra):
+        extra_seed = seed + len(CASES) + 1 + k
+        healthy.append((extra_seed, estimate(make(f"healthy {extra_seed}", (), extra_seed))))
+    return Validation(reference, cases, healthy)
+
+
+def _problems(case: CaseResult) -> list[str]:
+    """What keeps a case from passing."""
+    problems = []
+    found = {f"{f.kind}:{f.side}" for f in case.verdict.findings}
+    for want in case.expected:
+        if not any(f.startswith(want) for f in found):
+            problems.append(f"the verdict does not name {want.rstrip(':')}")
+    allowed = case.expected + ALLOWED_EXTRA.get(case.name, ())
+    extra = sorted(f for f in found if not any(f.startswith(a) for a in allowed))
+    if extra:
+        problems.append(f"the verdict also names {', '.join(extra)}")
+    for side, true_cap in (("left", case.truth.left_cap), ("right", case.truth.right_cap)):
+        est = case.estimates.side(side).cap
+        if true_cap is not None and (est is None or abs(est.value / true_cap - 1.0) > CAP_TOLERANCE):
+            problems.append(f"{side} cap {'not found' if est is None else f'{est.value:.2f}'} vs {true_cap:g} rad/s")
+    ratio = case.estimates.radius_ratio.value
+    if abs(ratio / case.truth.radius_ratio - 1.0) > RATIO_TOLERANCE:
+        problems.append(f"radius ratio {ratio:.3f} vs {case.truth.radius_ratio:.3f}")
+    return problems
