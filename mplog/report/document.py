@@ -45,6 +45,8 @@ class ReportContent:
     truth: TruthValues | None = None
     figures: tuple[tuple[str, str], ...] = ()
     """(file name, caption) of each figure, in order."""
+    libraries: tuple[tuple[int, int] | None, tuple[int, int] | None] = (None, None)
+    """(exemplars, MPs) of the log's and the reference's motion primitive libraries."""
     command: str = ""
 
 
@@ -70,6 +72,10 @@ def report_json(content: ReportContent) -> dict[str, Any]:
         "settings": _settings(c.config),
         "encoders": None if c.encoders is None else asdict(c.encoders),
         "truth": None if c.truth is None else c.truth.to_dict(),
+        "libraries": {
+            role: None if size is None else {"exemplars": size[0], "primitives": size[1]}
+            for role, size in zip(("log", "reference"), c.libraries, strict=True)
+        },
         "figures": [{"file": f, "caption": caption} for f, caption in c.figures],
     }
 
@@ -135,12 +141,17 @@ def _inputs_paragraph(c: ReportContent) -> str:
         f"{log.trajectory.path_length():.1f} m driven; trajectory from {log.localization}, commands from the "
         f"velocity command topic."
     )
+    log_lib, ref_lib = c.libraries
+    if log_lib is not None:
+        text += f" Its motion primitive library: {log_lib[0]} exemplars of {log_lib[1]} MPs."
     if c.reference is not None:
         ref = c.reference
         text += (
             f" Healthy reference: `{ref.source}` ({ref.trajectory.duration:.0f} s, trajectory from {ref.localization});"
             " every change is stated against it."
         )
+        if ref_lib is not None:
+            text += f" The reference's library: {ref_lib[0]} exemplars of {ref_lib[1]} MPs."
     else:
         r = c.robot
         text += (

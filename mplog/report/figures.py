@@ -6,7 +6,6 @@ on every axis; every figure has a legend.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -17,7 +16,7 @@ import numpy as np
 
 from mplog.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from mplog.io.atomic import atomic_path
-from mplog.primitives.primitive import MotionPrimitive
+from mplog.primitives.library import Library
 from mplog.report.degradation import SIDES, Fit
 from mplog.report.inputs import WheelSpeeds
 from mplog.timeseries import Trajectory
@@ -113,46 +112,35 @@ def wheels_figure(
     return _save(fig, path)
 
 
-def library_figure(
-    log: Sequence[MotionPrimitive],
-    path: Path,
-    title: str,
-    reference: Sequence[MotionPrimitive] = (),
-    log_exemplars: Sequence[MotionPrimitive] = (),
-    reference_exemplars: Sequence[MotionPrimitive] = (),
-) -> Path:
-    """End poses of the log's motion primitives against the reference's, relative to each MP's start; exemplars bold."""
+def library_figure(log: Library | None, reference: Library | None, path: Path, title: str) -> Path:
+    """The exemplars' end poses (with headings) of the log's MP library against the reference's, relative to each
+    MP's start; every member's end pose faint behind them."""
     fig, ax = plt.subplots(figsize=(7.5, 7), layout="constrained")
-    for prims, exemplars, colour, name in (
-        (reference, reference_exemplars, REF_COLOUR, "reference"),
-        (log, log_exemplars, LOG_COLOUR, "this log"),
-    ):
-        if prims:
-            end = np.array([mp.end_pose for mp in prims])
-            ax.scatter(
-                end[:, 0], end[:, 1], s=8, alpha=0.35, color=colour, label=f"{name}: {len(prims)} MPs' end poses"
-            )
-        if exemplars:
-            end = np.array([mp.end_pose for mp in exemplars])
-            ax.quiver(
-                end[:, 0],
-                end[:, 1],
-                np.cos(end[:, 2]),
-                np.sin(end[:, 2]),
-                color=colour,
-                angles="xy",
-                scale_units="xy",
-                scale=8.0,
-                width=0.004,
-                label=f"{name}: {len(exemplars)} exemplars (end pose, heading)",
-            )
-    ax.scatter([0.0], [0.0], marker="s", color="k", s=30, label="MP start (x forward)")
+    for library, colour, name in ((reference, REF_COLOUR, "reference"), (log, LOG_COLOUR, "this log")):
+        if library is None or not len(library):
+            continue
+        members = np.array([m.end_pose for c in library for m in c.members]).reshape(-1, 3)
+        ax.scatter(members[:, 0], members[:, 1], s=6, alpha=0.25, color=colour, label=f"{name}: {len(members)} MPs")
+        end = np.array([c.exemplar.end_pose for c in library])
+        ax.quiver(
+            end[:, 0],
+            end[:, 1],
+            np.cos(end[:, 2]),
+            np.sin(end[:, 2]),
+            color=colour,
+            angles="xy",
+            scale_units="xy",
+            scale=8.0,
+            width=0.005,
+            label=f"{name}: {len(end)} exemplars (end pose, heading)",
+        )
+    ax.scatter([0.0], [0.0], marker="s", color="k", s=30, label="MP start (facing +x)")
     ax.set_xlabel("end x, forward of the start pose (m)")
     ax.set_ylabel("end y, left of the start pose (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"{title}: motion primitive end poses")
+    ax.set_title(f"{title}: motion primitive library, end poses after 1 MP")
     return _save(fig, path)
 
 

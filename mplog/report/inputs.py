@@ -13,6 +13,7 @@ import numpy as np
 
 from mplog.geometry import FloatArray
 from mplog.grid import OccupancyGrid
+from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.timeseries import Commands, Trajectory
 
@@ -50,6 +51,8 @@ class LogData:
     localization: str
     """How the trajectory was obtained (``kiss-icp``, ``given``, ...): said in the report."""
     primitives: tuple[MotionPrimitive, ...] = ()
+    library: Library | None = None
+    """The log's MP library where one was made (``mplog cluster``); else the report clusters ``primitives``."""
     grid: OccupancyGrid | None = None
     joint_states: WheelSpeeds | None = None
     """The wheel encoders' view, where the bag has joint states: shown, labelled, never estimated from."""

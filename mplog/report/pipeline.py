@@ -14,6 +14,8 @@ import numpy as np
 
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import write_document
+from mplog.primitives.cluster import ClusterSettings, build_library
+from mplog.primitives.library import Library
 from mplog.report import figures
 from mplog.report.degradation import Degradation, DegradationConfig, Fit, estimate_degradation
 from mplog.report.document import (
@@ -69,7 +71,8 @@ def make_report(
     advance(1)
     verdict = judge(estimates, robot, ref_estimates, thresholds)
 
-    captions = _draw(log, fit, reference, ref_fit, output)
+    libraries = (library_of(log, robot, seed), library_of(reference, robot, seed) if reference is not None else None)
+    captions = _draw(log, fit, reference, ref_fit, libraries, output)
     advance(1)
     truth = None
     if show_truth and log.truth is not None:
@@ -87,6 +90,7 @@ def make_report(
         encoders=encoder_summary(fit, log.joint_states) if log.joint_states is not None else None,
         truth=truth,
         figures=tuple(captions),
+        libraries=tuple(None if lib is None else (len(lib), lib.member_count) for lib in libraries),  # type: ignore[arg-type]
         command=command,
     )
     markdown = write_text(output / "report.md", report_markdown(content))
@@ -95,8 +99,22 @@ def make_report(
     return ReportResult(verdict, estimates, ref_estimates, markdown, doc, tuple(output / name for name, _ in captions))
 
 
+def library_of(log: LogData, robot: Robot, seed: int) -> Library | None:
+    """The log's library, or one clustered from its motion primitives (None with fewer than two)."""
+    if log.library is not None:
+        return log.library
+    if len(log.primitives) < 2:
+        return None
+    return build_library(log.primitives, ClusterSettings(seed=seed), robot)
+
+
 def _draw(
-    log: LogData, fit: Fit, reference: LogData | None, ref_fit: Fit | None, output: Path
+    log: LogData,
+    fit: Fit,
+    reference: LogData | None,
+    ref_fit: Fit | None,
+    libraries: tuple[Library | None, Library | None],
+    output: Path,
 ) -> list[tuple[str, str]]:
     """Every figure, and its caption."""
     out = []
@@ -107,15 +125,16 @@ def _draw(
     if log.joint_states is not None:
         what += "; the joint states (wheel encoders) overlaid"
     out.append(("wheels.png", what + "."))
-    if log.primitives or (reference is not None and reference.primitives):
-        figures.library_figure(
-            log.primitives,
-            output / "library.png",
-            log.name,
-            reference.primitives if reference is not None else (),
+    if any(lib is not None for lib in libraries):
+        figures.library_figure(libraries[0], libraries[1], output / "library.png", log.name)
+        against = " against the reference's" if libraries[1] is not None else ""
+        out.append(
+            (
+                "library.png",
+                f"The log's motion primitive library{against}: exemplars' end poses and headings, relative to each "
+                "MP's start, every MP's end pose faint behind them.",
+            )
         )
-        against = " against the reference's" if reference is not None else ""
-        out.append(("library.png", f"End poses of the log's motion primitives{against}, relative to each start."))
     figures.trajectory_figure(log.trajectory, log.grid, output / "trajectory.png", log.name)
     out.append(("trajectory.png", "The trajectory on the log's map." if log.grid is not None else "The trajectory."))
     return out
