@@ -18,6 +18,7 @@ from mplog.cli import (
     cluster,  # noqa: F401
     demo,  # noqa: F401
     library,  # noqa: F401
+    plan,  # noqa: F401
     synth,  # noqa: F401
 )
 from mplog.cli.app import app
