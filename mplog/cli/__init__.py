@@ -15,10 +15,12 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    bench_report,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
     library,  # noqa: F401
     plan,  # noqa: F401
+    report,  # noqa: F401
     synth,  # noqa: F401
 )
 from mplog.cli.app import app

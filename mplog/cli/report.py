@@ -23,7 +23,7 @@ def report(
         ),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Report folder [default: <log name>-report].")
+        Path | None, typer.Option("--output", "-o", help="Report folder (default: <log name>-report).")
     ] = None,
     robot: str = options.ROBOT,
     truth: Annotated[

@@ -30,7 +30,7 @@ from mplog.io.bag import Bag, open_bag, resolve_bag_path
 from mplog.io.commands_csv import read_commands_csv, write_commands_csv
 from mplog.io.jsonfile import read_document, write_document
 from mplog.io.map_files import load_map
-from mplog.io.series import SeriesCollector
+from mplog.io.messages import command_of, message_time
 from mplog.io.topics import choose_command_topic
 from mplog.io.tum import read_tum
 from mplog.primitives.primitive import load_primitives
@@ -135,11 +135,14 @@ def _stem(path: Path) -> str:
 def _read_side_data(bag: Bag, command_topic: str | None, clock: str) -> SideData:
     """Commands, per-side joint-state wheel speeds and the truth document, in one pass over the bag."""
     choice = choose_command_topic(bag, command_topic)
-    collector = SeriesCollector(choice.topic if choice is not None else None, None, clock)
+    command = choice.topic if choice is not None else None
     joints = bag.topics.get(JOINT_STATES)
     joints = joints if joints is not None and joints.msgtype == JOINT_STATE_TYPE and joints.readable else None
     truth_topic = bag.topics.get(TRUTH_TOPIC)
-    topics = [*collector.names, *([joints.name] if joints else []), *([TRUTH_TOPIC] if truth_topic else [])]
+    topics = [*([command.name] if command else []), *([joints.name] if joints else [])]
+    topics += [TRUTH_TOPIC] if truth_topic else []
+    cmd_t: list[float] = []
+    cmd_vw: list[tuple[float, float]] = []
     speed_t: list[float] = []
     speeds: list[tuple[float, float]] = []
     truth = None
@@ -147,20 +150,26 @@ def _read_side_data(bag: Bag, command_topic: str | None, clock: str) -> SideData
         if joints is not None and topic == joints.name:
             side = _side_speeds(msg)
             if side is not None:
-                stamp = msg.header.stamp
-                t = float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-                speed_t.append(t if clock == "header" and t > 0 else receive * 1e-9)
+                speed_t.append(message_time(msg, receive, clock))
                 speeds.append(side)
         elif topic == TRUTH_TOPIC:
             truth = _truth_of(msg)
-        else:
-            collector.take(topic, receive, msg)
+        elif command is not None:
+            cmd_t.append(message_time(msg, receive, clock))
+            cmd_vw.append(command_of(msg, command.msgtype))
     wheel_speeds = None
     if len(speed_t) > 1 and np.all(np.diff(speed_t) >= 0):
         keep = _last_of_each_time(np.array(speed_t))
         a = np.array(speeds)[keep]
         wheel_speeds = WheelSpeeds(np.array(speed_t)[keep], a[:, 0], a[:, 1])
-    return SideData(collector.commands(), wheel_speeds, truth)
+    commands = None
+    if command is not None:
+        vw = np.asarray(cmd_vw, dtype=float).reshape(-1, 2)
+        try:
+            commands = Commands(np.asarray(cmd_t), vw[:, 0], vw[:, 1])
+        except InputError as exc:
+            raise BagError(f"{bag.path}: {command.name}: {exc}") from None
+    return SideData(commands, wheel_speeds, truth)
 
 
 def _last_of_each_time(t: np.ndarray) -> np.ndarray:
