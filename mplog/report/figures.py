@@ -122,6 +122,15 @@ def library_figure(log: Library | None, reference: Library | None, path: Path, t
         members = np.array([m.end_pose for c in library for m in c.members]).reshape(-1, 3)
         ax.scatter(members[:, 0], members[:, 1], s=6, alpha=0.25, color=colour, label=f"{name}: {len(members)} MPs")
         end = np.array([c.exemplar.end_pose for c in library])
+        ax.scatter(
+            end[:, 0],
+            end[:, 1],
+            s=36,
+            color=colour,
+            edgecolors="k",
+            linewidths=0.5,
+            label=f"{name}: {len(end)} exemplar{'s' if len(end) != 1 else ''} (end pose, heading)",
+        )
         ax.quiver(
             end[:, 0],
             end[:, 1],
@@ -130,9 +139,8 @@ def library_figure(log: Library | None, reference: Library | None, path: Path, t
             color=colour,
             angles="xy",
             scale_units="xy",
-            scale=8.0,
-            width=0.005,
-            label=f"{name}: {len(end)} exemplars (end pose, heading)",
+            scale=12.0,
+            width=0.004,
         )
     ax.scatter([0.0], [0.0], marker="s", color="k", s=30, label="MP start (facing +x)")
     ax.set_xlabel("end x, forward of the start pose (m)")

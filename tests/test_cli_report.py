@@ -1,0 +1,83 @@
+"""mplog report end to end on a short synthesized bag: the files, the cache, an extract folder as LOG, user errors."""
+
+import json
+
+import pytest
+from test_synth import run_mplog
+
+SHORT = ["--duration", "15", "--azimuth-step", "1"]
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report-bags") / "capped.mcap"
+    from test_synth import invoke
+
+    assert invoke("synth", *SHORT, "--seed", "2", "--fault", "left_speed_cap=5", "--output", str(path)) == 0
+    return path
+
+
+@pytest.mark.slow
+def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
+    out = tmp_path / "rep"
+    code, stdout, _ = run_mplog(capsys, "report", str(bag), "--output", str(out), "--bootstrap", "20")
+    assert code == 0
+    assert stdout.startswith(f"{out / 'report.md'}: ") and stdout.count("\n") == 1
+    for name in ("report.md", "report.json", "twist.png", "wheels.png", "library.png", "trajectory.png"):
+        assert (out / name).is_file(), name
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["format"] == "mplog.report"
+    assert doc["log"]["localization"] == "KISS-ICP lidar odometry"
+    assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
+    assert doc["command"].startswith("mplog report ")
+    extracted = out / "extract-log"
+    assert (extracted / "commands.csv").is_file() and (extracted / "trajectory.tum").is_file()
+    stamp = (extracted / "trajectory.tum").stat().st_mtime_ns
+
+    # Again on the unchanged bag: the extraction is reused.
+    assert run_mplog(capsys, "report", str(bag), "--output", str(out), "--bootstrap", "20")[0] == 0
+    assert (extracted / "trajectory.tum").stat().st_mtime_ns == stamp
+
+    # The extract folder itself as LOG, and as its own reference: no change against itself.
+    other = tmp_path / "rep2"
+    code, stdout, _ = run_mplog(
+        capsys,
+        "report",
+        str(extracted),
+        "--reference",
+        str(extracted),
+        "-o",
+        str(other),
+        "--no-truth",
+        "--bootstrap",
+        "20",
+    )
+    assert code == 0
+    doc = json.loads((other / "report.json").read_text())
+    assert doc["truth"] is None
+    assert doc["estimates"] == doc["reference_estimates"]
+    assert all(f["kind"] == "speed_cap" for f in doc["verdict"]["findings"]), (
+        "a log against itself changes nothing else"
+    )
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["missing.mcap"], "no such bag or folder"),
+        (["."], "neither an extract output folder"),
+    ],
+)
+def test_user_errors_are_one_line(args, message, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, stderr = run_mplog(capsys, "report", *args, "--output", str(tmp_path / "out"))
+    assert code == 2
+    assert message in stderr and stderr.count("\n") == 1
+
+
+def test_an_output_that_is_a_file_is_refused(bag, tmp_path, capsys):
+    target = tmp_path / "file.txt"
+    target.write_text("keep me")
+    code, _, stderr = run_mplog(capsys, "report", str(bag), "--output", str(target))
+    assert code == 2 and "is a file" in stderr
+    assert target.read_text() == "keep me"
