@@ -81,3 +81,24 @@ def test_an_output_that_is_a_file_is_refused(bag, tmp_path, capsys):
     code, _, stderr = run_mplog(capsys, "report", str(bag), "--output", str(target))
     assert code == 2 and "is a file" in stderr
     assert target.read_text() == "keep me"
+
+
+def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, capsys):
+    """A real ROS 1 bag with no commands and no lidar: its wheel odometry's twist stands in for the commands and
+    its pose for the trajectory. Forward speed and the two sides must agree (gain and radius ratio 1), and the
+    yaw within 10%; this bag's twist lags its pose by about half a second (measured), which the lag finds."""
+    odom = "/husky_velocity_controller/odom"
+    bag = realdata / "husky_odom" / "test1.bag"
+    out = tmp_path / "husky"
+    code, _, _ = run_mplog(
+        capsys, "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "-o", str(out), "--bootstrap", "20"
+    )
+    assert code == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["verdict"]["degraded"] is False
+    e = doc["estimates"]
+    assert e["speed_gain"]["value"] == pytest.approx(1.0, abs=0.01)
+    assert e["radius_ratio"]["value"] == pytest.approx(1.0, abs=0.01)
+    assert e["track_scale"]["value"] == pytest.approx(1.0, abs=0.1)
+    assert e["lag"] == pytest.approx(-0.55, abs=0.1)
+    assert doc["log"]["localization"] == "the bag's pose topic" and not doc["log"]["has_map"]

@@ -43,9 +43,11 @@ class DegradationConfig:
     robust_scale: float = 0.03
     """m/s; residuals beyond this count linearly (soft L1), so a bump into a wall or a slipping start
     does not drag the fit."""
-    lags: tuple[float, float, float] = (-0.1, 0.5, 0.01)
-    """Seconds: the command-to-motion lags searched (from, to, step); covers the response's own delay and a
-    pose clock stamped at the scan's start or end."""
+    lags: tuple[float, float, float] = (-1.0, 1.0, 0.01)
+    """Seconds: the command-to-motion lags searched (from, to, step). Wide on purpose: besides the response's
+    own delay (0.01 to 0.02 s in the simulator) a log's clocks may disagree, a pose may be stamped at a scan's
+    start or end, and a measured twist standing in for the commands may be filtered (the real Husky bag in
+    the tests: its odometry's twist lags its pose by about 0.5 s)."""
     saturation_margin: float = 0.1
     """A side counts as commanded past its cap where the command exceeds the cap by this fraction."""
     min_saturated_seconds: float = 2.0

@@ -162,6 +162,7 @@ def trajectory_figure(trajectory: Trajectory, grid: OccupancyGrid | None, path: 
         shade[grid.data == UNKNOWN] = 0.75
         ax.imshow(shade, cmap="gray", vmin=0.0, vmax=1.0, origin="lower", extent=grid.extent, interpolation="nearest")
         ax.plot([], [], "s", color="k", label="occupied (map)")
+        ax.plot([], [], "s", color="0.75", label="unknown (map)")
     xy = trajectory.poses[:, :2]
     ax.plot(xy[:, 0], xy[:, 1], color=LOG_COLOUR, lw=1.2, label=f"trajectory ({trajectory.path_length():.1f} m)")
     ax.plot(*xy[0], "o", color="tab:green", ms=8, label="start")
