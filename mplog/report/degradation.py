@@ -411,7 +411,7 @@ def _summarise(
         radius_ratio=Estimate.from_samples(kl / kr, rep_kl / rep_kr),
         track_scale=Estimate.from_samples(1.0 / (g * b), 1.0 / (rep_g * b)),
         speed_gain=Estimate.from_samples(0.5 * (kl + kr) / r, 0.5 * (rep_kl + rep_kr) / r),
-        lag=response.lag,
+        lag=round(response.lag, 6),
         samples=int(fit.used.sum()),
         moving_seconds=moving_seconds,
         residual_rms=(float(np.sqrt(np.mean(residual[:, 0] ** 2))), float(np.sqrt(np.mean(residual[:, 1] ** 2)))),
