@@ -15,9 +15,13 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    bench_extract,  # noqa: F401
     bench_report,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
+    evaluate,  # noqa: F401
+    extract,  # noqa: F401
+    info,  # noqa: F401
     library,  # noqa: F401
     plan,  # noqa: F401
     report,  # noqa: F401

@@ -1,14 +1,15 @@
 """An occupancy grid from registered scans, built as they arrive (memory grows with the area, not the log).
 
 Scans are placed with the planar base pose and the nominal extrinsic (not the full odometry pose,
-whose tilt drifts), so heights are measured from the floor. The floor's height in base_link is
-estimated from the first scan (the most common height among returns below the sensor).
+whose tilt drifts), so heights are measured from the floor (``odometry.ground``).
 
 - A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
-- Free space is traced along the beams in the plane: around the sensor, azimuth bins are free out to
-  the nearest obstacle hit in the bin, or, where the bin has none, out to its farthest floor return
-  (the beam reached the floor there, so nothing stood in between), at most ``free_range``. Returns
-  above ``max_height`` free nothing: such beams may pass over low obstacles.
+- Free space is traced along the beams that reached the floor: around the sensor, an azimuth bin is
+  free out to its farthest floor return (nothing stood in that beam's way), but never past the
+  nearest obstacle hit in the bin, and at most ``free_range``. Beams that end on an obstacle or above
+  the band free nothing, since a beam passing over a low box proves nothing below it. Bins no beam
+  fell in take the smaller reach of their nearest neighbours within ``max_gap``, so a scan coarser than
+  the bins still frees the space between its beams.
 - A scan is added when the robot has moved ``keyframe_distance`` or turned ``keyframe_angle`` since
   the last one added, so standing still does not count the same view many times.
 - A cell is occupied where hits make up at least ``occupied_ratio`` of its observations (hits plus
@@ -23,6 +24,7 @@ import numpy as np
 
 from mplog.geometry import FloatArray, se2_relative, se2_transform_points
 from mplog.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+from mplog.odometry.ground import Ground
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,8 @@ class MapConfig:
     """Metres above the floor up to which a return is an obstacle."""
     free_range: float = 15.0
     """Metres; free space is traced no farther from the sensor than this."""
+    max_gap: float = np.radians(1.5)
+    """Radians; empty azimuth bins up to this far from a filled one on each side take the smaller reach."""
     keyframe_distance: float = 0.25
     keyframe_angle: float = np.radians(10.0)
     occupied_ratio: float = 0.3
@@ -45,11 +49,10 @@ _GROW_MARGIN = 5.0
 
 
 class OccupancyMapper:
-    def __init__(self, base_t_sensor: FloatArray, config: MapConfig | None = None) -> None:
+    def __init__(self, ground: Ground, config: MapConfig | None = None) -> None:
         self.config = config or MapConfig()
-        self._b = np.asarray(base_t_sensor, dtype=float)
-        self.floor_z: float | None = None
-        """Height of the floor in base_link, estimated from the first scan added."""
+        self.ground = ground
+        self._b = ground.base_t_sensor
         self.keyframes = 0
         self._last: FloatArray | None = None
         self._origin = np.zeros(2)  # map-frame corner of cell (0, 0), a multiple of the resolution
@@ -57,6 +60,13 @@ class OccupancyMapper:
         self._free = np.zeros((0, 0), dtype=np.int32)
         n_bins = int(np.ceil(2.0 * np.pi * self.config.free_range / self.config.resolution))
         self._bins = max(n_bins, 360)
+        centres = (np.arange(self._bins) + 0.5) * (2.0 * np.pi / self._bins) - np.pi
+        self._bin_directions = np.stack([np.cos(centres), np.sin(centres)], axis=-1)
+
+    def _bin_of(self, dx: FloatArray, dy: FloatArray) -> np.ndarray:
+        """Azimuth bin of directions (dx, dy) seen from the sensor."""
+        scaled = (np.arctan2(dy, dx) + np.pi) * (self._bins / (2.0 * np.pi))
+        return scaled.astype(np.int64) % self._bins
 
     def wants(self, base_pose: FloatArray) -> bool:
         """Whether a scan taken at planar base pose (3,) would add a new view."""
@@ -71,12 +81,10 @@ class OccupancyMapper:
         cfg = self.config
         self._last = np.asarray(base_pose, dtype=float)
         self.keyframes += 1
-        pts = np.asarray(points, dtype=float) @ self._b[:3, :3].T + self._b[:3, 3]
+        pts = self.ground.in_base(points)
         if pts.shape[0] == 0:
             return
-        if self.floor_z is None:
-            self.floor_z = self._estimate_floor(pts)
-        height = pts[:, 2] - self.floor_z
+        height = pts[:, 2] - self.ground.floor_z
         obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
         floor = height < cfg.min_height
         xy = se2_transform_points(self._last, pts[:, :2])
@@ -84,49 +92,55 @@ class OccupancyMapper:
 
         rel = xy - sensor
         rng = np.hypot(rel[:, 0], rel[:, 1])
-        bins = ((np.arctan2(rel[:, 1], rel[:, 0]) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
+        bins = self._bin_of(rel[:, 0], rel[:, 1])
         nearest = np.full(self._bins, np.inf)
         np.minimum.at(nearest, bins[obstacle], rng[obstacle])
-        farthest_floor = np.zeros(self._bins)
-        np.maximum.at(farthest_floor, bins[floor], rng[floor])
-        reach = np.where(np.isfinite(nearest), nearest - cfg.resolution, farthest_floor)
-        reach = np.clip(reach, 0.0, cfg.free_range)
+        reach = np.zeros(self._bins)
+        np.maximum.at(reach, bins[floor], rng[floor])
+        reach = np.clip(np.minimum(reach, nearest - cfg.resolution), 0.0, cfg.free_range)
+        filled = np.zeros(self._bins, dtype=bool)
+        filled[bins] = True
+        reach = self._fill_gaps(reach, filled)
 
-        r_max = float(reach.max())
+        # The free region is the star polygon of the bins' reaches; only its bounding box is rasterised.
+        ends = sensor + reach[:, None] * self._bin_directions
         hit_xy = xy[obstacle]
-        lo = np.minimum(sensor - r_max, hit_xy.min(axis=0) if hit_xy.size else sensor)
-        hi = np.maximum(sensor + r_max, hit_xy.max(axis=0) if hit_xy.size else sensor)
+        lo, hi = np.minimum(ends.min(axis=0), sensor), np.maximum(ends.max(axis=0), sensor)
+        if hit_xy.size:
+            lo, hi = np.minimum(lo, hit_xy.min(axis=0)), np.maximum(hi, hit_xy.max(axis=0))
         self._cover(lo, hi)
 
         res = cfg.resolution
-        if r_max > 0.0:
-            c0 = np.floor((sensor - r_max - self._origin) / res).astype(np.int64)
-            c1 = np.floor((sensor + r_max - self._origin) / res).astype(np.int64) + 1
+        if reach.max() > 0.0:
+            c0 = np.floor((ends.min(axis=0) - self._origin) / res).astype(np.int64)
+            c1 = np.floor((ends.max(axis=0) - self._origin) / res).astype(np.int64) + 1
             cols = np.arange(c0[0], c1[0])
             rows = np.arange(c0[1], c1[1])
-            cx = self._origin[0] + (cols + 0.5) * res - sensor[0]
-            cy = self._origin[1] + (rows + 0.5) * res - sensor[1]
-            dx, dy = np.meshgrid(cx, cy)
-            cell_bins = ((np.arctan2(dy, dx) + np.pi) * (self._bins / (2.0 * np.pi))).astype(np.int64) % self._bins
-            seen = np.hypot(dx, dy) < reach[cell_bins]
+            dx = (self._origin[0] + (cols + 0.5) * res - sensor[0])[None, :]
+            dy = (self._origin[1] + (rows + 0.5) * res - sensor[1])[:, None]
+            seen = np.hypot(dx, dy) < reach[self._bin_of(dx, dy)]
             self._free[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1] += seen
         if hit_xy.size:
-            cells = np.floor((hit_xy - self._origin) / res).astype(np.int64)
-            flat = np.unique(cells[:, 1] * self._hits.shape[1] + cells[:, 0])
-            self._hits.flat[flat] += 1
+            cells = ((hit_xy - self._origin) * (1.0 / res)).astype(np.int64)
+            # Fancy-index increments do not accumulate repeats: each cell counts once per scan.
+            self._hits.flat[cells[:, 1] * self._hits.shape[1] + cells[:, 0]] += 1
 
-    def _estimate_floor(self, pts: FloatArray) -> float:
-        """The most common height (2 cm bins) of returns well below the sensor and away from the robot."""
-        sensor_z = float(self._b[2, 3])
-        horizontal = np.hypot(pts[:, 0] - self._b[0, 3], pts[:, 1] - self._b[1, 3])
-        low = pts[(pts[:, 2] < sensor_z - 0.1) & (horizontal > 0.5) & (horizontal < self.config.free_range), 2]
-        if low.size < 50:
-            return 0.0
-        edges = np.arange(low.min(), low.max() + 0.04, 0.02)
-        counts, edges = np.histogram(low, bins=edges)
-        i = int(np.argmax(counts))
-        in_bin = low[(low >= edges[i]) & (low <= edges[i + 1])]
-        return float(np.median(in_bin))
+    def _fill_gaps(self, reach: FloatArray, filled: np.ndarray) -> FloatArray:
+        """Reach of empty bins: the smaller of the nearest filled bins' on both sides, if both are near."""
+        if filled.all() or not filled.any():
+            return reach
+        n = self._bins
+        idx = np.arange(n)
+        tiled = np.concatenate([filled, filled, filled])  # wrap around the circle
+        marks = np.where(tiled, np.arange(3 * n), -1)
+        before = np.maximum.accumulate(marks)[n : 2 * n]
+        marks = np.where(tiled, np.arange(3 * n), 4 * n)
+        after = np.minimum.accumulate(marks[::-1])[::-1][n : 2 * n]
+        limit = self.config.max_gap * n / (2.0 * np.pi)
+        near = ~filled & (idx + n - before <= limit) & (after - idx - n <= limit)
+        out = reach.copy()
+        out[near] = np.minimum(reach[before[near] % n], reach[after[near] % n])
+        return out
 
     def _cover(self, lo: FloatArray, hi: FloatArray) -> None:
         """Grow the count arrays so the map-frame box [lo, hi] lies on them."""
