@@ -31,7 +31,8 @@ def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
     assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
     assert doc["command"].startswith("mplog report ")
     extracted = out / "extract-log"
-    assert (extracted / "commands.csv").is_file() and (extracted / "trajectory.tum").is_file()
+    for name in ("commands.csv", "wheel_speeds.csv", "truth.json", "trajectory.tum", "library.json"):
+        assert (extracted / name).is_file(), name
     stamp = (extracted / "trajectory.tum").stat().st_mtime_ns
 
     # Again on the unchanged bag: the extraction is reused.
@@ -59,6 +60,20 @@ def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
     assert all(f["kind"] == "speed_cap" for f in doc["verdict"]["findings"]), (
         "a log against itself changes nothing else"
     )
+
+
+@pytest.mark.slow
+def test_report_on_what_mplog_extract_wrote(bag, tmp_path, capsys):
+    """An extract folder holds no commands: they, the joint states and the truth come from the bag it names."""
+    folder = tmp_path / "extracted"
+    assert run_mplog(capsys, "extract", str(bag), "--output", str(folder))[0] == 0
+    assert not (folder / "commands.csv").exists()
+    out = tmp_path / "rep"
+    assert run_mplog(capsys, "report", str(folder), "-o", str(out), "--bootstrap", "20")[0] == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
+    assert doc["libraries"]["log"]["primitives"] > 0, "the folder's library.json"
+    assert not (folder / "commands.csv").exists(), "the input folder is not written to"
 
 
 @pytest.mark.parametrize(

@@ -1,12 +1,13 @@
 """A report's LOG, from a bag or from an extract output folder, as ``LogData``.
 
-A bag is extracted first (``mplog.extraction``: KISS-ICP, or a pose topic) into a folder of the
-report's output, beside which go what extract does not keep and a report needs: the commands
-(``commands.csv``), each side's wheel speeds from the joint states (``wheel_speeds.csv``, shown but
-never estimated from), the simulator's truth of a synthesized bag (``truth.json``) and which bag it
-all came from (``source.json``). Running the report again on the same, unchanged bag reuses that
-folder. An extract output folder made by ``mplog extract`` is read as it is; its commands, joint
-states and truth come from the bag its ``summary.json`` names.
+A bag is extracted first, as ``mplog extract`` does (``mplog.extraction``: KISS-ICP or a pose topic,
+and the library clustered from the primitives), into a folder of the report's output. Beside the
+extract's files go what it does not keep and a report needs: the commands (``commands.csv``), each
+side's wheel speeds from the joint states (``wheel_speeds.csv``, shown but never estimated from), the
+simulator's truth of a synthesized bag (``truth.json``) and which bag it all came from
+(``source.json``). Running the report again on the same, unchanged bag reuses that folder. An extract
+output folder made by ``mplog extract`` is read as it is; its commands, joint states and truth come
+from the bag its ``summary.json`` names.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import BagError, InputError
-from mplog.extraction import ExtractOptions, extract, write_outputs
+from mplog.extraction import ExtractOptions, extract, learn_library, write_outputs
 from mplog.geometry import se3_to_se2
 from mplog.io.atomic import write_text
 from mplog.io.bag import Bag, open_bag, resolve_bag_path
@@ -33,15 +34,17 @@ from mplog.io.map_files import load_map
 from mplog.io.messages import command_of, message_time
 from mplog.io.topics import choose_command_topic
 from mplog.io.tum import read_tum
+from mplog.primitives.cluster import ClusterSettings
+from mplog.primitives.library import Library
 from mplog.primitives.primitive import load_primitives
 from mplog.report.inputs import LogData, WheelSpeeds
+from mplog.robot import Robot
 from mplog.timeseries import Commands, Trajectory
 
 JOINT_STATES = "/joint_states"
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 TRUTH_TOPIC = "/mplog/truth"
 SOURCE_FORMAT_VERSION = 1
-SIDE_FILES = ("commands.csv", "wheel_speeds.csv", "truth.json", "source.json")
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,11 @@ def load_log(
     options: ExtractOptions | None = None,
     name: str | None = None,
     on_note: Callable[[str], None] | None = None,
+    robot: Robot | None = None,
+    seed: int = 0,
 ) -> LogData:
-    """The log at ``path`` (a bag, or an extract output folder); a bag is extracted into ``extract_dir``."""
+    """The log at ``path`` (a bag, or an extract output folder); a bag is extracted into ``extract_dir`` as
+    ``mplog extract`` would (with its library, clustered with ``seed`` for ``robot``)."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such bag or folder; give a bag (.mcap, .db3, .bag) or an extract output folder")
@@ -78,7 +84,7 @@ def load_log(
                 on_note(note)
         if result.commands is None:
             raise BagError(f"{path}: no velocity command topic; a report compares commands with motion (--cmd-topic)")
-        write_outputs(result, folder)
+        write_outputs(result, folder, learn_library(result, folder, ClusterSettings(seed=seed), robot))
         with open_bag(path) as bag:
             side = _read_side_data(bag, None, "header")
         _write_side_files(folder, path, result.commands, side)
@@ -110,6 +116,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
     primitives = ()
     if (folder / "primitives.json").is_file():
         primitives = tuple(load_primitives(folder / "primitives.json")[0])
+    library = Library.load(folder / "library.json") if (folder / "library.json").is_file() else None
     grid = load_map(folder / "map.yaml") if (folder / "map.yaml").is_file() else None
     localization = "KISS-ICP lidar odometry" if summary.get("localization") == "kiss-icp" else "the bag's pose topic"
     return LogData(
@@ -119,6 +126,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         commands=commands,
         localization=localization,
         primitives=primitives,
+        library=library,
         grid=grid,
         joint_states=speeds,
         truth=truth,

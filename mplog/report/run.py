@@ -46,11 +46,13 @@ def report_logs(
         if given is not None and Path(given).resolve() == output.resolve():
             raise InputError(f"--output {output} is the log {given} itself; the report goes into a folder of its own")
     with task("report: read the logs", total=2 if reference is not None else 1) as advance:
-        log_data = load_log(log, output / LOG_EXTRACT, extract_options, on_note=on_note)
+        log_data = load_log(log, output / LOG_EXTRACT, extract_options, on_note=on_note, robot=robot, seed=seed)
         advance(1)
         ref_data = None
         if reference is not None:
-            ref_data = load_log(reference, output / REFERENCE_EXTRACT, extract_options, on_note=on_note)
+            ref_data = load_log(
+                reference, output / REFERENCE_EXTRACT, extract_options, on_note=on_note, robot=robot, seed=seed
+            )
             advance(1)
     with task("report: estimate, judge, draw", total=4) as advance:
         return make_report(
