@@ -49,12 +49,13 @@ def report(
     from mplog.errors import InputError
     from mplog.extraction import ExtractOptions
     from mplog.report.degradation import DegradationConfig
+    from mplog.report.logs import log_stem
     from mplog.report.run import report_logs
     from mplog.robot import Robot
 
     if bootstrap < 10:
         raise InputError(f"--bootstrap {bootstrap}: give at least 10 refits")
-    out = output if output is not None else Path(f"{log.name.split('.')[0] or log.name}-report")
+    out = output if output is not None else Path(f"{log_stem(log)}-report")
     err = Console(stderr=True, highlight=False, soft_wrap=True)
     result = report_logs(
         log,

@@ -88,7 +88,7 @@ def load_log(
         with open_bag(path) as bag:
             side = _read_side_data(bag, None, "header")
         _write_side_files(folder, path, result.commands, side)
-    return read_extract_folder(folder, name or _stem(path), source=str(path))
+    return read_extract_folder(folder, name or log_stem(path), source=str(path))
 
 
 def read_extract_folder(folder: Path, name: str | None = None, source: str | None = None) -> LogData:
@@ -120,7 +120,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
     grid = load_map(folder / "map.yaml") if (folder / "map.yaml").is_file() else None
     localization = "KISS-ICP lidar odometry" if summary.get("localization") == "kiss-icp" else "the bag's pose topic"
     return LogData(
-        name=name or _stem(Path(str(summary.get("bag", folder.name)))),
+        name=name or log_stem(Path(str(summary.get("bag", folder.name)))),
         source=source or str(folder),
         trajectory=trajectory,
         commands=commands,
@@ -133,8 +133,16 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
     )
 
 
-def _stem(path: Path) -> str:
-    return path.name.split(".")[0] or path.name
+BAG_SUFFIXES = (".mcap", ".db3", ".bag")
+
+
+def log_stem(path: str | Path) -> str:
+    """A log's short name: the file name without its bag suffix (``a.b.mcap`` -> ``a.b``)."""
+    name = Path(path).name
+    for suffix in BAG_SUFFIXES:
+        if name.endswith(suffix) and len(name) > len(suffix):
+            return name[: -len(suffix)]
+    return name
 
 
 # --- the side data -----------------------------------------------------------------------------
