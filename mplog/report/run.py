@@ -43,6 +43,10 @@ def report_logs(
     if output.exists() and not output.is_dir():
         raise InputError(f"--output {output} is a file; the report is a folder (report.md, report.json, figures)")
     for given in (log, reference):
+        if given is not None and not Path(given).exists():
+            raise InputError(
+                f"{given}: no such bag or folder; give a bag (.mcap, .db3, .bag) or an extract output folder"
+            )
         if given is not None and Path(given).resolve() == output.resolve():
             raise InputError(f"--output {output} is the log {given} itself; the report goes into a folder of its own")
     with task("report: read the logs", total=2 if reference is not None else 1) as advance:
