@@ -115,5 +115,5 @@ def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, capsys):
     assert e["speed_gain"]["value"] == pytest.approx(1.0, abs=0.01)
     assert e["radius_ratio"]["value"] == pytest.approx(1.0, abs=0.01)
     assert e["track_scale"]["value"] == pytest.approx(1.0, abs=0.1)
-    assert e["lag"] == pytest.approx(-0.55, abs=0.1)
+    assert e["lag"]["value"] == pytest.approx(-0.55, abs=0.1)
     assert doc["log"]["localization"] == "the bag's pose topic" and not doc["log"]["has_map"]

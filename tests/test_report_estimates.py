@@ -49,7 +49,8 @@ def test_the_model_plant_is_recovered_exactly():
 def test_the_lag_between_command_and_motion_is_found():
     trajectory, commands = kinematic_log(ROBOT, radii=(0.098, 0.098), track=0.5, caps=(6.0, 4.0), lag=0.12)
     deg, fit = estimate_degradation(trajectory, commands, ROBOT, QUICK)
-    assert deg.lag == pytest.approx(0.12, abs=0.011)
+    assert deg.lag.value == pytest.approx(0.12, abs=0.011)
+    assert deg.lag.low <= 0.12 <= deg.lag.high
     assert fit.caps == pytest.approx((6.0, 4.0), rel=5e-3)
 
 

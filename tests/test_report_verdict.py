@@ -31,7 +31,7 @@ def _deg(left_cap=None, right_cap=None, ratio=1.0, track=1.31, gain=1.0) -> Degr
         radius_ratio=_e(ratio),
         track_scale=_e(track),
         speed_gain=_e(gain),
-        lag=0.01,
+        lag=_e(0.01),
         samples=600,
         moving_seconds=55.0,
         residual_rms=(0.02, 0.06),

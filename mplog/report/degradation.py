@@ -119,7 +119,7 @@ class Degradation:
     """Effective track over the nominal track width (a skid steer's scrub makes it above 1)."""
     speed_gain: Estimate
     """Mean effective wheel radius over the nominal: forward speed achieved per speed commanded, below any cap."""
-    lag: float
+    lag: Estimate
     """Seconds from a command to the motion it produces (as seen in the trajectory's clock)."""
     samples: int
     moving_seconds: float
@@ -139,7 +139,7 @@ class Degradation:
             "radius_ratio": self.radius_ratio.to_dict(),
             "track_scale": self.track_scale.to_dict(),
             "speed_gain": self.speed_gain.to_dict(),
-            "lag": self.lag,
+            "lag": self.lag.to_dict(),
             "samples": self.samples,
             "moving_seconds": self.moving_seconds,
             "residual_rms": {"v": self.residual_rms[0], "w": self.residual_rms[1]},
@@ -199,12 +199,13 @@ def estimate_degradation(
             f"the log has {moving_seconds:.1f} s of commanded motion with poses; the estimates need at least "
             f"{config.min_moving_seconds:g} s (a longer log, or one where the robot drives)"
         )
-    response = _best_lag(response, commands, robot, config, _linear_start(response, robot), (False, False))
+    response, _ = _lag_search(response, commands, robot, config, _linear_start(response, robot), (False, False))
     params, caps_free = _fit(response, robot, config)
-    response = _best_lag(response, commands, robot, config, params, caps_free)
+    response, _ = _lag_search(response, commands, robot, config, params, caps_free)
     params, caps_free = _fit(response, robot, config)
+    _, lag_costs = _lag_search(response, commands, robot, config, params, caps_free)
     fit = _as_fit(response, robot, params, caps_free)
-    replicates = _bootstrap(response, robot, config, params, caps_free, seed)
+    replicates = _bootstrap(response, robot, config, params, caps_free, lag_costs, seed)
     return _summarise(fit, replicates, caps_free, config, moving_seconds), fit
 
 
@@ -268,9 +269,15 @@ class _Problem:
             i += 1
         return jac * self.root_w[:, None]
 
-    def cost(self, p: FloatArray, robust_scale: float) -> float:
+    def sample_costs(self, p: FloatArray, robust_scale: float) -> FloatArray:
+        """The soft L1 cost of each used sample (its speed and yaw-rate residuals together)."""
         z = (self.residuals(p) / robust_scale) ** 2
-        return float(np.sum(2.0 * (np.sqrt(1.0 + z) - 1.0)))
+        rho = 2.0 * (np.sqrt(1.0 + z) - 1.0)
+        n = rho.size // 2
+        return rho[:n] + rho[n:]
+
+    def cost(self, p: FloatArray, robust_scale: float) -> float:
+        return float(np.sum(self.sample_costs(p, robust_scale)))
 
     def solve(self, p0: FloatArray, robust_scale: float, max_nfev: int | None = None) -> FloatArray:
         lower = [0.2 * p0[0], 0.2 * p0[1], 0.05 * p0[2]] + [0.1] * (len(p0) - 3)
@@ -302,24 +309,32 @@ def _linear_start(response: Response, robot: Robot) -> FloatArray:
     return np.array([kl, kr, g if g > 0 else 1.0 / robot.track_width])
 
 
-def _best_lag(
+def _lag_grid(config: DegradationConfig) -> FloatArray:
+    lo, hi, step = config.lags
+    return np.round(np.arange(lo, hi + 0.5 * step, step), 9)
+
+
+def _lag_search(
     response: Response,
     commands: Commands,
     robot: Robot,
     config: DegradationConfig,
     params: FloatArray,
     caps_free: tuple[bool, bool],
-) -> Response:
-    """The response shifted by the lag that makes the model (``params`` with caps on ``caps_free``) fit best."""
-    lo, hi, step = config.lags
-    best, best_cost = response, np.inf
+) -> tuple[Response, FloatArray]:
+    """The response shifted by the lag at which the model (``params``, caps on ``caps_free``) fits best, and the
+    cost of every searched lag in every bootstrap window (lags, windows), for the lag's own uncertainty."""
+    lags = _lag_grid(config)
+    _, window = np.unique(response.block[response.valid], return_inverse=True)
     weights = np.ones(len(response.t))
-    for lag in np.arange(lo, hi + 1e-9, step):
+    costs = np.empty((len(lags), int(window.max()) + 1))
+    for i, lag in enumerate(lags):
         shifted = response.with_lag(commands, robot, float(lag))
-        cost = _Problem(shifted, robot, caps_free, weights).cost(params, config.robust_scale)
-        if cost < best_cost:
-            best, best_cost = shifted, cost
-    return best
+        costs[i] = np.bincount(
+            window, _Problem(shifted, robot, caps_free, weights).sample_costs(params, config.robust_scale)
+        )
+    best = float(lags[int(np.argmin(costs.sum(axis=1)))])
+    return response.with_lag(commands, robot, best), costs
 
 
 def _fit(response: Response, robot: Robot, config: DegradationConfig) -> tuple[FloatArray, tuple[bool, bool]]:
@@ -363,9 +378,12 @@ def _bootstrap(
     config: DegradationConfig,
     params: FloatArray,
     caps_free: tuple[bool, bool],
+    lag_costs: FloatArray,
     seed: int,
 ) -> FloatArray:
-    """Parameter replicates (B, len(params)) refitted on resampled one-second windows."""
+    """Replicates (B, len(params) + 1) refitted on resampled one-second windows: the parameters, then the lag
+    (the best of the searched lags for the resampled windows, the other parameters held)."""
+    lags = _lag_grid(config)
     rng = np.random.default_rng(seed)
     blocks = np.unique(response.block[response.valid])
     out = []
@@ -375,7 +393,8 @@ def _bootstrap(
         weights = np.zeros(len(response.t))
         inside = response.valid
         weights[inside] = counts[np.searchsorted(blocks, response.block[inside])]
-        out.append(_Problem(response, robot, caps_free, weights).solve(params, config.robust_scale, max_nfev=20))
+        p = _Problem(response, robot, caps_free, weights).solve(params, config.robust_scale, max_nfev=20)
+        out.append(np.append(p, lags[int(np.argmin(lag_costs @ counts))]))
     return np.array(out)
 
 
@@ -411,7 +430,7 @@ def _summarise(
         radius_ratio=Estimate.from_samples(kl / kr, rep_kl / rep_kr),
         track_scale=Estimate.from_samples(1.0 / (g * b), 1.0 / (rep_g * b)),
         speed_gain=Estimate.from_samples(0.5 * (kl + kr) / r, 0.5 * (rep_kl + rep_kr) / r),
-        lag=round(response.lag, 6),
+        lag=Estimate.from_samples(response.lag, replicates[:, -1]),
         samples=int(fit.used.sum()),
         moving_seconds=moving_seconds,
         residual_rms=(float(np.sqrt(np.mean(residual[:, 0] ** 2))), float(np.sqrt(np.mean(residual[:, 1] ** 2)))),

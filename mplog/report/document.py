@@ -220,8 +220,9 @@ def _estimates_table(c: ReportContent) -> list[str]:
         shown = f"{base:.3f}" if np.isfinite(base) else "not judged"
         limit = f"±{100 * tol:g}%" if np.isfinite(base) else ""
         rows.append(f"| {label} | {value} | {interval} | {shown} | {_change(est.value, base)} | {limit} |")
-    ref_lag = f"{ref.lag:.2f}" if ref is not None else ""
-    rows.append(f"| command-to-motion lag (s) | {e.lag:.2f} | | {ref_lag} | | |")
+    ref_lag = f"{ref.lag.value:.2f}" if ref is not None else ""
+    value, interval = _fmt(e.lag, 2)
+    rows.append(f"| command-to-motion lag (s) | {value} | {interval} | {ref_lag} | | |")
     ref_rms = f"{ref.residual_rms[0]:.3f}, {ref.residual_rms[1]:.3f}" if ref is not None else ""
     rows.append(
         f"| fit residual RMS (v m/s, w rad/s) | {e.residual_rms[0]:.3f}, {e.residual_rms[1]:.3f} | | {ref_rms} | | |"
