@@ -187,10 +187,14 @@ def estimate_degradation(
     robot: Robot,
     config: DegradationConfig | None = None,
     seed: int = 0,
+    presmoothed: float = 0.0,
 ) -> tuple[Degradation, Fit]:
-    """The degradation estimates of one log (its trajectory and its commands), and the fit behind them."""
+    """The degradation estimates of one log (its trajectory and its commands), and the fit behind them.
+
+    ``presmoothed``: seconds of the local quadratic fit the trajectory has been through (``observe``).
+    """
     config = config or DegradationConfig()
-    response = observe(trajectory, commands, robot, 0.0, config.response)
+    response = observe(trajectory, commands, robot, 0.0, config.response, presmoothed)
     commanded = response.commanded_wheels()
     moving = response.valid & (np.abs(commanded).max(axis=1) > 0.2)
     moving_seconds = float(moving.sum() * response.sample_step)

@@ -50,6 +50,8 @@ class LogData:
     commands: Commands
     localization: str
     """How the trajectory was obtained (``kiss-icp``, ``given``, ...): said in the report."""
+    smoothing: float = 0.0
+    """Seconds of the local quadratic fit the trajectory has been through (``mplog extract --smooth``)."""
     primitives: tuple[MotionPrimitive, ...] = ()
     library: Library | None = None
     """The log's MP library where one was made (``mplog cluster``); else the report clusters ``primitives``."""

@@ -125,6 +125,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         trajectory=trajectory,
         commands=commands,
         localization=localization,
+        smoothing=float(summary.get("smooth_seconds") or 0.0),
         primitives=primitives,
         library=library,
         grid=grid,

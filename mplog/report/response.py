@@ -58,6 +58,7 @@ class Response:
     block: np.ndarray
     sample_step: float
     _coeffs: FloatArray
+    """The commands' filter: the observation's derivative, composed with any smoothing the trajectory had."""
     _taps: np.ndarray
     """Fine-grid index of each sample's filter taps (N, taps)."""
 
@@ -83,9 +84,18 @@ class Response:
 
 
 def observe(
-    trajectory: Trajectory, commands: Commands, robot: Robot, lag: float = 0.0, config: ResponseConfig | None = None
+    trajectory: Trajectory,
+    commands: Commands,
+    robot: Robot,
+    lag: float = 0.0,
+    config: ResponseConfig | None = None,
+    presmoothed: float = 0.0,
 ) -> Response:
-    """The observed twist of ``trajectory`` and the commanded wheel speeds, filtered alike."""
+    """The observed twist of ``trajectory`` and the commanded wheel speeds, filtered alike.
+
+    ``presmoothed`` is the window (s) of the local quadratic fit the trajectory has already been through
+    (``mplog extract --smooth``, in its ``summary.json``); the commands are given that smoothing too.
+    """
     config = config or ResponseConfig()
     if len(trajectory) < 3:
         raise InputError(f"the trajectory has {len(trajectory)} poses; estimating the response needs at least 3")
@@ -100,14 +110,19 @@ def observe(
     poses = trajectory.interpolate(t)
     yaw = np.unwrap(poses[:, 2])
     coeffs = savgol_coeffs(2 * half + 1, 2, deriv=1, delta=step, use="dot")
+    # A local quadratic fit over +-pre samples (fewer than two a side leave a pose as it is) is a
+    # Savitzky-Golay smoothing; the commands get it composed with the derivative.
+    pre = int(np.floor(0.5 * presmoothed / step + 1e-6))
+    command_coeffs = np.convolve(coeffs, savgol_coeffs(2 * pre + 1, 2, use="dot")) if pre >= 2 else coeffs
+    reach = (len(command_coeffs) - 1) // 2
     n = len(t)
     valid = np.zeros(n, dtype=bool)
-    valid[half : n - half] = True
+    valid[reach : n - reach] = True
     # Where the original poses leave a gap, the interpolated samples are not observations.
     next_pose = np.searchsorted(trajectory.t, t, side="left").clip(1, len(trajectory) - 1)
     bad = (trajectory.t[next_pose] - trajectory.t[next_pose - 1]) > config.max_pose_gap
     if bad.any():
-        near_bad = np.convolve(bad.astype(float), np.ones(2 * half + 1), mode="same") > 0
+        near_bad = np.convolve(bad.astype(float), np.ones(2 * reach + 1), mode="same") > 0
         valid &= ~near_bad
     v_obs = np.full(n, np.nan)
     w_obs = np.full(n, np.nan)
@@ -126,8 +141,8 @@ def observe(
         lag=0.0,
         block=block,
         sample_step=step,
-        _coeffs=coeffs,
-        _taps=np.zeros((n, 2 * half + 1), dtype=int),
+        _coeffs=command_coeffs,
+        _taps=np.zeros((n, len(command_coeffs)), dtype=int),
     )
     return _with_command(blank, commands, robot, lag, config.fine_step)
 
