@@ -5,6 +5,7 @@ import pytest
 from report_logs import kinematic_log, sim_log
 
 from mplog.errors import InputError
+from mplog.odometry.trajectory import smooth
 from mplog.report.degradation import DegradationConfig, estimate_degradation
 from mplog.report.response import observe
 from mplog.robot import Robot
@@ -44,6 +45,16 @@ def test_the_model_plant_is_recovered_exactly():
     assert not deg.right.saturated and deg.right.cap is None
     assert deg.radius_ratio.value == pytest.approx(0.9, rel=2e-3)
     assert deg.track_scale.value == pytest.approx(0.45 / ROBOT.track_width, rel=2e-3)
+
+
+def test_a_trajectory_smoothed_by_extract_is_matched_by_smoothing_the_commands():
+    trajectory, commands = kinematic_log(ROBOT, radii=(0.09, 0.1), track=0.45, caps=(5.0, np.inf))
+    smoothed = smooth(trajectory, 1.1)
+    declared, _ = estimate_degradation(smoothed, commands, ROBOT, QUICK, presmoothed=1.1)
+    undeclared, _ = estimate_degradation(smoothed, commands, ROBOT, QUICK)
+    assert declared.left.cap.value == pytest.approx(5.0, rel=5e-3)
+    assert declared.radius_ratio.value == pytest.approx(0.9, rel=5e-3)
+    assert declared.residual_rms[1] < 0.6 * undeclared.residual_rms[1]
 
 
 def test_the_lag_between_command_and_motion_is_found():
