@@ -232,12 +232,17 @@ def _estimates_table(c: ReportContent) -> list[str]:
 
 def _method_paragraph(c: ReportContent) -> str:
     e, cfg = c.estimates, c.config
+    smoothed = (
+        f" (after the {c.log.smoothing:g} s local fit extract smoothed it with, which the commands get too)"
+        if c.log.smoothing > 0
+        else ""
+    )
     return (
         "How: the trajectory is differentiated (Savitzky-Golay over "
-        f"{cfg.response.smoothing_window:g} s) into forward speed and yaw rate, and the commands pass through the "
-        "same filter. A model of the drive is fitted by robust least squares: each side delivers its commanded "
-        "wheel speed up to a cap (a hinge), rolls on its own effective radius, and yaws over an effective track "
-        f"(wheel scrub). {e.samples} samples; intervals are 2.5 to 97.5 percentiles of {cfg.bootstrap} bootstrap "
+        f"{cfg.response.smoothing_window:g} s){smoothed} into forward speed and yaw rate, and the commands pass "
+        "through the same filter. A model of the drive is fitted by robust least squares: each side delivers its "
+        "commanded wheel speed up to a cap (a hinge), rolls on its own effective radius, and yaws over an effective "
+        f"track (wheel scrub). {e.samples} samples; intervals are 2.5 to 97.5 percentiles of {cfg.bootstrap} bootstrap "
         f"refits over {cfg.response.block_seconds:g} s windows. A side saturates when it was commanded past its "
         f"fitted cap (by {100 * cfg.saturation_margin:g}%) for at least {cfg.min_saturated_seconds:g} s; left "
         f"{e.left.seconds_past_cap:.1f} s, right {e.right.seconds_past_cap:.1f} s."
