@@ -70,6 +70,14 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
         f"{1000 * p.planning_time:.0f} ms (plan.json, plan.png)"
     )
 
+    # 4. Is the plan any good on a degraded robot? Replay it in DART healthy and with the left side capped
+    #    (the plan misses), then navigate adaptively under that fault (votes, candidates, replanning).
+    from mplog.adapt.demo import DEMO_FAULTS, verify_under_fault
+
+    typer.echo(f"4. verifying the plan in DART, healthy and under {DEMO_FAULTS.describe()}, then navigating:")
+    for line in verify_under_fault(library, World.load("lab"), output / "verify", DEMO_GOAL, DEMO_FAULTS, p):
+        typer.echo(f"   {line}")
+
     typer.echo(
         f"mplog demo: done; open {log.output} and {folder / 'results.mcap'} in Foxglove, "
         f"or check the trajectory with: mplog eval {folder / 'trajectory.tum'} --gt {log.output}"

@@ -1,4 +1,4 @@
-"""``mplog demo`` synthesizes a log, extracts it into a library and plans with it."""
+"""``mplog demo`` synthesizes a log, extracts it into a library, plans with it and verifies under a fault."""
 
 from __future__ import annotations
 
@@ -19,3 +19,8 @@ def test_demo_synthesizes_extracts_and_plans(tmp_path, mplog):
     plan = json.loads((tmp_path / "demo" / "plan.json").read_text())
     assert plan["format"] == "mplog.plan" and plan["steps"]
     assert (tmp_path / "demo" / "plan.png").stat().st_size > 10_000
+    assert "4. verifying the plan in DART" in stdout and "left_speed_cap=5" in stdout
+    verify = tmp_path / "demo" / "verify"
+    assert {"verify_healthy.json", "verify_fault.json", "navigate.json", "navigate.mcap"} <= {
+        p.name for p in verify.iterdir()
+    }
