@@ -27,6 +27,19 @@ def realdata() -> Path:
     return found
 
 
+@pytest.fixture
+def mplog(capsys: pytest.CaptureFixture[str]):
+    """``mplog(*args) -> (exit code, stdout, stderr)``: the command line, run in-process."""
+    from mplog_cli import invoke
+
+    def run(*args: object) -> tuple[int, str, str]:
+        code = invoke(*args)
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    return run
+
+
 @pytest.fixture(autouse=True)
 def _no_progress_bars(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MPLOG_NO_PROGRESS", "1")

@@ -1,11 +1,11 @@
 """mplog synth end to end: bag contents and rates in three formats, determinism, scripts, bad input."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from mplog_cli import invoke
 from rosbags.highlevel import AnyReader
 
 from mplog.geometry import quaternion_to_yaw
@@ -26,20 +26,6 @@ TYPES = {
 RATES = {"/cmd_vel": 20, "/velodyne_points": 10, "/ground_truth": 50, "/joint_states": 50}
 SECONDS = 2.0
 FAST = ["--duration", str(SECONDS), "--azimuth-step", "4"]
-
-
-def invoke(*args: str) -> int:
-    """Run the ``mplog`` entry point in-process; its exit code."""
-    from mplog.cli import main
-
-    saved, sys.argv = sys.argv, ["mplog", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 1
-    finally:
-        sys.argv = saved
-    return 0
 
 
 def run_mplog(capsys, *args: str) -> tuple[int, str, str]:

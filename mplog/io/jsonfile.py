@@ -46,15 +46,20 @@ def write_document(path: str | Path, kind: str, version: int, body: dict[str, An
     return write_text(path, dumps_document(kind, version, body))
 
 
-def read_document(path: str | Path, kind: str, max_version: int) -> dict[str, Any]:
-    """Read a versioned ``mplog.<kind>`` document; a one-line error if it is anything else."""
+def read_json(path: str | Path) -> Any:
+    """The parsed content of a JSON file; a one-line error if it is missing or not JSON."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
     try:
-        doc = json.loads(path.read_text())
+        return json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not valid JSON ({exc})") from None
+
+
+def read_document(path: str | Path, kind: str, max_version: int) -> dict[str, Any]:
+    """Read a versioned ``mplog.<kind>`` document; a one-line error if it is anything else."""
+    doc = read_json(path)
     if not isinstance(doc, dict) or "format" not in doc:
         raise InputError(f"{path}: not an mplog file (no 'format' field); expected mplog.{kind}")
     if doc["format"] != f"mplog.{kind}":

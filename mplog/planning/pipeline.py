@@ -6,7 +6,6 @@ JSON and, on request, the PNG and the MCAP.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -15,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mplog.errors import InputError
+from mplog.io.jsonfile import read_json
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap, UnknownPolicy
 from mplog.planning.penalty import PenaltyGrid
@@ -128,12 +128,7 @@ def write_plan_outputs(
 
 def _format_of(path: Path) -> str:
     """The ``format`` field of a JSON file, to tell libraries from primitive files."""
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: not valid JSON ({exc})") from None
+    doc = read_json(path)
     kind = doc.get("format") if isinstance(doc, dict) else None
     if kind not in ("mplog.library", "mplog.primitives"):
         raise InputError(

@@ -6,39 +6,13 @@ odd ones are made by ``bagtools`` with rosbags directly.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
+from mplog_cli import invoke
 
 SYNTH_SECONDS = 8.0
 SYNTH_AZIMUTH = 1.0  # degrees: 360 columns, 5760 rays a scan
-
-
-def invoke(*args: str) -> int:
-    """Run the ``mplog`` entry point in-process; its exit code."""
-    from mplog.cli import main
-
-    saved, sys.argv = sys.argv, ["mplog", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 1
-    finally:
-        sys.argv = saved
-    return 0
-
-
-@pytest.fixture
-def mplog(capsys):
-    """``mplog(*args) -> (exit code, stdout, stderr)``, in-process."""
-
-    def run(*args: str) -> tuple[int, str, str]:
-        code = invoke(*(str(a) for a in args))
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 @pytest.fixture(scope="session")
