@@ -9,15 +9,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mplog_cli import invoke
 from planning_helpers import arc
 from typer.testing import CliRunner
 
 from mplog.cli import app, main
 from mplog.io.map_files import save_map
 from mplog.planning.plan import Plan
-from mplog.primitives.kinematic import designed_library
 from mplog.primitives.primitive import save_primitives
-from mplog.robot import Robot
 from mplog.world import World
 
 REPO = Path(__file__).resolve().parents[1]
@@ -25,7 +24,10 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory) -> Path:
-    return designed_library(Robot.load("jackal")).save(tmp_path_factory.mktemp("lib") / "designed.json")
+    """The designed library a planner oblivious to degradation would use, made by its command."""
+    path = tmp_path_factory.mktemp("lib") / "designed.json"
+    assert invoke("library", "from-kinematics", "--robot", "jackal", "--output", path) == 0
+    return path
 
 
 def _run(args: list[str]) -> tuple[int, str, str]:
