@@ -3,7 +3,7 @@
 import json
 
 import pytest
-from test_synth import run_mplog
+from mplog_cli import invoke
 
 SHORT = ["--duration", "15", "--azimuth-step", "1"]
 
@@ -11,16 +11,14 @@ SHORT = ["--duration", "15", "--azimuth-step", "1"]
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory):
     path = tmp_path_factory.mktemp("report-bags") / "capped.mcap"
-    from test_synth import invoke
-
     assert invoke("synth", *SHORT, "--seed", "2", "--fault", "left_speed_cap=5", "--output", str(path)) == 0
     return path
 
 
 @pytest.mark.slow
-def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
+def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, mplog):
     out = tmp_path / "rep"
-    code, stdout, _ = run_mplog(capsys, "report", str(bag), "--output", str(out), "--bootstrap", "20")
+    code, stdout, _ = mplog("report", str(bag), "--output", str(out), "--bootstrap", "20")
     assert code == 0
     assert stdout.startswith(f"{out / 'report.md'}: ") and stdout.count("\n") == 1
     for name in ("report.md", "report.json", "twist.png", "wheels.png", "library.png", "trajectory.png"):
@@ -36,13 +34,12 @@ def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
     stamp = (extracted / "trajectory.tum").stat().st_mtime_ns
 
     # Again on the unchanged bag: the extraction is reused.
-    assert run_mplog(capsys, "report", str(bag), "--output", str(out), "--bootstrap", "20")[0] == 0
+    assert mplog("report", str(bag), "--output", str(out), "--bootstrap", "20")[0] == 0
     assert (extracted / "trajectory.tum").stat().st_mtime_ns == stamp
 
     # The extract folder itself as LOG, and as its own reference: no change against itself.
     other = tmp_path / "rep2"
-    code, stdout, _ = run_mplog(
-        capsys,
+    code, stdout, _ = mplog(
         "report",
         str(extracted),
         "--reference",
@@ -63,13 +60,13 @@ def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_report_on_what_mplog_extract_wrote(bag, tmp_path, capsys):
+def test_report_on_what_mplog_extract_wrote(bag, tmp_path, mplog):
     """An extract folder holds no commands: they, the joint states and the truth come from the bag it names."""
     folder = tmp_path / "extracted"
-    assert run_mplog(capsys, "extract", str(bag), "--output", str(folder))[0] == 0
+    assert mplog("extract", str(bag), "--output", str(folder))[0] == 0
     assert not (folder / "commands.csv").exists()
     out = tmp_path / "rep"
-    assert run_mplog(capsys, "report", str(folder), "-o", str(out), "--bootstrap", "20")[0] == 0
+    assert mplog("report", str(folder), "-o", str(out), "--bootstrap", "20")[0] == 0
     doc = json.loads((out / "report.json").read_text())
     assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
     assert doc["libraries"]["log"]["primitives"] > 0, "the folder's library.json"
@@ -83,30 +80,30 @@ def test_report_on_what_mplog_extract_wrote(bag, tmp_path, capsys):
         (["."], "neither an extract output folder"),
     ],
 )
-def test_user_errors_are_one_line(args, message, tmp_path, capsys, monkeypatch):
+def test_user_errors_are_one_line(args, message, tmp_path, mplog, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, _, stderr = run_mplog(capsys, "report", *args, "--output", str(tmp_path / "out"))
+    code, _, stderr = mplog("report", *args, "--output", str(tmp_path / "out"))
     assert code == 2
     assert message in stderr and stderr.count("\n") == 1
 
 
-def test_an_output_that_is_a_file_is_refused(bag, tmp_path, capsys):
+def test_an_output_that_is_a_file_is_refused(bag, tmp_path, mplog):
     target = tmp_path / "file.txt"
     target.write_text("keep me")
-    code, _, stderr = run_mplog(capsys, "report", str(bag), "--output", str(target))
+    code, _, stderr = mplog("report", str(bag), "--output", str(target))
     assert code == 2 and "is a file" in stderr
     assert target.read_text() == "keep me"
 
 
-def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, capsys):
+def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, mplog):
     """A real ROS 1 bag with no commands and no lidar: its wheel odometry's twist stands in for the commands and
     its pose for the trajectory. Forward speed and the two sides must agree (gain and radius ratio 1), and the
     yaw within 10%; this bag's twist lags its pose by about half a second (measured), which the lag finds."""
     odom = "/husky_velocity_controller/odom"
     bag = realdata / "husky_odom" / "test1.bag"
     out = tmp_path / "husky"
-    code, _, _ = run_mplog(
-        capsys, "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "-o", str(out), "--bootstrap", "20"
+    code, _, _ = mplog(
+        "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "-o", str(out), "--bootstrap", "20"
     )
     assert code == 0
     doc = json.loads((out / "report.json").read_text())

@@ -1,11 +1,11 @@
 """mplog synth end to end: bag contents and rates in three formats, determinism, scripts, bad input."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from mplog_cli import invoke
 from rosbags.highlevel import AnyReader
 
 from mplog.geometry import quaternion_to_yaw
@@ -26,20 +26,6 @@ TYPES = {
 RATES = {"/cmd_vel": 20, "/velodyne_points": 10, "/ground_truth": 50, "/joint_states": 50}
 SECONDS = 2.0
 FAST = ["--duration", str(SECONDS), "--azimuth-step", "4"]
-
-
-def invoke(*args: str) -> int:
-    """Run the ``mplog`` entry point in-process; its exit code."""
-    from mplog.cli import main
-
-    saved, sys.argv = sys.argv, ["mplog", *args]
-    try:
-        main()
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 1
-    finally:
-        sys.argv = saved
-    return 0
 
 
 def run_mplog(capsys, *args: str) -> tuple[int, str, str]:
@@ -232,11 +218,10 @@ def test_builtin_square_script_reads():
     assert square.t[-1] == pytest.approx(19.0) and set(np.unique(square.w)) == {-1.0, 0.0}
 
 
-def test_demo_writes_a_log_and_says_so(tmp_path, capsys):
-    code, stdout, _ = run_mplog(capsys, "demo", "--duration", "0.5", "--output", str(tmp_path / "demo"))
-    assert code == 0
-    assert (tmp_path / "demo" / "healthy.mcap").is_file()
-    assert "healthy.mcap" in stdout and "1. synthesized" in stdout
+def test_demo_refuses_a_log_too_short_to_plan_with(tmp_path, capsys):
+    code, _, stderr = run_mplog(capsys, "demo", "--duration", "0.5", "--output", str(tmp_path / "demo"))
+    assert code == 2 and "too short" in stderr and len(stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "demo").exists()
 
 
 def test_bench_synth_prints_the_split(capsys):
