@@ -99,7 +99,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
     if (folder / "commands.csv").is_file():
         commands: Commands | None = read_commands_csv(folder / "commands.csv")
         speeds = _read_wheel_speeds(folder / "wheel_speeds.csv")
-        truth = json.loads((folder / "truth.json").read_text()) if (folder / "truth.json").is_file() else None
+        truth = read_document(folder / "truth.json", "truth", 1) if (folder / "truth.json").is_file() else None
     else:
         bag_path = Path(str(summary.get("bag", "")))
         if not bag_path.exists():
