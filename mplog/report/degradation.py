@@ -161,11 +161,18 @@ class Fit:
     """Samples the fit used (valid observations)."""
 
     def achieved_wheels(self) -> FloatArray:
-        """Per sample, the left and right wheel speeds (N, 2, rad/s) the observed twist implies under the fit."""
+        """Per sample, each side's ground speed over the nominal wheel radius (N, 2, rad/s): the wheel speed a
+        healthy wheel would need for the motion the observed twist implies under the fitted track. A soft tyre
+        shows here (its side falls short), where its encoder would not."""
         half = 0.5 / self.inverse_track
         r = self.response
         rims = np.stack([r.v_obs - r.w_obs * half, r.v_obs + r.w_obs * half], axis=-1)
-        return rims / np.asarray(self.radii)
+        return rims / self.robot.wheel_radius
+
+    def achieved_curve(self, commanded: FloatArray, side: int) -> FloatArray:
+        """The fitted response in ``achieved_wheels``' terms: the achieved speed for commanded wheel speeds."""
+        cap = self.caps[side]
+        return np.clip(commanded, -cap, cap) * self.radii[side] / self.robot.wheel_radius
 
     def commanded_wheels(self) -> FloatArray:
         """Per sample, the commanded wheel speeds (N, 2, rad/s) as filtered."""

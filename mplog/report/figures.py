@@ -89,24 +89,25 @@ def wheels_figure(
                 label="joint states (encoders)",
             )
         ax.plot(x, x, color=CMD_COLOUR, lw=1.0, ls=":", label="ideal (achieved = commanded)")
-        ax.plot(x, np.clip(x, -fit.caps[s], fit.caps[s]), color=MODEL_COLOUR, lw=1.8, label="fitted response")
+        ax.plot(x, fit.achieved_curve(x, s), color=MODEL_COLOUR, lw=1.8, label="fitted response")
         if reference is not None:
             ax.plot(
                 x,
-                np.clip(x, -reference.caps[s], reference.caps[s]),
+                reference.achieved_curve(x, s),
                 color=REF_COLOUR,
                 lw=1.4,
                 ls="--",
                 label="reference's fitted response",
             )
         cap = fit.caps[s]
-        ax.set_title(f"{name} side" + (f": saturates at {cap:.2f} rad/s" if np.isfinite(cap) else ": no saturation"))
+        limit = f"saturates at {cap:.2f} rad/s" if np.isfinite(cap) else "no saturation"
+        ax.set_title(f"{name} side: {limit}, rolls on a {1000 * fit.radii[s]:.1f} mm radius")
         ax.set_xlabel(f"commanded {name} wheel speed (rad/s)")
         ax.grid(alpha=0.3)
         ax.set_xlim(-reach, reach)
         ax.set_ylim(-reach, reach)
         ax.set_aspect("equal")
-    axes[0].set_ylabel("achieved wheel speed (rad/s)")
+    axes[0].set_ylabel("achieved wheel speed: ground speed / nominal radius (rad/s)")
     axes[1].legend(loc="lower right", fontsize=9, markerscale=4)
     fig.suptitle(f"{title}: commanded against achieved wheel speed")
     return _save(fig, path)
