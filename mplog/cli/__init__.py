@@ -18,6 +18,7 @@ from mplog.cli import (
     bench_dwa,  # noqa: F401
     bench_extract,  # noqa: F401
     bench_navigate,  # noqa: F401
+    bench_report,  # noqa: F401
     calibrate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
@@ -27,6 +28,7 @@ from mplog.cli import (
     library,  # noqa: F401
     navigate,  # noqa: F401
     plan,  # noqa: F401
+    report,  # noqa: F401
     synth,  # noqa: F401
     verify,  # noqa: F401
 )

@@ -1,0 +1,116 @@
+"""mplog report end to end on a short synthesized bag: the files, the cache, an extract folder as LOG, user errors."""
+
+import json
+
+import pytest
+from mplog_cli import invoke
+
+SHORT = ["--duration", "15", "--azimuth-step", "1"]
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report-bags") / "capped.mcap"
+    assert invoke("synth", *SHORT, "--seed", "2", "--fault", "left_speed_cap=5", "--output", str(path)) == 0
+    return path
+
+
+@pytest.mark.slow
+def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, mplog):
+    out = tmp_path / "rep"
+    code, stdout, _ = mplog("report", str(bag), "--output", str(out), "--bootstrap", "20")
+    assert code == 0
+    assert stdout.startswith(f"{out / 'report.md'}: ") and stdout.count("\n") == 1
+    for name in ("report.md", "report.json", "twist.png", "wheels.png", "library.png", "trajectory.png"):
+        assert (out / name).is_file(), name
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["format"] == "mplog.report"
+    assert doc["log"]["localization"] == "KISS-ICP lidar odometry"
+    assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
+    assert doc["command"].startswith("mplog report ")
+    extracted = out / "extract-log"
+    for name in ("commands.csv", "wheel_speeds.csv", "truth.json", "trajectory.tum", "library.json"):
+        assert (extracted / name).is_file(), name
+    stamp = (extracted / "trajectory.tum").stat().st_mtime_ns
+
+    # Again on the unchanged bag: the extraction is reused.
+    assert mplog("report", str(bag), "--output", str(out), "--bootstrap", "20")[0] == 0
+    assert (extracted / "trajectory.tum").stat().st_mtime_ns == stamp
+
+    # The extract folder itself as LOG, and as its own reference: no change against itself.
+    other = tmp_path / "rep2"
+    code, stdout, _ = mplog(
+        "report",
+        str(extracted),
+        "--reference",
+        str(extracted),
+        "-o",
+        str(other),
+        "--no-truth",
+        "--bootstrap",
+        "20",
+    )
+    assert code == 0
+    doc = json.loads((other / "report.json").read_text())
+    assert doc["truth"] is None
+    assert doc["estimates"] == doc["reference_estimates"]
+    assert all(f["kind"] == "speed_cap" for f in doc["verdict"]["findings"]), (
+        "a log against itself changes nothing else"
+    )
+
+
+@pytest.mark.slow
+def test_report_on_what_mplog_extract_wrote(bag, tmp_path, mplog):
+    """An extract folder holds no commands: they, the joint states and the truth come from the bag it names."""
+    folder = tmp_path / "extracted"
+    assert mplog("extract", str(bag), "--output", str(folder))[0] == 0
+    assert not (folder / "commands.csv").exists()
+    out = tmp_path / "rep"
+    assert mplog("report", str(folder), "-o", str(out), "--bootstrap", "20")[0] == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
+    assert doc["libraries"]["log"]["primitives"] > 0, "the folder's library.json"
+    assert not (folder / "commands.csv").exists(), "the input folder is not written to"
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["missing.mcap"], "no such bag or folder"),
+        (["."], "neither an extract output folder"),
+    ],
+)
+def test_user_errors_are_one_line(args, message, tmp_path, mplog, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, stderr = mplog("report", *args, "--output", str(tmp_path / "out"))
+    assert code == 2
+    assert message in stderr and stderr.count("\n") == 1
+
+
+def test_an_output_that_is_a_file_is_refused(bag, tmp_path, mplog):
+    target = tmp_path / "file.txt"
+    target.write_text("keep me")
+    code, _, stderr = mplog("report", str(bag), "--output", str(target))
+    assert code == 2 and "is a file" in stderr
+    assert target.read_text() == "keep me"
+
+
+def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, mplog):
+    """A real ROS 1 bag with no commands and no lidar: its wheel odometry's twist stands in for the commands and
+    its pose for the trajectory. Forward speed and the two sides must agree (gain and radius ratio 1), and the
+    yaw within 10%; this bag's twist lags its pose by about half a second (measured), which the lag finds."""
+    odom = "/husky_velocity_controller/odom"
+    bag = realdata / "husky_odom" / "test1.bag"
+    out = tmp_path / "husky"
+    code, _, _ = mplog(
+        "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "-o", str(out), "--bootstrap", "20"
+    )
+    assert code == 0
+    doc = json.loads((out / "report.json").read_text())
+    assert doc["verdict"]["degraded"] is False
+    e = doc["estimates"]
+    assert e["speed_gain"]["value"] == pytest.approx(1.0, abs=0.01)
+    assert e["radius_ratio"]["value"] == pytest.approx(1.0, abs=0.01)
+    assert e["track_scale"]["value"] == pytest.approx(1.0, abs=0.1)
+    assert e["lag"]["value"] == pytest.approx(-0.55, abs=0.1)
+    assert doc["log"]["localization"] == "the bag's pose topic" and not doc["log"]["has_map"]
