@@ -78,6 +78,20 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
     for line in verify_under_fault(library, World.load("lab"), output / "verify", DEMO_GOAL, DEMO_FAULTS, p):
         typer.echo(f"   {line}")
 
+    # 5. What is wrong with the robot, from a log alone: a log of the degraded robot, reported against the
+    #    healthy one (mplog report).
+    from mplog.report.run import report_logs
+
+    degraded = SynthSettings(
+        world=healthy.world, robot=healthy.robot, duration=duration, seed=seed + 1, faults=DEMO_FAULTS
+    )
+    with task("demo: synthesize a degraded log (simulated s)", total=degraded.duration, unit="s") as advance:
+        degraded_log = synthesize(degraded, output / "degraded.mcap", on_progress=advance)
+    report = report_logs(degraded_log.output, output / "report", reference=folder, robot=healthy.robot, seed=seed)
+    typer.echo(f"5. synthesized a log under {DEMO_FAULTS.describe()} ({degraded_log.output.name}) and reported on it")
+    typer.echo(f"   against the healthy one: {report.verdict.sentence}")
+    typer.echo(f"   report: {output / 'report' / 'report.md'} (report.json, figures)")
+
     typer.echo(
         f"mplog demo: done; open {log.output} and {folder / 'results.mcap'} in Foxglove, "
         f"or check the trajectory with: mplog eval {folder / 'trajectory.tum'} --gt {log.output}"

@@ -1,4 +1,4 @@
-"""``mplog demo`` synthesizes a log, extracts it into a library, plans with it and verifies under a fault."""
+"""``mplog demo``: synthesize, extract into a library, plan, verify under a fault, report on a degraded log."""
 
 from __future__ import annotations
 
@@ -24,3 +24,7 @@ def test_demo_synthesizes_extracts_and_plans(tmp_path, mplog):
     assert {"verify_healthy.json", "verify_fault.json", "navigate.json", "navigate.mcap"} <= {
         p.name for p in verify.iterdir()
     }
+    assert "5. synthesized a log under left_speed_cap=5" in stdout
+    report = tmp_path / "demo" / "report"
+    assert {"report.md", "report.json", "wheels.png", "twist.png"} <= {p.name for p in report.iterdir()}
+    assert str(report / "report.md") in stdout
