@@ -4,9 +4,10 @@
 the goal is reached, gives up, or the time limit comes, and records the run in the shared ``mplog.run``
 format (and, on request, its MCAP log).
 
-The global planner is the 8-connected grid A* (``mplog.planning.grid_search``) on the same costmap the
-motion-primitive planner uses (cells whose clearance holds the robot's circumscribed disk): the global
-planner on an inflated costmap. The plan ends exactly at the goal, as navfn's and global_planner's do.
+The global planner is navfn on costmap_2d's costs (``mplog.baseline.global_planner``): cells within the
+footprint's inscribed radius of an obstacle are forbidden, those between the inscribed and the circumscribed
+radius and beyond cost more the nearer they are, and the robot's own cell is cleared, so it plans from
+wherever the robot stands outside the inscribed radius. The plan ends exactly at the goal, as navfn's does.
 
 The DWA forward-simulates the nominal unicycle and knows nothing of faults. Its twist reaches the wheels
 through a diff-drive layer calibrated once on the healthy robot (``mplog.baseline.calibration``): the
@@ -31,6 +32,7 @@ import numpy as np
 
 from mplog.baseline.calibration import TrackCalibration, builtin_calibration, calibrate_track
 from mplog.baseline.dwa import DwaSettings
+from mplog.baseline.global_planner import GlobalPlanner
 from mplog.baseline.local_costmap import CostmapSettings, LocalCostmap
 from mplog.baseline.local_planner import LocalPlanner
 from mplog.baseline.move_base import MoveBase, MoveBaseSettings
@@ -38,7 +40,6 @@ from mplog.baseline.odometry import WheelOdometry
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import grid_astar
 from mplog.robot import Robot
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
@@ -82,27 +83,20 @@ def run_dwa(
     scale = calibration.track_scale
     dwa = dwa or DwaSettings.for_robot(robot, scale, xy_goal_tolerance=task.xy_tolerance)
     move_base = move_base or MoveBaseSettings()
-    grid = Costmap.from_world(task.world, robot.footprint_radius)
-    local_costmap = LocalCostmap(grid, robot.footprint, costmap)
-    grid_astar(grid, task.start[:2], goal)  # an unreachable goal is the user's to fix, not a run outcome
+    local_costmap = LocalCostmap(Costmap.from_world(task.world, robot.footprint_radius), robot.footprint, costmap)
+    global_planner = GlobalPlanner(local_costmap, goal)
+    global_planner.plan(task.start)  # an unreachable goal is the user's to fix, not a run outcome
 
     clock = [0.0]
     events: list[dict[str, Any]] = []
     plans: list[dict[str, Any]] = []
 
     def make_plan(pose: FloatArray) -> FloatArray:
-        path = grid_astar(grid, pose[:2], goal)
+        path = global_planner.plan(pose)
         plan = np.concatenate([path.xy, goal[None, :]])
         poses = _with_headings(plan)
-        plans.append(
-            {
-                "t": clock[0],
-                "length": path.length,
-                "expansions": path.expansions,
-                "planning_time": path.planning_time,
-                "poses": poses,
-            }
-        )
+        record = {"t": clock[0], "length": path.length, "cost": path.cost, "planning_time": path.planning_time}
+        plans.append({**record, "poses": poses})
         if run_log is not None:
             run_log.plan(clock[0], np.full(len(plan), clock[0]), poses)
         return plan
@@ -155,6 +149,7 @@ def run_dwa(
         "local_planner_failures": navigator.local_failures,
         "recoveries": navigator.recoveries_run,
         "events": events,
+        "global_planner": {"potential_time": global_planner.potential_time, **asdict(global_planner.settings)},
         "calibration": {"source": calibration.source or "measured for this run", **calibration.to_dict()},
         "settings": {"dwa": asdict(dwa), "move_base": asdict(move_base), "costmap": asdict(local_costmap.settings)},
     }

@@ -22,6 +22,11 @@ steer the search away from places where executions failed (see there for what th
 The goal is reached when an expanded state lies within ``xy_tolerance`` of the goal and, if the goal has
 a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
 expansion transforms every primitive's end pose and collision samples at once.
+
+A start inside the costmap's margin but clear of every obstacle by ``Costmap.start_clearance`` (a robot that
+drifted near a box) is planned from: its primitives, and those of the states they reach outside traversable
+space, may not bring any sample nearer to an obstacle than the state they leave (the costmap's escape rule,
+exact like the rest). Goals still need a traversable cell.
 """
 
 from __future__ import annotations
@@ -178,11 +183,15 @@ class MotionPlanner:
         t0 = time.perf_counter()
         s = self.settings
         start_pose, goal_xy, goal_yaw = _parse_request(start, goal)
-        self._check_endpoint("start", start_pose[:2])
+        self._check_start(start_pose[:2])
         self._check_endpoint("goal", goal_xy)
         cm = self.costmap
-        if cm.sample_spacing <= cm.resolution and int(cm.region_at(start_pose[:2])) not in cm.regions_near(
-            goal_xy, s.xy_tolerance
+        start_region = int(cm.region_at(start_pose[:2]))
+        # A start outside traversable space (region 0) may escape into any region: no corridor to check.
+        if (
+            start_region
+            and cm.sample_spacing <= cm.resolution
+            and start_region not in cm.regions_near(goal_xy, s.xy_tolerance)
         ):
             raise PlanningError(
                 f"goal ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) cannot be reached from the start: no collision-free "
@@ -274,13 +283,37 @@ class MotionPlanner:
         return idx, se2_compose([x, y, yaw], self.primitives.ends[idx])
 
     def _collision_free(self, x: float, y: float, c: float, s: float, idx: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free."""
+        """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free;
+        from a pose outside traversable space, free or no nearer to an obstacle than the pose (the escape rule)."""
         wx = x + c * self._px[idx] - s * self._py[idx]
         wy = y + s * self._px[idx] + c * self._py[idx]
+        free = self._free[self._cell_index(wx, wy)]
+        if bool(self._free[self._cell_index(x, y)]):
+            return idx[free.all(axis=1)]
+        return idx[self._escaping(x, y, wx, wy, free).all(axis=1)]
+
+    def _escaping(
+        self, x: float, y: float, wx: FloatArray, wy: FloatArray, free: NDArray[np.bool_]
+    ) -> NDArray[np.bool_]:
+        """Which samples (wx, wy) the escape rule accepts from (x, y): free, or exactly as far from obstacles."""
+        cm = self.costmap
+        floor = float(cm.obstacle_distance([x, y]))
+        if floor < cm.start_clearance:
+            return np.zeros_like(free)
+        ok = free.copy()
+        # A point is at most half a cell diagonal farther from obstacles than its cell's centre, whose clearance
+        # (to obstacle centres) is at least its distance to obstacle squares: most samples fail without the exact test.
+        maybe = ~free & (cm.clearance_at(np.stack([wx, wy], axis=-1)) + cm.resolution / math.sqrt(2.0) >= floor)
+        if maybe.any():
+            ok[maybe] = cm.obstacle_distance(np.column_stack([wx[maybe], wy[maybe]])) >= floor
+        return ok
+
+    def _cell_index(self, wx: ArrayLike, wy: ArrayLike) -> NDArray[np.int64]:
+        """Flat indices into the padded traversability of map-frame points."""
         inv_res = 1.0 / self.costmap.resolution
         ox, oy = self._origin
-        cells = ((wy - oy) * inv_res).astype(np.int64) * self._width + ((wx - ox) * inv_res).astype(np.int64)
-        return idx[self._free[cells].all(axis=1)]
+        col = ((np.asarray(wx) - ox) * inv_res).astype(np.int64)
+        return ((np.asarray(wy) - oy) * inv_res).astype(np.int64) * self._width + col
 
     def _key(self, x: float, y: float, yaw: float) -> int:
         """Closed-set index of a pose's cell."""
@@ -302,6 +335,7 @@ class MotionPlanner:
         if s.heuristic == "grid":
             raw = distance_field(self.costmap.traversable, tuple(grid.cell_of(goal_xy)), grid.resolution)
             field = np.maximum((raw - grid.resolution * math.sqrt(2.0)) / OCTILE_OVERSTATEMENT - tol, 0.0)
+            field[~self.costmap.traversable] = 0.0  # states escaping from near an obstacle: the straight line only
             if self.costmap.sample_spacing > grid.resolution:
                 # Samples further apart than a cell can hop over cells: the field's "unreachable" proves nothing.
                 field[~np.isfinite(field)] = 0.0
@@ -319,6 +353,27 @@ class MotionPlanner:
             return scale * h
 
         return estimate
+
+    def _check_start(self, xy: FloatArray) -> None:
+        """A start must be traversable, or clear enough of every obstacle to escape (``Costmap.start_clearance``)."""
+        cm = self.costmap
+        if not bool(cm.grid.contains(xy)) or bool(cm.is_traversable(xy)):
+            self._check_endpoint("start", xy)
+            return
+        distance = float(cm.obstacle_distance(xy))
+        if distance >= cm.start_clearance:
+            return
+        if distance == 0:
+            what = "inside an obstacle"
+        elif distance < cm.robot_radius:
+            what = f"in collision: the disk that holds the footprint overlaps an obstacle {distance:.3f} m away"
+        else:
+            what = f"too close to an obstacle: {distance:.3f} m from it"
+        raise PlanningError(
+            f"start ({xy[0]:.2f}, {xy[1]:.2f}) is {what}; the robot needs {cm.start_clearance:.3f} m to leave a "
+            f"spot that close (radius {cm.robot_radius:.2f} m + {0.5 * cm.sample_spacing:.4f} m between collision "
+            "samples)"
+        )
 
     def _check_endpoint(self, name: str, xy: FloatArray) -> None:
         cm = self.costmap

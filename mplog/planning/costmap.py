@@ -14,12 +14,23 @@ samples ``sample_spacing`` apart is at most ``sample_spacing / 2`` nearer to an 
 sample. So a path whose samples all lie in cells with ``clearance >= robot_radius + margin`` (margin =
 ``resolution * sqrt(2) + sample_spacing / 2``) keeps the whole disk off every obstacle square along the
 straight segments between its samples, however thin the obstacle.
+
+Starting near an obstacle (``start_clearance``, ``obstacle_distance``): a robot that drifted inside the
+margin, or whose start was given there, is not in collision and must be able to leave. A pose whose cell is
+not traversable may still be a start when its exact distance to the nearest obstacle square is at least
+``robot_radius + sample_spacing / 2``; from such a pose a path is accepted while each of its samples lies in
+a traversable cell or is, exactly, no nearer to an obstacle than the pose it leaves from. That keeps the
+same guarantee: a point between two samples is within half the spacing of one of them, which is either a
+traversable sample (the argument above) or one at least ``robot_radius + sample_spacing / 2`` from every
+obstacle square; the pose itself is too. So the disk still touches nothing, and the robot never gets closer
+to an obstacle than where it started until it is back in traversable space.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -105,6 +116,40 @@ class Costmap:
     def required_clearance(self) -> float:
         """Clearance a cell needs for the robot's centre to stand in it, metres."""
         return self.robot_radius + self.margin
+
+    @property
+    def start_clearance(self) -> float:
+        """Exact metres from every obstacle square a pose in a blocked cell needs to be planned from (see the
+        module docstring): the robot radius plus half the sample spacing."""
+        return self.robot_radius + 0.5 * self.sample_spacing
+
+    def obstacle_distance(self, xy: ArrayLike) -> FloatArray:
+        """Exact metres from map-frame points (..., 2) to the nearest obstacle cell's square, off-map counting as
+        obstacle; 0 off the map or in an obstacle cell. Exact up to ``required_clearance`` plus a cell; points
+        farther from every obstacle get at least that."""
+        xy = np.asarray(xy, dtype=float)
+        shape = xy.shape[:-1]
+        flat = xy.reshape(-1, 2)
+        rc, inside = self._cells(flat)
+        blocked, dr, dc = self._nearby_obstacles
+        k = (blocked.shape[0] - self.grid.shape[0]) // 2
+        res = self.grid.resolution
+        offset = flat - self.grid.center_of(rc)  # the point relative to its cell's centre
+        near = blocked[rc[:, :1] + k + dr, rc[:, 1:] + k + dc]  # (N, window) obstacle flags around each point
+        gap_x = np.maximum(np.abs(dc * res - offset[:, :1]) - 0.5 * res, 0.0)
+        gap_y = np.maximum(np.abs(dr * res - offset[:, 1:]) - 0.5 * res, 0.0)
+        reach = k * res
+        d = np.where(near, np.hypot(gap_x, gap_y), reach).min(axis=1, initial=reach)
+        return np.where(inside, d, 0.0).reshape(shape)
+
+    @cached_property
+    def _nearby_obstacles(self) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+        """The obstacle array padded with obstacle (off the map) by the window's half width, and the window's row
+        and column offsets (1, W), for ``obstacle_distance``."""
+        k = math.ceil(self.required_clearance / self.grid.resolution) + 1
+        blocked = np.pad(self.obstacle, k, constant_values=True)
+        dr, dc = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        return blocked, dr.reshape(1, -1), dc.reshape(1, -1)
 
     def clearance_at(self, xy: ArrayLike) -> FloatArray:
         """Clearance (metres) of the cells holding map-frame points (..., 2); 0 off the map."""

@@ -1,11 +1,13 @@
-"""Search on the costmap's cells: 8-connected A* (the normal-navigation global planner and the benchmark's
-baseline) and the distance field from a goal (the motion-primitive planner's obstacle-aware heuristic).
+"""Search on grid cells: 8-connected A* (the planning benchmark's baseline and the suite's reachability check),
+the distance field from a goal (the motion-primitive planner's obstacle-aware heuristic), and the cost field to
+a goal over per-cell costs (normal navigation's global planner, ``mplog.baseline.global_planner``).
 
-Both search the costmap's ``traversable`` cells (where the robot's centre may stand), moving to the 8
-neighbours at a cost of one cell or one cell diagonal. A* does not cut corners (a diagonal move needs both
-cells beside it free), so its path can be followed by a tracking controller; the distance field does cut
-them, because a primitive's collision samples (half a cell apart) can pass diagonally between two blocked
-cells, and the field must not call a cell unreachable that a primitive can reach.
+A* and the distance field search the costmap's ``traversable`` cells (where the robot's centre may stand),
+moving to the 8 neighbours at a cost of one cell or one cell diagonal. A* does not cut corners (a diagonal move
+needs both cells beside it free), so its path can be followed by a tracking controller; the distance field does
+cut them, because a primitive's collision samples (half a cell apart) can pass diagonally between two blocked
+cells, and the field must not call a cell unreachable that a primitive can reach. The cost field weighs each
+step by the cost of the cell it enters and does not cut corners either.
 """
 
 from __future__ import annotations
@@ -40,20 +42,36 @@ class GridPath:
 
 def distance_field(traversable: NDArray[np.bool_], goal_rc: tuple[int, int], resolution: float) -> FloatArray:
     """(rows, cols) metres of 8-connected moves (corners cut) from every cell to ``goal_rc``; inf if unreachable."""
-    rows, cols = traversable.shape
-    ids = np.arange(rows * cols).reshape(rows, cols)
-    src, dst, weight = [], [], []
-    for dr, dc in _MOVES:
-        (r_from, r_to), (c_from, c_to) = _shifted(rows, dr), _shifted(cols, dc)
-        ok = traversable[r_from, c_from] & traversable[r_to, c_to]
-        src.append(ids[r_from, c_from][ok])
-        dst.append(ids[r_to, c_to][ok])
-        weight.append(np.full(int(ok.sum()), resolution * math.hypot(dr, dc)))
-    graph = csr_matrix(
-        (np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))), shape=(rows * cols, rows * cols)
-    )
-    field = dijkstra(graph, directed=True, indices=int(ids[goal_rc]))
-    return field.reshape(rows, cols)
+    enter = np.where(traversable, 1.0, np.inf)
+    graph = _step_graph(enter, resolution, leave_blocked=False, cut_corners=True)
+    field = dijkstra(graph, directed=True, indices=int(np.ravel_multi_index(goal_rc, traversable.shape)))
+    return field.reshape(traversable.shape)
+
+
+def cost_field(enter: FloatArray, goal_rc: tuple[int, int]) -> tuple[FloatArray, NDArray[np.int64]]:
+    """The least cost from every cell to ``goal_rc`` over 8-connected steps, each costing its length in cells
+    (1 or sqrt 2) times ``enter`` of the cell it enters (inf: it cannot be entered), without cutting corners;
+    and the flat index of each cell's next cell on that path (negative where there is none).
+
+    A path may leave a cell it could not enter, as a robot leaves the cell it stands in: every cell that has an
+    enterable neighbour gets a cost. Computed from the goal over the reversed steps, once for every start.
+    """
+    graph = _step_graph(enter, 1.0, leave_blocked=True, cut_corners=False)
+    goal = int(np.ravel_multi_index(goal_rc, enter.shape))
+    field, following = dijkstra(graph.T.tocsr(), directed=True, indices=goal, return_predecessors=True)
+    return field.reshape(enter.shape), following.astype(np.int64).reshape(enter.shape)
+
+
+def follow(following: NDArray[np.int64], start_rc: tuple[int, int]) -> NDArray[np.int64]:
+    """(N, 2) rows and columns from ``start_rc`` along ``cost_field``'s next cells to the goal (its own cell)."""
+    shape = following.shape
+    flat = following.ravel()
+    i = int(np.ravel_multi_index(start_rc, shape))
+    cells = [i]
+    while flat[i] >= 0:
+        i = int(flat[i])
+        cells.append(i)
+    return np.stack(np.unravel_index(np.array(cells), shape), axis=-1)
 
 
 def grid_astar(
@@ -119,6 +137,26 @@ def grid_astar(
         i = parent[i]
     xy = grid.center_of(np.array(cells[::-1]))
     return GridPath(xy=xy, length=g[goal], expansions=expansions, planning_time=time.perf_counter() - t0)
+
+
+def _step_graph(enter: FloatArray, resolution: float, *, leave_blocked: bool, cut_corners: bool) -> csr_matrix:
+    """Directed steps between 8-neighbouring cells into every cell with a finite ``enter``, weighted by
+    ``resolution`` x the step's length in cells x ``enter`` of the cell entered. ``leave_blocked``: steps out of
+    cells that cannot be entered too; without ``cut_corners`` a diagonal step needs both cells beside it enterable."""
+    rows, cols = enter.shape
+    ids = np.arange(rows * cols).reshape(rows, cols)
+    open_ = np.isfinite(enter)
+    src, dst, weight = [], [], []
+    for dr, dc in _MOVES:
+        (r_from, r_to), (c_from, c_to) = _shifted(rows, dr), _shifted(cols, dc)
+        ok = open_[r_to, c_to] if leave_blocked else open_[r_from, c_from] & open_[r_to, c_to]
+        if dr and dc and not cut_corners:
+            ok = ok & open_[r_from, c_to] & open_[r_to, c_from]
+        src.append(ids[r_from, c_from][ok])
+        dst.append(ids[r_to, c_to][ok])
+        weight.append(resolution * math.hypot(dr, dc) * enter[r_to, c_to][ok])
+    n = rows * cols
+    return csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
 
 
 def _shifted(n: int, d: int) -> tuple[slice, slice]:
