@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from planning_helpers import arc, arc_library, densify, distance_to_world, empty_grid, with_cells
+from planning_helpers import arc, arc_library, densify, distance_to_cells, distance_to_world, empty_grid, with_cells
 
 from mplog.errors import ConfigError, PlanningError
 from mplog.geometry import se2_compose, wrap_angle
@@ -195,6 +195,41 @@ def test_blocked_or_off_map_endpoints_say_which(lab, start, goal, message):
     _, cm = lab
     with pytest.raises(PlanningError, match=message.replace("(", r"\(").replace(")", r"\)")):
         MotionPlanner(arc_library(), cm).plan(start, goal)
+
+
+# --- starting near an obstacle ----------------------------------------------------------------------------------------
+
+
+def _wall_map():
+    """A 6 m map with a wall one cell thick along y = 0 .. 0.05, from x = -2 to 2."""
+    return with_cells(empty_grid(), [(60, c) for c in range(20, 100)])
+
+
+@pytest.mark.parametrize("heading", [0.0, np.pi / 2, -np.pi / 2, 3 * np.pi / 4])
+def test_a_start_035_m_from_a_wall_plans_away_from_it(heading):
+    grid = _wall_map()
+    cm = Costmap.from_grid(grid, JACKAL.footprint_radius)
+    start = (0.0, -0.35, heading)  # inside the 0.41 m the planner keeps, but the 0.33 m disk touches nothing
+    assert not cm.is_traversable(start[:2]) and float(cm.obstacle_distance(start[:2])) == pytest.approx(0.35)
+    plan = MotionPlanner(arc_library(), cm).plan(start, (0.0, -2.0))
+    assert np.hypot(plan.end_pose[0], plan.end_pose[1] + 2.0) <= 0.25
+    # The whole path, densified to the millimetre, never comes nearer to the wall than the start.
+    path = densify(np.vstack([np.array(start)[None, :], plan.poses()]), step=0.001)
+    assert distance_to_cells(grid, path[:, :2]).min() >= 0.35 - 1e-9
+
+
+@pytest.mark.parametrize(
+    ("y", "message"),
+    [
+        (-0.2, "is in collision: the disk that holds the footprint overlaps an obstacle 0.200 m away"),
+        (-0.335, "is too close to an obstacle: 0.335 m from it; the robot needs 0.345 m"),
+        (0.02, "is inside an obstacle"),
+    ],
+)
+def test_a_start_in_real_collision_is_still_an_error(y, message):
+    cm = Costmap.from_grid(_wall_map(), JACKAL.footprint_radius)
+    with pytest.raises(PlanningError, match=message):
+        MotionPlanner(arc_library(), cm).plan((0.0, y, 0.0), (0.0, -2.0))
 
 
 def test_a_library_without_left_turns_cannot_reach_a_goal_on_the_left():

@@ -79,6 +79,17 @@ def test_goal_heading_as_a_third_value_and_a_start_pose(tmp_path, library):
     assert abs((plan.end_pose[2] - 3.1 + np.pi) % (2 * np.pi) - np.pi) <= 0.35
 
 
+def test_a_start_facing_a_box_inside_the_margin_is_planned_from(tmp_path, library):
+    out = tmp_path / "plan.json"
+    code, _, output = _run(
+        ["plan", "--library", str(library), "--world", "lab", "--start", "3.65", "0", "0", "--goal", "2", "-2",
+         "--output", str(out)]
+    )  # fmt: skip
+    assert code == 0, output  # 0.35 m from the box's face: the 0.33 m disk is clear, the 0.41 m margin is not
+    plan = Plan.load(out)
+    assert np.hypot(plan.end_pose[0] - 2.0, plan.end_pose[1] + 2.0) <= 0.25
+
+
 def test_plan_on_a_map_file_with_a_primitives_file(tmp_path):
     yaml_path = tmp_path / "map.yaml"
     save_map(yaml_path, World.load("lab").occupancy_grid(0.05))
@@ -98,6 +109,7 @@ def test_plan_on_a_map_file_with_a_primitives_file(tmp_path):
     ("args", "message"),
     [
         (["--world", "lab", "--goal", "4.3", "0"], "goal (4.30, 0.00) is inside an obstacle"),
+        (["--world", "lab", "--start", "3.8", "0", "0", "--goal", "2", "-2"], "start (3.80, 0.00) is in collision"),
         (["--world", "lab", "--goal", "3", "2", "x"], "unexpected arguments 'x'"),
         (["--world", "lab", "--goal", "3", "2", "--xy-tol", "1"], "no such option in '--xy-tol 1'"),
         (["--goal", "3", "2"], "give either --map MAP.yaml or --world NAME"),

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from planning_helpers import arc, densify, distance_to_cells, empty_grid, with_cells
+from planning_helpers import arc, arc_library, densify, distance_to_cells, empty_grid, with_cells
 
 from mplog.errors import ConfigError
 from mplog.grid import UNKNOWN
@@ -94,3 +94,55 @@ def test_without_the_margin_a_centre_lookup_would_cut_the_corner():
             touched += 1
             assert not cm.is_traversable(xy)
     assert touched > 0
+
+
+# --- starting near an obstacle ---------------------------------------------------------------------------------------
+
+
+def _boxes_map() -> tuple:
+    """A 4 m map with a thin diagonal wall and two blocks, all well inside the map's edges."""
+    grid = empty_grid(size=4.0, origin=(-2.0, -2.0))
+    cells = [(20 + i, 20 + i) for i in range(25)] + [(r, c) for r in range(50, 58) for c in range(50, 62)]
+    return with_cells(grid, cells + [(r, 25) for r in range(55, 70)])
+
+
+def test_obstacle_distance_is_the_exact_distance_to_the_nearest_obstacle_square():
+    grid = _boxes_map()
+    cm = Costmap.from_grid(grid, RADIUS)
+    xy = np.random.default_rng(3).uniform(-1.2, 1.2, (3000, 2))
+    exact = distance_to_cells(grid, xy)
+    reach = cm.required_clearance + cm.resolution
+    near = exact <= reach
+    assert near.sum() > 500 and (~near).sum() > 100
+    np.testing.assert_allclose(cm.obstacle_distance(xy)[near], exact[near], atol=1e-12)
+    assert (cm.obstacle_distance(xy)[~near] >= reach).all()  # farther points: at least the reach
+    assert cm.obstacle_distance([-1.98, 0.0]) == pytest.approx(0.02)  # off the map counts as obstacle
+    assert cm.obstacle_distance([5.0, 0.0]) == 0.0
+    assert cm.start_clearance == pytest.approx(RADIUS + 0.0125)
+
+
+def test_escaping_paths_keep_the_disk_off_every_square_and_never_get_closer():
+    """Property: from starts inside the margin, whatever the check accepts keeps the whole disk off every obstacle
+    square, and no sample outside traversable space is nearer to one than the start."""
+    grid = _boxes_map()
+    cm = Costmap.from_grid(grid, RADIUS)
+    planner = MotionPlanner(arc_library(), cm)
+    rng = np.random.default_rng(4)
+    starts = accepted = refused = 0
+    for _ in range(3000):
+        pose = np.array([*rng.uniform(-1.2, 1.2, 2), rng.uniform(-np.pi, np.pi)])
+        floor = float(cm.obstacle_distance(pose[:2]))
+        if cm.is_traversable(pose[:2]) or floor < cm.start_clearance:
+            continue
+        starts += 1
+        idx, _ = planner.successors(pose)
+        refused += len(planner.primitives) - idx.size
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        for i in idx:
+            samples = pose[:2] + planner.primitives.points[i] @ np.array([[c, s], [-s, c]])
+            world = densify(np.vstack([pose[:2], samples]), step=0.001)
+            assert distance_to_cells(grid, world).min() >= RADIUS - 1e-9
+            outside = ~cm.is_traversable(samples)
+            assert (distance_to_cells(grid, samples[outside]) >= floor - 1e-9).all()
+            accepted += 1
+    assert starts > 30 and accepted > 100 and refused > 100
