@@ -122,19 +122,18 @@ def test_obstacle_distance_is_the_exact_distance_to_the_nearest_obstacle_square(
 
 
 def test_escaping_paths_keep_the_disk_off_every_square_and_never_get_closer():
-    """Property: from starts inside the margin, whatever the check accepts keeps the whole disk off every obstacle
-    square, and no sample outside traversable space is nearer to one than the start."""
+    """Property: from plan starts near obstacles (inside the margin or at its edge), whatever the check accepts
+    keeps the whole disk off every obstacle square, and no sample inside the margin is nearer to one than the start."""
     grid = _boxes_map()
     cm = Costmap.from_grid(grid, RADIUS)
     planner = MotionPlanner(arc_library(), cm)
     rng = np.random.default_rng(4)
-    starts = accepted = refused = 0
-    for _ in range(3000):
+    inside = edge = refused = 0
+    for _ in range(4000):
         pose = np.array([*rng.uniform(-1.2, 1.2, 2), rng.uniform(-np.pi, np.pi)])
         floor = float(cm.obstacle_distance(pose[:2]))
-        if cm.is_traversable(pose[:2]) or floor < cm.start_clearance:
+        if not cm.start_clearance <= floor <= cm.required_clearance + 0.05:
             continue
-        starts += 1
         idx, _ = planner.successors(pose)
         refused += len(planner.primitives) - idx.size
         c, s = np.cos(pose[2]), np.sin(pose[2])
@@ -142,7 +141,10 @@ def test_escaping_paths_keep_the_disk_off_every_square_and_never_get_closer():
             samples = pose[:2] + planner.primitives.points[i] @ np.array([[c, s], [-s, c]])
             world = densify(np.vstack([pose[:2], samples]), step=0.001)
             assert distance_to_cells(grid, world).min() >= RADIUS - 1e-9
-            outside = ~cm.is_traversable(samples)
-            assert (distance_to_cells(grid, samples[outside]) >= floor - 1e-9).all()
-            accepted += 1
-    assert starts > 30 and accepted > 100 and refused > 100
+            margin = ~cm.is_traversable(samples)
+            assert (distance_to_cells(grid, samples[margin]) >= floor - 1e-9).all()
+            if not cm.is_traversable(pose[:2]):
+                inside += 1
+            elif margin.any():
+                edge += 1  # a traversable start whose primitive grazes the margin, accepted by the escape rule
+    assert inside > 100 and edge > 20 and refused > 100

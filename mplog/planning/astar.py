@@ -23,10 +23,13 @@ The goal is reached when an expanded state lies within ``xy_tolerance`` of the g
 a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
 expansion transforms every primitive's end pose and collision samples at once.
 
-A start inside the costmap's margin but clear of every obstacle by ``Costmap.start_clearance`` (a robot that
-drifted near a box) is planned from: its primitives, and those of the states they reach outside traversable
-space, may not bring any sample nearer to an obstacle than the state they leave (the costmap's escape rule,
-exact like the rest). Goals still need a traversable cell.
+Starting near an obstacle (a robot that drifted near a box): a start inside the costmap's margin but clear of
+every obstacle by ``Costmap.start_clearance`` is planned from, and from the start, and from the states outside
+traversable space that its primitives reach, a primitive may pass through cells inside the margin as long as
+no sample there is nearer to an obstacle than the state it leaves (the costmap's escape rule, exact like the
+rest). Every other state keeps the plain rule: all samples in traversable cells. So a robot on the edge of
+traversable space, whose every primitive would graze the margin, can still move along or away from the
+obstacle. Goals still need a traversable cell.
 """
 
 from __future__ import annotations
@@ -248,7 +251,7 @@ class MotionPlanner:
             idx = np.flatnonzero(on_map & ((seen == 0) | ((seen == 1) & (g2 < best[keys]))))
             if idx.size == 0:
                 continue
-            idx = self._collision_free(x, y, c, sn, idx)
+            idx = self._collision_free(x, y, c, sn, idx, escape=n == root)
             if idx.size == 0:
                 continue
             k_new, g_new = keys[idx], g2[idx]
@@ -274,21 +277,25 @@ class MotionPlanner:
         return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
 
     def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
-        """Indices into ``primitives`` of those whose whole path is free from ``pose``, and their end poses."""
+        """Indices into ``primitives`` of those whose whole path is free from ``pose`` as a plan's start (the
+        escape rule applies), and their end poses."""
         x, y, yaw = (float(v) for v in np.asarray(pose, dtype=float).reshape(3))
         xmin, xmax, ymin, ymax = self._extent
         if not (xmin <= x < xmax and ymin <= y < ymax):
             return np.zeros(0, dtype=np.int64), np.zeros((0, 3))
-        idx = self._collision_free(x, y, math.cos(yaw), math.sin(yaw), np.arange(len(self.primitives)))
+        idx = self._collision_free(x, y, math.cos(yaw), math.sin(yaw), np.arange(len(self.primitives)), escape=True)
         return idx, se2_compose([x, y, yaw], self.primitives.ends[idx])
 
-    def _collision_free(self, x: float, y: float, c: float, s: float, idx: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free;
-        from a pose outside traversable space, free or no nearer to an obstacle than the pose (the escape rule)."""
+    def _collision_free(
+        self, x: float, y: float, c: float, s: float, idx: NDArray[np.int64], escape: bool = False
+    ) -> NDArray[np.int64]:
+        """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free.
+        From the plan's start (``escape``) or a pose outside traversable space, a sample may instead be no nearer
+        to an obstacle than the pose (the costmap's escape rule)."""
         wx = x + c * self._px[idx] - s * self._py[idx]
         wy = y + s * self._px[idx] + c * self._py[idx]
         free = self._free[self._cell_index(wx, wy)]
-        if bool(self._free[self._cell_index(x, y)]):
+        if not escape and bool(self._free[self._cell_index(x, y)]):
             return idx[free.all(axis=1)]
         return idx[self._escaping(x, y, wx, wy, free).all(axis=1)]
 

@@ -16,14 +16,15 @@ sample. So a path whose samples all lie in cells with ``clearance >= robot_radiu
 straight segments between its samples, however thin the obstacle.
 
 Starting near an obstacle (``start_clearance``, ``obstacle_distance``): a robot that drifted inside the
-margin, or whose start was given there, is not in collision and must be able to leave. A pose whose cell is
-not traversable may still be a start when its exact distance to the nearest obstacle square is at least
-``robot_radius + sample_spacing / 2``; from such a pose a path is accepted while each of its samples lies in
-a traversable cell or is, exactly, no nearer to an obstacle than the pose it leaves from. That keeps the
-same guarantee: a point between two samples is within half the spacing of one of them, which is either a
-traversable sample (the argument above) or one at least ``robot_radius + sample_spacing / 2`` from every
-obstacle square; the pose itself is too. So the disk still touches nothing, and the robot never gets closer
-to an obstacle than where it started until it is back in traversable space.
+margin, or to its very edge, is not in collision and must be able to leave. The escape rule: a pose whose
+exact distance to the nearest obstacle square is at least ``start_clearance`` (``robot_radius +
+sample_spacing / 2``) may be left by a path each of whose samples lies in a traversable cell or is, exactly,
+no nearer to an obstacle than the pose. That keeps the same guarantee: a point between two samples is within
+half the spacing of one of them, which is either a traversable sample (the argument above) or one at least
+``start_clearance`` from every obstacle square, and so is the pose. So the disk still touches nothing, and
+no sample inside the margin is nearer to an obstacle than the pose the path leaves. (The planner applies the
+rule at a plan's start and at the states outside traversable space that escaping reaches; see
+``mplog.planning.astar``.)
 """
 
 from __future__ import annotations
