@@ -111,11 +111,12 @@ def test_obstacle_distance_is_the_exact_distance_to_the_nearest_obstacle_square(
     cm = Costmap.from_grid(grid, RADIUS)
     xy = np.random.default_rng(3).uniform(-1.2, 1.2, (3000, 2))
     exact = distance_to_cells(grid, xy)
-    reach = cm.required_clearance + cm.resolution
+    reach = cm.distance_reach
+    assert reach >= cm.required_clearance + cm.resolution
     near = exact <= reach
     assert near.sum() > 500 and (~near).sum() > 100
     np.testing.assert_allclose(cm.obstacle_distance(xy)[near], exact[near], atol=1e-12)
-    assert (cm.obstacle_distance(xy)[~near] >= reach).all()  # farther points: at least the reach
+    assert (cm.obstacle_distance(xy)[~near] == reach).all()  # farther points: the reach
     assert cm.obstacle_distance([-1.98, 0.0]) == pytest.approx(0.02)  # off the map counts as obstacle
     assert cm.obstacle_distance([5.0, 0.0]) == 0.0
     assert cm.start_clearance == pytest.approx(RADIUS + 0.0125)

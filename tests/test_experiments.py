@@ -29,6 +29,8 @@ from mplog.experiments.suite import (
     PAYLOAD_RANGE,
     TORQUE_RANGE,
     TYRE_RANGE,
+    _aborts,
+    _end_reasons,
     draw_faults,
     draw_scenarios,
 )
@@ -229,3 +231,27 @@ def test_bad_options_are_one_line_errors(args, message, monkeypatch, capsys, tmp
         main()
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and message in err and err.count("\n") == 1
+
+
+def test_the_suite_explains_normal_navigations_aborts_by_kind():
+    def row(i, method, reason, end, failure=""):
+        return {"scenario": i, "world": "lab", "method": method, "success": False, "end_reason": reason,
+                "end_point": [*end, 0.0], "last_planning_failure": failure}  # fmt: skip
+
+    velocity, plan = "aborted: no valid velocity after recoveries", "aborted: no valid plan after recoveries"
+    rows = [
+        row(3, "dwa", velocity, (3.65, 0.0)),  # 0.35 m from the box at (4.3, 0)
+        row(5, "dwa", velocity, (3.75, 0.3)),  # 0.25 m from it
+        row(7, "dwa", plan, (0.0, 0.0), "global planner: no path from (0.00, 0.00) to the goal: every way out"),
+        row(7, "mp", "no plan: whatever", (0.0, 0.0)),
+        row(9, "dwa", "time limit", (0.0, 0.0)),
+    ]
+    aborts = _aborts(rows, 0.33)
+    assert [a["runs"] for a in aborts] == [1, 2] and aborts[0]["end_reason"] == plan
+    np.testing.assert_allclose(aborts[1]["end_clearance"], [0.25, 0.35], atol=1e-9)
+    assert aborts[1]["scenarios"] == [3, 5] and aborts[1]["last_planning_failures"] == {}
+    text = "\n".join(_end_reasons({"runs": rows, "aborts": aborts}))
+    assert "aborts for no valid velocity after recoveries (scenarios 3, 5)" in text
+    assert "ended 0.25 to 0.35 m from the nearest obstacle" in text
+    assert "(scenarios 7): move_base ran its recoveries and gave up; the robot ended more than 0.50 m" in text
+    assert "the global planner's last failure: global planner: no path from to the goal: every way out (1)" in text

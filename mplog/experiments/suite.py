@@ -7,9 +7,11 @@ turns in pairs, so every family gets as many scenarios as the others, half in ea
 - Start: a random pose (uniform heading) whose cell keeps ``CLEARANCE`` metres between the robot's disk
   and the nearest obstacle. Goal: a random point with the same clearance, ``DISTANCES[world]`` metres from
   the start in a straight line, that the healthy library can reach: the MP planner (the adaptive
-  navigator's first plan, to the task's tolerance) and the grid planner (the baseline's) both find a path on
-  the world's ground-truth costmap. Draws that fail are redrawn.
-- Time limit: ``BASE_TIME`` plus ``TIME_PER_METRE`` for every metre of the grid planner's shortest path
+  navigator's first plan, to the task's tolerance) and an 8-connected grid A* that keeps the footprint's whole
+  disk clear (``grid_astar``) both find a path on the world's ground-truth costmap. Draws that fail are
+  redrawn. (The baseline's own global planner, navfn on costmap_2d costs, lets the centre come as close as the
+  inscribed radius; the draw keeps the stricter check, so the scenarios are the same as before it changed.)
+- Time limit: ``BASE_TIME`` plus ``TIME_PER_METRE`` for every metre of that grid path's length
   (about 28 s for the paper's 3.6 m; the paper's and Table I's 20 s are too short for the 10 m of open).
 - Faults, one family per scenario (``FAMILIES``): one side capped at 3 to 7 rad/s (the side drawn); both
   sides capped at one value in 3 to 7 rad/s; soft tyres on one side, both wheels of the side drawn at a
@@ -269,6 +271,7 @@ def _write(
             "time_limit": {"base": BASE_TIME, "per_metre": TIME_PER_METRE},
         },
         "families": _family_stats(rows),
+        "aborts": _aborts(rows, healthy.library.robot.footprint_radius),
         "scenarios": [s.to_dict() for s in scenarios],
         "runs": rows,
     }
@@ -298,8 +301,40 @@ def _family_stats(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return stats
 
 
-def _end_reasons(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """How the runs ended, per method, and why normal navigation's global planner last failed where it aborted."""
+def _aborts(rows: Sequence[dict[str, Any]], robot_radius: float) -> list[dict[str, Any]]:
+    """Normal navigation's aborts by kind: how many, the global planner's last failures (no valid plan) and how far
+    from the nearest obstacle the robot stood at the end (exact, to the obstacle cells' squares)."""
+    aborted = [r for r in rows if r["method"] == "dwa" and reason_kind(r["end_reason"]) == "aborted"]
+    costmaps: dict[str, Costmap] = {}
+    out = []
+    for reason in sorted({r["end_reason"] for r in aborted}):
+        group = [r for r in aborted if r["end_reason"] == reason]
+        for r in group:
+            if r["world"] not in costmaps:
+                costmaps[r["world"]] = Costmap.from_world(World.load(r["world"]), robot_radius)
+        clearance = [float(costmaps[r["world"]].obstacle_distance(r["end_point"][:2])) for r in group]
+        reach = min(costmaps[r["world"]].distance_reach for r in group)
+        failures = Counter(
+            reason_kind(r["last_planning_failure"]) + ": " + _particulars_removed(r["last_planning_failure"])
+            for r in group
+            if r.get("last_planning_failure")
+        )
+        out.append(
+            {
+                "end_reason": reason,
+                "runs": len(group),
+                "scenarios": [r["scenario"] for r in group],
+                "end_clearance": [min(clearance), max(clearance)],
+                "end_clearance_exact_up_to": reach,
+                "last_planning_failures": dict(failures.most_common()),
+            }
+        )
+    return out
+
+
+def _end_reasons(body: dict[str, Any]) -> list[str]:
+    """How the runs ended, per method, and what normal navigation's aborts were."""
+    rows = body["runs"]
     lines = []
     for method in METHODS:
         mine = [r for r in rows if r["method"] == method]
@@ -309,18 +344,23 @@ def _end_reasons(rows: Sequence[dict[str, Any]]) -> list[str]:
             hits = sum(r["success"] for r in mine if reason_kind(r["end_reason"]) == kind)
             parts.append(f"{kind} {count} ({hits} within the tolerance)")
         lines.append(f"- {METHOD_NAMES[method]} ended by: " + "; ".join(parts) + ".")
-    aborted = [r for r in rows if r["method"] == "dwa" and reason_kind(r["end_reason"]) == "aborted"]
-    if aborted:
-        last = Counter(
-            reason_kind(r.get("last_planning_failure", ""))
-            + ": "
-            + _particulars_removed(r.get("last_planning_failure", ""))
-            for r in aborted
+    for entry in body["aborts"]:
+        lo, hi = entry["end_clearance"]
+        reach = entry["end_clearance_exact_up_to"]
+        if lo >= reach:
+            span = f"more than {reach:.2f}"
+        else:
+            span = f"{lo:.2f} to " + (f"more than {reach:.2f}" if hi >= reach else f"{hi:.2f}")
+        what = entry["end_reason"].removeprefix("aborted: ")
+        line = (
+            f"- normal navigation's {entry['runs']} aborts for {what} (scenarios "
+            f"{', '.join(str(i) for i in entry['scenarios'])}): move_base ran its recoveries and gave up; the robot "
+            f"ended {span} m from the nearest obstacle"
         )
-        lines.append(
-            f"- normal navigation's {len(aborted)} aborts: move_base ran its recoveries and gave up after the global "
-            "planner kept failing; its last failure: " + "; ".join(f"{k} ({n})" for k, n in last.most_common()) + "."
-        )
+        if entry["last_planning_failures"]:
+            failures = "; ".join(f"{k} ({n})" for k, n in entry["last_planning_failures"].items())
+            line += f"; the global planner's last failure: {failures}"
+        lines.append(line + ".")
     return lines
 
 
@@ -351,9 +391,10 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         f"Scenarios: even ones in `lab`, odd ones in `open`; a random start (any heading) and goal, each "
         f"{draws['clearance']:g} m clear of obstacles, {draws['distances']['lab'][0]:g} to "
         f"{draws['distances']['lab'][1]:g} m apart in lab and {draws['distances']['open'][0]:g} to "
-        f"{draws['distances']['open'][1]:g} m in open, reachable by the healthy library's MP planner and by the grid "
-        f"planner on the ground-truth costmap; time limit {draws['time_limit']['base']:g} s + "
-        f"{draws['time_limit']['per_metre']:g} s per metre of the grid path. Fault families take turns: one side "
+        f"{draws['distances']['open'][1]:g} m in open, reachable by the healthy library's MP planner and by an "
+        "8-connected grid A* on the ground-truth costmap that keeps the footprint's whole disk clear; time limit "
+        f"{draws['time_limit']['base']:g} s + {draws['time_limit']['per_metre']:g} s per metre of that grid path. "
+        "Fault families take turns: one side "
         f"capped at {draws['cap_range'][0]:g} to {draws['cap_range'][1]:g} rad/s (side drawn); both sides capped at "
         f"one value in the same range; soft tyres on one side (both wheels of the side drawn) at radius scale "
         f"{draws['tyre_range'][0]:g} to {draws['tyre_range'][1]:g}; a {draws['payload_range'][0]:g} to "
@@ -381,7 +422,7 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
             cells += [rate, dist]
         name = f"**{entry['family']}**" if entry["family"] == "all" else entry["family"]
         lines.append(f"| {name} | {entry['dwa']['runs']} | " + " | ".join(cells) + " |")
-    lines += ["", *_end_reasons(body["runs"]), "", "![success rate and distance to goal per fault family](suite.png)"]
+    lines += ["", *_end_reasons(body), "", "![success rate and distance to goal per fault family](suite.png)"]
     lines += [
         "",
         "## Every scenario",

@@ -126,28 +126,38 @@ class Costmap:
 
     def obstacle_distance(self, xy: ArrayLike) -> FloatArray:
         """Exact metres from map-frame points (..., 2) to the nearest obstacle cell's square, off-map counting as
-        obstacle; 0 off the map or in an obstacle cell. Exact up to ``required_clearance`` plus a cell; points
-        farther from every obstacle get at least that."""
+        obstacle; 0 off the map or in an obstacle cell. Exact up to ``distance_reach``; points farther from every
+        obstacle get ``distance_reach``."""
         xy = np.asarray(xy, dtype=float)
         shape = xy.shape[:-1]
         flat = xy.reshape(-1, 2)
         rc, inside = self._cells(flat)
         blocked, dr, dc = self._nearby_obstacles
-        k = (blocked.shape[0] - self.grid.shape[0]) // 2
+        k = self._window
         res = self.grid.resolution
         offset = flat - self.grid.center_of(rc)  # the point relative to its cell's centre
         near = blocked[rc[:, :1] + k + dr, rc[:, 1:] + k + dc]  # (N, window) obstacle flags around each point
         gap_x = np.maximum(np.abs(dc * res - offset[:, :1]) - 0.5 * res, 0.0)
         gap_y = np.maximum(np.abs(dr * res - offset[:, 1:]) - 0.5 * res, 0.0)
-        reach = k * res
-        d = np.where(near, np.hypot(gap_x, gap_y), reach).min(axis=1, initial=reach)
+        d = np.where(near, np.hypot(gap_x, gap_y), self.distance_reach).min(axis=1, initial=self.distance_reach)
         return np.where(inside, d, 0.0).reshape(shape)
+
+    @property
+    def distance_reach(self) -> float:
+        """Metres up to which ``obstacle_distance`` is exact: the window it searches, at least
+        ``required_clearance`` plus a cell (an obstacle square outside it is at least this far in x or y)."""
+        return self._window * self.grid.resolution
+
+    @property
+    def _window(self) -> int:
+        """Half width, in cells, of the window ``obstacle_distance`` searches."""
+        return math.ceil(self.required_clearance / self.grid.resolution) + 1
 
     @cached_property
     def _nearby_obstacles(self) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
         """The obstacle array padded with obstacle (off the map) by the window's half width, and the window's row
         and column offsets (1, W), for ``obstacle_distance``."""
-        k = math.ceil(self.required_clearance / self.grid.resolution) + 1
+        k = self._window
         blocked = np.pad(self.obstacle, k, constant_values=True)
         dr, dc = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
         return blocked, dr.reshape(1, -1), dc.reshape(1, -1)
