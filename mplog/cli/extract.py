@@ -48,6 +48,12 @@ def extract(
     no_deskew: Annotated[
         bool, typer.Option("--no-deskew", help="Register scans rigidly even where points carry times.")
     ] = False,
+    threads: Annotated[
+        int,
+        typer.Option(
+            "--threads", help="KISS-ICP registration threads: 0 every core; 1 repeats bit for bit, but slower."
+        ),
+    ] = 0,
     mp_duration: Annotated[float, typer.Option("--mp-duration", help="Seconds per motion primitive.")] = 1.0,
     mp_samples: Annotated[
         int, typer.Option("--mp-samples", help="Samples K of command and path per motion primitive.")
@@ -78,6 +84,8 @@ def extract(
 
     if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0 and smooth >= 0):
         raise InputError("--voxel-size, --mp-duration, --mp-samples, --map-resolution must be positive, --smooth >= 0")
+    if threads < 0:
+        raise InputError(f"--threads must be 0 (every core) or a positive count, got {threads}")
     if not map_max_height > map_min_height:
         raise InputError("--map-max-height must be above --map-min-height")
     options = ExtractOptions(
@@ -88,7 +96,7 @@ def extract(
         base_frame=base_frame,
         clock=clock,
         smooth=smooth,
-        odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew),
+        odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew, threads=threads),
         map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
         primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),
     )

@@ -53,9 +53,13 @@ class OdometryConfig:
     """KISS-ICP's registration threads; 0 uses every core (its default). 1 makes registration repeatable bit
     for bit: with more, its parallel sums come out in varying order and the poses differ in the last bits
     (3e-15 m between two extractions of one 20 s log), which closed-loop runs with a library learned from them
-    can amplify into different runs. One thread took 1.6 s against 1.0 s on that log. KISS-ICP fixes the count
-    for the whole process at its first registration (a static ``tbb::global_control``), so this takes effect
-    only in the first ``LidarOdometry`` a process makes."""
+    can amplify into different runs. One thread took 1.6 s against 1.0 s on that log, and 18.1 s against 11.4 s
+    on the experiments' 200 s lab log (2000 scans, two cores; two all-core runs differed by up to 6e-15 m and
+    1.4e-14 rad in 1937 of the 2000 base poses, two single-thread ones not at all). The sums are in
+    KISS-ICP's C++ (a TBB parallel reduction), so there is no cheaper way to repeat them than one thread
+    (``mplog extract --threads 1``). KISS-ICP fixes the count for the whole process at its first registration
+    (a static ``tbb::global_control``), so this takes effect only in the first ``LidarOdometry`` a process
+    makes."""
 
 
 @dataclass

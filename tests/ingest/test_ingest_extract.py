@@ -317,3 +317,24 @@ def test_real_husky_odometry_as_poses_and_commands(realdata, tmp_path, mplog):
     assert len(prims) > 300  # 395 s of driving
     t, _ = read_tum(tmp_path / "h" / "trajectory.tum")
     assert len(t) == 3952
+
+
+@pytest.mark.slow
+def test_one_registration_thread_repeats_the_trajectory_bit_for_bit(tmp_path, synth_bag):
+    """In fresh processes (KISS-ICP fixes its thread count per process): ``--threads 1`` twice, same bytes."""
+    outputs = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        proc = subprocess.run(
+            [sys.executable, "-m", "mplog", "extract", str(synth_bag), "--output", str(out), "--threads", "1",
+             "--no-library"],
+            capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2],
+            env={"MPLOG_NO_PROGRESS": "1", "PATH": "/usr/bin:/bin"}, timeout=120,
+        )  # fmt: skip
+        assert proc.returncode == 0, proc.stderr
+        outputs.append((out / "trajectory.tum").read_bytes())
+    assert outputs[0] == outputs[1]
+
+
+def test_a_negative_thread_count(tmp_path, mplog, synth_bag):
+    _rejects(mplog, tmp_path, synth_bag, "--threads", "-1", match="--threads must be 0")
