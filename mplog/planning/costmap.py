@@ -14,12 +14,24 @@ samples ``sample_spacing`` apart is at most ``sample_spacing / 2`` nearer to an 
 sample. So a path whose samples all lie in cells with ``clearance >= robot_radius + margin`` (margin =
 ``resolution * sqrt(2) + sample_spacing / 2``) keeps the whole disk off every obstacle square along the
 straight segments between its samples, however thin the obstacle.
+
+Starting near an obstacle (``start_clearance``, ``obstacle_distance``): a robot that drifted inside the
+margin, or to its very edge, is not in collision and must be able to leave. The escape rule: a pose whose
+exact distance to the nearest obstacle square is at least ``start_clearance`` (``robot_radius +
+sample_spacing / 2``) may be left by a path each of whose samples lies in a traversable cell or is, exactly,
+no nearer to an obstacle than the pose. That keeps the same guarantee: a point between two samples is within
+half the spacing of one of them, which is either a traversable sample (the argument above) or one at least
+``start_clearance`` from every obstacle square, and so is the pose. So the disk still touches nothing, and
+no sample inside the margin is nearer to an obstacle than the pose the path leaves. (The planner applies the
+rule at a plan's start and at the states outside traversable space that escaping reaches; see
+``mplog.planning.astar``.)
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -105,6 +117,50 @@ class Costmap:
     def required_clearance(self) -> float:
         """Clearance a cell needs for the robot's centre to stand in it, metres."""
         return self.robot_radius + self.margin
+
+    @property
+    def start_clearance(self) -> float:
+        """Exact metres from every obstacle square a pose in a blocked cell needs to be planned from (see the
+        module docstring): the robot radius plus half the sample spacing."""
+        return self.robot_radius + 0.5 * self.sample_spacing
+
+    def obstacle_distance(self, xy: ArrayLike) -> FloatArray:
+        """Exact metres from map-frame points (..., 2) to the nearest obstacle cell's square, off-map counting as
+        obstacle; 0 off the map or in an obstacle cell. Exact up to ``distance_reach``; points farther from every
+        obstacle get ``distance_reach``."""
+        xy = np.asarray(xy, dtype=float)
+        shape = xy.shape[:-1]
+        flat = xy.reshape(-1, 2)
+        rc, inside = self._cells(flat)
+        blocked, dr, dc = self._nearby_obstacles
+        k = self._window
+        res = self.grid.resolution
+        offset = flat - self.grid.center_of(rc)  # the point relative to its cell's centre
+        near = blocked[rc[:, :1] + k + dr, rc[:, 1:] + k + dc]  # (N, window) obstacle flags around each point
+        gap_x = np.maximum(np.abs(dc * res - offset[:, :1]) - 0.5 * res, 0.0)
+        gap_y = np.maximum(np.abs(dr * res - offset[:, 1:]) - 0.5 * res, 0.0)
+        d = np.where(near, np.hypot(gap_x, gap_y), self.distance_reach).min(axis=1, initial=self.distance_reach)
+        return np.where(inside, d, 0.0).reshape(shape)
+
+    @property
+    def distance_reach(self) -> float:
+        """Metres up to which ``obstacle_distance`` is exact: the window it searches, at least
+        ``required_clearance`` plus a cell (an obstacle square outside it is at least this far in x or y)."""
+        return self._window * self.grid.resolution
+
+    @property
+    def _window(self) -> int:
+        """Half width, in cells, of the window ``obstacle_distance`` searches."""
+        return math.ceil(self.required_clearance / self.grid.resolution) + 1
+
+    @cached_property
+    def _nearby_obstacles(self) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+        """The obstacle array padded with obstacle (off the map) by the window's half width, and the window's row
+        and column offsets (1, W), for ``obstacle_distance``."""
+        k = self._window
+        blocked = np.pad(self.obstacle, k, constant_values=True)
+        dr, dc = np.meshgrid(np.arange(-k, k + 1), np.arange(-k, k + 1), indexing="ij")
+        return blocked, dr.reshape(1, -1), dc.reshape(1, -1)
 
     def clearance_at(self, xy: ArrayLike) -> FloatArray:
         """Clearance (metres) of the cells holding map-frame points (..., 2); 0 off the map."""
