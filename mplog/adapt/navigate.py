@@ -13,9 +13,10 @@ that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`
 (Stopping as well at the closest approach inside the task's tolerance saved up to 4 s of 20 in the bench
 but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
-plan that lands at its edge still succeeds; where that search hits its time limit (``REPLAN_TIME_LIMIT``,
+plan that lands at its edge still succeeds; where that search runs out of its budget (``REPLAN_EXPANSIONS``,
 near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
-that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal.
+that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal. Budgets are
+counted in expansions, not seconds, so a run is the same on a busy or a slow machine.
 
 The library is updated in place (votes, members, candidates, flags, a history entry): save it to keep
 what was learned.
@@ -51,17 +52,21 @@ from mplog.timeseries import Commands, Trajectory
 PLANNER = "mp"
 DEFAULT_PLAN_TOLERANCE = 0.15
 """Metres: plans aim this close to the goal (the task's tolerance is 0.25 m)."""
-REPLAN_TIME_LIMIT = 0.25
-"""Seconds a search may take before the navigator falls back to planning to the task's tolerance (and then
-gives up): two searches and a rebuild stay under one primitive's second."""
+REPLAN_EXPANSIONS = 3000
+"""Expansions a search may take before the navigator falls back to planning to the task's tolerance (and then
+to a greedy step). The planner expands about 13,000 states a second on this 2-core machine (median over 18
+random lab and open queries with a 41-cluster library; 4,300 at the slowest), so two searches and a rebuild
+stay under one primitive's second; a count, unlike a clock, gives the same run on any machine."""
 
+FIRST_PLAN_EXPANSIONS = PlannerSettings().max_expansions
+"""Expansions the first plan of a run may take (the robot is at rest): the planner's own default."""
 
-FIRST_PLAN_TIME_LIMIT = PlannerSettings().time_limit
-"""Seconds the first plan of a run may take (the robot is at rest): the planner's own default."""
+NO_CLOCK = 1e9
+"""Seconds: the navigator's searches are bounded by expansions only."""
 
 
 def _navigation_planner(xy_tolerance: float = DEFAULT_PLAN_TOLERANCE) -> PlannerSettings:
-    return PlannerSettings(xy_tolerance=xy_tolerance, time_limit=REPLAN_TIME_LIMIT)
+    return PlannerSettings(xy_tolerance=xy_tolerance, max_expansions=REPLAN_EXPANSIONS, time_limit=NO_CLOCK)
 
 
 @dataclass(frozen=True)
@@ -304,7 +309,7 @@ def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, pen
     except PlanningError as exc:
         if first:
             patient = MotionPlanner(
-                loose.primitives, loose.costmap, replace(loose.settings, time_limit=FIRST_PLAN_TIME_LIMIT)
+                loose.primitives, loose.costmap, replace(loose.settings, max_expansions=FIRST_PLAN_EXPANSIONS)
             )
             return patient.plan(pose, goal, penalty=penalty)
         step = _greedy_plan(loose, pose, goal, penalty)
