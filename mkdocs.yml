@@ -1,0 +1,45 @@
+site_name: mplog
+site_description: Learn how a mobile robot really moves from its logs, plan with those motions, verify the plans in simulation under faults.
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            docstring_style: sphinx
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Stages:
+      - Reading bags: reading-bags.md
+      - Extraction: extraction.md
+      - Primitives and libraries: primitives.md
+      - Planning: planning.md
+      - Simulation and faults: simulation.md
+      - Synthesized logs: synth.md
+      - Verification: verification.md
+      - Adaptive navigation: navigation.md
+      - Baselines: baselines.md
+      - Reports: reports.md
+      - Experiments: experiments.md
+  - Reference:
+      - Python API: api.md
+      - Benchmarks: benchmarks.md
+      - Differences from the paper: paper.md
+      - Development: development.md
