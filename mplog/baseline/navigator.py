@@ -94,7 +94,7 @@ def run_dwa(
     def make_plan(pose: FloatArray) -> FloatArray:
         path = global_planner.plan(pose)
         plan = np.concatenate([path.xy, goal[None, :]])
-        poses = _with_headings(plan)
+        poses = with_headings(plan)
         record = {"t": clock[0], "length": path.length, "cost": path.cost, "planning_time": path.planning_time}
         plans.append({**record, "poses": poses})
         if run_log is not None:
@@ -166,7 +166,7 @@ def run_dwa(
     )
 
 
-def _with_headings(xy: FloatArray) -> FloatArray:
+def with_headings(xy: FloatArray) -> FloatArray:
     """(N, 3) plan poses facing along the path (the last keeps its predecessor's heading)."""
     step = np.diff(xy, axis=0)
     yaw = np.arctan2(step[:, 1], step[:, 0]) if len(step) else np.zeros(0)
