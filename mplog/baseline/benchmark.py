@@ -1,8 +1,8 @@
-"""``mplog bench dwa``'s workload: normal-navigation runs timed against the simulated clock.
+"""``mplog bench dwa`` and ``mplog bench mppi``'s workload: baseline runs timed against the simulated clock.
 
 Each run drives one goal under one fault set and reports its wall time against the simulated time (its
-real-time factor) and how long move_base's control cycles took against the 50 ms control period a real
-robot gives them.
+real-time factor) and how long the navigator's control cycles took against the 50 ms control period a
+real robot gives them.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from mplog.world import World
 
 
 @dataclass(frozen=True)
-class DwaTiming:
+class BaselineTiming:
     condition: str
     goal: tuple[float, float]
     run: RunResult
@@ -39,6 +39,29 @@ class DwaTiming:
         return float(self.run.details["cycle_time"]["max"])
 
 
+def benchmark_baseline(
+    run: Callable[[NavigationTask], RunResult],
+    world: World,
+    robot: Robot,
+    conditions: Mapping[str, Faults],
+    goals: Sequence[tuple[float, float]],
+    time_limit: float = 20.0,
+    on_run: Callable[[BaselineTiming], None] | None = None,
+) -> list[BaselineTiming]:
+    """``run`` every goal under every condition, each timed on the wall clock."""
+    timings = []
+    for name, faults in conditions.items():
+        for goal in goals:
+            task = NavigationTask(world, robot, goal, faults=faults, time_limit=time_limit)
+            start = time.perf_counter()
+            result = run(task)
+            timing = BaselineTiming(name, tuple(goal), result, time.perf_counter() - start)  # type: ignore[arg-type]
+            timings.append(timing)
+            if on_run is not None:
+                on_run(timing)
+    return timings
+
+
 def benchmark_dwa(
     world: World,
     robot: Robot,
@@ -46,19 +69,17 @@ def benchmark_dwa(
     goals: Sequence[tuple[float, float]],
     localization: Localization = "wheel-odometry",
     time_limit: float = 20.0,
-    on_run: Callable[[DwaTiming], None] | None = None,
-) -> list[DwaTiming]:
-    """Run the baseline to every goal under every condition; the calibration is loaded (or measured) once,
+    on_run: Callable[[BaselineTiming], None] | None = None,
+) -> list[BaselineTiming]:
+    """The DWA baseline to every goal under every condition; the calibration is loaded (or measured) once,
     outside the timings."""
     calibration = default_calibration(robot)
-    timings = []
-    for name, faults in conditions.items():
-        for goal in goals:
-            task = NavigationTask(world, robot, goal, faults=faults, time_limit=time_limit)
-            start = time.perf_counter()
-            run = run_dwa(task, localization=localization, calibration=calibration)
-            timing = DwaTiming(name, tuple(goal), run, time.perf_counter() - start)  # type: ignore[arg-type]
-            timings.append(timing)
-            if on_run is not None:
-                on_run(timing)
-    return timings
+    return benchmark_baseline(
+        lambda task: run_dwa(task, localization=localization, calibration=calibration),
+        world,
+        robot,
+        conditions,
+        goals,
+        time_limit,
+        on_run,
+    )

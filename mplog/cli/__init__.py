@@ -17,6 +17,7 @@ from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
     bench_dwa,  # noqa: F401
     bench_extract,  # noqa: F401
+    bench_mppi,  # noqa: F401
     bench_navigate,  # noqa: F401
     bench_report,  # noqa: F401
     calibrate,  # noqa: F401

@@ -1,8 +1,9 @@
-"""``mplog navigate``: drive to a goal in the DART simulation, adaptive MPs (``--planner mp``) or the DWA baseline.
+"""``mplog navigate``: drive to a goal in the DART simulation: adaptive MPs (``--planner mp``), the move_base DWA
+baseline (``dwa``) or the Nav2 MPPI baseline (``mppi``).
 
-Both navigators take the same task (world, robot, start, goal, faults, time limit, tolerance, seed) and
-write the same result (``mplog.run``); the adaptive one is ``mplog.adapt.navigate.run_adaptive``, the
-baseline ``mplog.baseline.run_dwa``.
+Every navigator takes the same task (world, robot, start, goal, faults, time limit, tolerance, seed) and
+writes the same result (``mplog.run``); the adaptive one is ``mplog.adapt.navigate.run_adaptive``, the
+baselines ``mplog.baseline.run_dwa`` and ``mplog.baseline.mppi.run_mppi``.
 """
 
 from __future__ import annotations
@@ -14,11 +15,15 @@ import typer
 from mplog.cli import options
 from mplog.cli.app import app
 
-PLANNERS = ("mp", "dwa")
+PLANNERS = ("mp", "dwa", "mppi")
 ROBOT = typer.Option(None, "--robot", help="Robot: a built-in name or a .toml; default the library's (else jackal).")
 LOCALIZATIONS = ("ground-truth", "kiss-icp")
 
-PLANNER = typer.Option("mp", "--planner", help="mp: adaptive motion primitives (needs --library); dwa: the baseline.")
+PLANNER = typer.Option(
+    "mp",
+    "--planner",
+    help="mp: adaptive motion primitives (needs --library); dwa: move_base with DWA; mppi: Nav2 with MPPI.",
+)
 LIBRARY = typer.Option(None, "--library", help="Library the mp planner plans with and adapts (mplog.library).")
 START = typer.Option((0.0, 0.0, 0.0), "--start", help="Start X Y YAW (metres, radians); default the origin facing +x.")
 GOAL = typer.Option(..., "--goal", help="Goal X Y in metres.")
@@ -37,8 +42,11 @@ POSE_NOISE = typer.Option(
     (0.0, 0.0), "--pose-noise", help="mp, ground-truth localization: Gaussian noise SIGMA_XY (m) SIGMA_YAW (rad)."
 )
 BASELINE_LOCALIZATION = typer.Option(
-    "wheel-odometry", "--baseline-localization", help="dwa: wheel-odometry (encoders, the default) or ground-truth."
+    "wheel-odometry",
+    "--baseline-localization",
+    help="dwa, mppi: wheel-odometry (encoders, the default) or ground-truth; mppi also kiss-icp.",
 )
+BATCH_SIZE = typer.Option(2000, "--batch-size", help="mppi: sampled trajectories per control cycle (Nav2's 2000).")
 PLAN_TOLERANCE = typer.Option(0.15, "--plan-tolerance", help="mp: plans aim this close to the goal (m).")
 CONSISTENCY_XY = typer.Option(0.09, "--consistency-xy", help="mp: CCDMP/CCCMP position threshold (m).")
 CONSISTENCY_YAW = typer.Option(0.17, "--consistency-yaw", help="mp: CCDMP/CCCMP heading threshold (rad).")
@@ -71,6 +79,7 @@ def navigate_command(
     localization: str = LOCALIZATION,
     pose_noise: tuple[float, float] = POSE_NOISE,
     baseline_localization: str = BASELINE_LOCALIZATION,
+    batch_size: int = BATCH_SIZE,
     plan_tolerance: float = PLAN_TOLERANCE,
     consistency_xy: float = CONSISTENCY_XY,
     consistency_yaw: float = CONSISTENCY_YAW,
@@ -80,7 +89,7 @@ def navigate_command(
     no_adapt: bool = NO_ADAPT,
     azimuth_step: float = AZIMUTH_STEP,
 ) -> None:
-    """Navigate to --goal in the simulation under --fault ..., re-planning after every primitive (mp) or with DWA."""
+    """Navigate to --goal in the simulation under --fault ...: adaptive MPs (mp), move_base + DWA or Nav2 + MPPI."""
     from mplog.errors import InputError
     from mplog.io.atomic import refuse_overwriting_inputs
     from mplog.progress import task
@@ -101,7 +110,7 @@ def navigate_command(
 
         lib = Library.load(library)
     elif save_library is not None:
-        raise InputError("--save-library is for --planner mp: the dwa baseline has no library to adapt")
+        raise InputError(f"--save-library is for --planner mp: the {planner} baseline has no library to adapt")
     bot = Robot.load(robot) if robot is not None else (lib.robot if lib is not None else Robot.load("jackal"))
     the_task = NavigationTask(
         world=World.load(world),
@@ -118,6 +127,8 @@ def navigate_command(
             from mplog.baseline import run_dwa
 
             result = run_dwa(the_task, log=log, on_progress=advance, localization=baseline_localization)
+        elif planner == "mppi":
+            result = _run_mppi(the_task, log, advance, baseline_localization, batch_size)
         else:
             assert lib is not None
             from mplog.adapt.navigate import navigator_settings, run_adaptive
@@ -154,6 +165,18 @@ def navigate_command(
             f"disabled {adaptation['clusters_disabled'] or 'none'}"
         )
     typer.echo(f"{result.describe()}{extra} -> " + ", ".join(str(w) for w in written))
+
+
+def _run_mppi(the_task, log: Path | None, advance, localization: str, batch_size: int):  # -> RunResult
+    from mplog.baseline.mppi import run_mppi
+    from mplog.baseline.mppi.settings import MppiSettings
+    from mplog.baseline.navigator import default_calibration
+
+    calibration = default_calibration(the_task.robot)
+    settings = MppiSettings.for_robot(the_task.robot, calibration.track_scale, batch_size=batch_size)
+    return run_mppi(
+        the_task, localization=localization, log=log, on_progress=advance, settings=settings, calibration=calibration
+    )
 
 
 def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, the_task):  # -> Localizer

@@ -205,7 +205,8 @@ def run_mppi(
 
 
 def cycle_time_summary(wall: list[float], cpu: list[float], batch_size: int, time_steps: int) -> dict[str, Any]:
-    """Median, 99th percentile and maximum seconds of the control cycles that ran the optimizer."""
+    """Median, 99th percentile and maximum seconds (wall and CPU) of the control cycles that ran the optimizer,
+    and every cycle's, so benchmarks can pool runs."""
     w = np.asarray(wall or [0.0])
     c = np.asarray(cpu or [0.0])
     return {
@@ -218,6 +219,8 @@ def cycle_time_summary(wall: list[float], cpu: list[float], batch_size: int, tim
         "mean": float(w.mean()),
         "cpu_median": float(np.median(c)),
         "cpu_p99": float(np.percentile(c, 99)),
+        "wall_seconds": [float(x) for x in wall],
+        "cpu_seconds": [float(x) for x in cpu],
     }
 
 
