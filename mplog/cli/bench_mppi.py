@@ -12,6 +12,9 @@ LOCALIZATION = typer.Option(
     "wheel-odometry", "--baseline-localization", help="wheel-odometry (the default), ground-truth or kiss-icp."
 )
 BATCH_SIZE = typer.Option(2000, "--batch-size", help="Sampled trajectories per MPPI cycle (Nav2's 2000).")
+STOP_TOLERANCE = typer.Option(
+    0.25, "--stop-tolerance", help="The goal checker's xy_goal_tolerance (m); success is judged within 0.25 m."
+)
 
 
 @bench.command("mppi")
@@ -21,6 +24,7 @@ def bench_mppi(
     time_limit: float = TIME_LIMIT,
     baseline_localization: str = LOCALIZATION,
     batch_size: int = BATCH_SIZE,
+    stop_tolerance: float = STOP_TOLERANCE,
 ) -> None:
     """Nav2 with MPPI to (3, 2) and (3, -2), healthy and under the paper's caps: cycle time and real-time factor."""
     import numpy as np
@@ -43,7 +47,13 @@ def bench_mppi(
     settings = MppiSettings.for_robot(bot, calibration.track_scale, batch_size=batch_size)
     with task("bench mppi (runs)", total=len(FAULT_SETS) * len(GOALS)) as advance:
         timings = benchmark_baseline(
-            lambda t: run_mppi(t, localization=baseline_localization, settings=settings, calibration=calibration),
+            lambda t: run_mppi(
+                t,
+                localization=baseline_localization,
+                settings=settings,
+                calibration=calibration,
+                stop_tolerance=stop_tolerance,
+            ),
             World.load(world),
             bot,
             FAULT_SETS,
@@ -53,7 +63,8 @@ def bench_mppi(
         )
     period_ms = settings.controller_period * 1e3
     typer.echo(
-        f"mppi baseline, {baseline_localization}; batch {settings.batch_size} x {settings.time_steps} steps; "
+        f"mppi baseline, {baseline_localization}, stopping within {stop_tolerance:g} m; "
+        f"batch {settings.batch_size} x {settings.time_steps} steps; "
         f"control period {period_ms:g} ms; the simulation holds still while the stack computes"
     )
     typer.echo(
