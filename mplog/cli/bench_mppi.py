@@ -68,7 +68,8 @@ def bench_mppi(
         f"control period {period_ms:g} ms; the simulation holds still while the stack computes"
     )
     typer.echo(
-        "condition     goal      result   dist m  sim s  wall s  x real time  cycles  median ms  p99 ms  cpu ms  end"
+        "condition     goal      result   dist m  sim s  wall s  x real time  cycles  median ms  p99 ms  cpu ms  "
+        "recoveries  end"
     )
     for t in timings:
         r, c = t.run, t.run.details["cycle_time"]
@@ -76,7 +77,8 @@ def bench_mppi(
             f"{t.condition:12s}  {f'({t.goal[0]:g}, {t.goal[1]:g})':8s}  {'reached' if r.success else 'missed':7s}  "
             f"{r.distance_to_goal:6.3f}  {r.run_time:5.1f}  {t.wall:6.2f}  {t.real_time_factor:11.2f}  "
             f"{c['cycles']:6d}  {c['median'] * 1e3:9.1f}  {c['p99'] * 1e3:6.1f}  {c['cpu_median'] * 1e3:6.1f}  "
-            f"{r.end_reason}"
+            f"{len(r.details['recoveries']):10d}  {r.end_reason}"
+            f"{f', {r.collision_samples} collision samples' if r.collided else ''}"
         )
     wall = np.concatenate([t.run.details["cycle_time"]["wall_seconds"] for t in timings]) * 1e3
     cpu = np.concatenate([t.run.details["cycle_time"]["cpu_seconds"] for t in timings]) * 1e3

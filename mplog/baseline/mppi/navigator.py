@@ -73,7 +73,12 @@ def pose_source(localization: str | Localizer, task: NavigationTask, odometry: W
     if localization == "wheel-odometry":
         return WheelOdometryPose(odometry)
     if localization == "kiss-icp":
-        return LidarLocalizer(task.world, task.robot, np.random.default_rng(task.seed))
+        from mplog.odometry.lidar import OdometryConfig
+
+        # One registration thread: KISS-ICP then repeats bit for bit, so the same seed gives the same run.
+        return LidarLocalizer(
+            task.world, task.robot, np.random.default_rng(task.seed), odometry=OdometryConfig(threads=1)
+        )
     raise ConfigError(f"MPPI localization '{localization}': use one of {', '.join(LOCALIZATIONS)}")
 
 
