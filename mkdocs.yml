@@ -35,7 +35,8 @@ nav:
       - Synthesized logs: synth.md
       - Verification: verification.md
       - Adaptive navigation: navigation.md
-      - Baselines: baselines.md
+      - "Baselines: move_base + DWA": baselines.md
+      - "Baselines: Nav2 MPPI": mppi.md
       - Reports: reports.md
       - Experiments: experiments.md
   - Reference:
