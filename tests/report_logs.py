@@ -28,6 +28,8 @@ FAULTS = {
     "both_cap5": ("left_speed_cap=5", "right_speed_cap=5"),
     "left_radius09": ("wheel_radius_scale_fl=0.9", "wheel_radius_scale_rl=0.9"),
     "payload10": ("payload_kg=10",),
+    "left_cap5_at30": ("left_speed_cap=5@30",),
+    "right_radius085_at20": ("wheel_radius_scale_fr=0.85@20", "wheel_radius_scale_rr=0.85@20"),
 }
 
 

@@ -14,13 +14,19 @@ SEED = typer.Option(0, "--seed", help="Seed for every random draw; the same seed
 FAULT = typer.Option(
     None,
     "--fault",
-    metavar="NAME=VALUE",
+    metavar="NAME=VALUE[@START[+RAMP][..END]]",
     help=(
         "A locomotion fault, repeatable: left_speed_cap, right_speed_cap (rad/s), wheel_radius_scale_fl/fr/rl/rr, "
-        "payload_kg, payload_offset ('x y z' m), torque_scale, friction. Applied over --faults."
+        "payload_kg, payload_offset ('x y z' m), torque_scale, friction. Applied over --faults. With @START the "
+        "fault starts at START s (left_speed_cap=5@12), +RAMP ramps it in over RAMP s (@12+3), ..END ends it."
     ),
 )
-FAULTS_FILE = typer.Option(None, "--faults", help="A TOML file of faults (NAME = VALUE lines); --fault overrides it.")
+FAULTS_FILE = typer.Option(
+    None,
+    "--faults",
+    help="A TOML file of faults (NAME = VALUE lines, [[schedule]] tables of name, value, start, ramp, end); "
+    "--fault overrides it.",
+)
 
 
 def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Faults:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
+from mplog.report.changepoint import ChangePoint
 from mplog.report.degradation import SIDES, Degradation, DegradationConfig, Estimate, SideResponse
 from mplog.report.inputs import LogData
 from mplog.report.truth import TruthValues
@@ -48,6 +49,8 @@ class ReportContent:
     libraries: tuple[tuple[int, int] | None, tuple[int, int] | None] = (None, None)
     """(exemplars, MPs) of the log's and the reference's motion primitive libraries."""
     command: str = ""
+    change_point: ChangePoint | None = None
+    """Whether and when the behaviour changed during the log (None for a log too short to split)."""
 
 
 def report_json(content: ReportContent) -> dict[str, Any]:
@@ -72,6 +75,7 @@ def report_json(content: ReportContent) -> dict[str, Any]:
         "settings": _settings(c.config),
         "encoders": None if c.encoders is None else asdict(c.encoders),
         "truth": None if c.truth is None else c.truth.to_dict(),
+        "change_point": None if c.change_point is None else c.change_point.to_dict(),
         "libraries": {
             role: None if size is None else {"exemplars": size[0], "primitives": size[1]}
             for role, size in zip(("log", "reference"), c.libraries, strict=True)
@@ -87,6 +91,8 @@ def report_markdown(content: ReportContent) -> str:
     lines += [_inputs_paragraph(c), ""]
     lines += ["## Estimates", "", *_estimates_table(c), ""]
     lines += [_method_paragraph(c), ""]
+    if c.change_point is not None:
+        lines += ["## When the behaviour changed", "", *c.change_point.markdown(), ""]
     if c.encoders is not None:
         lines += ["## What the wheel encoders say (joint states; not used for the estimates)", ""]
         lines += _encoder_table(c.encoders, c.estimates)
@@ -98,7 +104,7 @@ def report_markdown(content: ReportContent) -> str:
         ]
     if c.truth is not None:
         lines += ["## Simulator truth (known faults of this synthesized log; not used for the estimates)", ""]
-        lines += _truth_table(c.truth, c.estimates)
+        lines += _truth_table(c.truth, c.estimates, c.change_point)
         lines += [""]
     if c.figures:
         lines += ["## Figures", ""]
@@ -257,7 +263,7 @@ def _encoder_table(enc: EncoderSummary, e: Degradation) -> list[str]:
     return rows
 
 
-def _truth_table(truth: TruthValues, e: Degradation) -> list[str]:
+def _truth_table(truth: TruthValues, e: Degradation, cp: ChangePoint | None) -> list[str]:
     rows = [f"Faults: {truth.faults}.", "", "| quantity | truth | estimate | error |", "| --- | --- | --- | --- |"]
     for name, true_cap in (("left", truth.left_cap), ("right", truth.right_cap)):
         side = e.side(name)
@@ -272,4 +278,7 @@ def _truth_table(truth: TruthValues, e: Degradation) -> list[str]:
         f"{100 * (ratio / truth.radius_ratio - 1):+.2f}% |"
     )
     rows.append(f"| payload (kg) | {truth.payload_kg:g} | (seen as the track scale: {e.track_scale.value:.2f}) | |")
+    if truth.onsets:
+        found = "none detected" if cp is None or not cp.detected else cp.describe_onset()
+        rows.append(f"| fault onset (s) | {', '.join(f'{t:g}' for t in truth.onsets)} | {found} | |")
     return rows

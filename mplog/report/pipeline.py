@@ -17,6 +17,7 @@ from mplog.io.jsonfile import write_document
 from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.library import Library
 from mplog.report import figures
+from mplog.report.changepoint import estimate_change_point
 from mplog.report.degradation import Degradation, DegradationConfig, Fit, estimate_degradation
 from mplog.report.document import (
     REPORT_FORMAT_VERSION,
@@ -72,6 +73,7 @@ def make_report(
         )
     advance(1)
     verdict = judge(estimates, robot, ref_estimates, thresholds)
+    change_point = estimate_change_point(fit, float(log.commands.t[0]), seed=seed)
 
     libraries = (library_of(log, robot, seed), library_of(reference, robot, seed) if reference is not None else None)
     captions = _draw(log, fit, reference, ref_fit, libraries, output)
@@ -94,6 +96,7 @@ def make_report(
         figures=tuple(captions),
         libraries=tuple(None if lib is None else (len(lib), lib.member_count) for lib in libraries),  # type: ignore[arg-type]
         command=command,
+        change_point=change_point,
     )
     markdown = write_text(output / "report.md", report_markdown(content))
     doc = write_document(output / "report.json", "report", REPORT_FORMAT_VERSION, report_json(content))

@@ -32,6 +32,8 @@ _SPAWN_GAP = 0.001
 """Metres between the lowest wheel and the floor when the robot is placed; it drops onto the floor."""
 _SETTLE_TIME = 0.2
 """Seconds the robot stands still after a reset before the clock starts, so runs start at rest."""
+_RAMP_STEP = 0.01
+"""Seconds between updates of a fault that ramps in (``Faults.change_times``)."""
 
 
 class SkidSteerSim:
@@ -64,13 +66,14 @@ class SkidSteerSim:
         self.start = _check_start(start)
         self._record_every = round(every)
         self._controller = TwistController(robot)
+        self._fault_changes = self.faults.change_times(_RAMP_STEP)
         self._build()
         self.reset(self.start)
 
     # -- building the DART world -------------------------------------------------------------------
 
     def _build(self) -> None:
-        r, f = self.robot, self.faults
+        r, f = self.robot, self.faults.at(0.0, self.robot.max_wheel_speed)
         self._dart = dart.simulation.World()
         self._dart.setGravity([0.0, 0.0, -GRAVITY])
         self._dart.setTimeStep(self.time_step)
@@ -97,15 +100,12 @@ class SkidSteerSim:
         self._base_joint, chassis = skel.createFreeJointAndBodyNodePair()
         chassis.setName("base_link")
         _add_shape(chassis, dart.dynamics.BoxShape([r.length, r.width, r.height]), (0.0, 0.0, 0.0), 0.0, f.friction)
-        chassis.setInertia(_chassis_inertia(r, f))
         self._chassis = chassis
 
         self._joints = []
         self._wheels = []
-        radius_scales = f.wheel_radius_scales
-        caps = f.wheel_speed_caps
-        torque = r.max_wheel_torque * f.torque_scale
-        for i, wheel in enumerate(WHEELS):
+        self._wheel_shapes = []
+        for wheel in WHEELS:
             sx, sy = _WHEEL_SIGNS[wheel]
             props = dart.dynamics.RevoluteJointProperties()
             props.mName = f"{wheel}_wheel_joint"
@@ -115,25 +115,48 @@ class SkidSteerSim:
             props.mT_ParentBodyToJoint = mount
             joint, body = skel.createRevoluteJointAndBodyNodePair(chassis, props)
             body.setName(f"{wheel}_wheel")
-            radius = r.wheel_radius * radius_scales[i]
-            _add_shape(body, dart.dynamics.SphereShape(radius), (0.0, 0.0, 0.0), 0.0, f.friction)
-            body.setInertia(_wheel_inertia(r.wheel_mass, radius))
+            shape = dart.dynamics.SphereShape(r.wheel_radius)
+            _add_shape(body, shape, (0.0, 0.0, 0.0), 0.0, f.friction)
             joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
-            joint.setForceUpperLimit(0, torque)
-            joint.setForceLowerLimit(0, -torque)
-            cap = r.max_wheel_speed if caps[i] is None else min(caps[i], r.max_wheel_speed)
-            joint.setVelocityUpperLimit(0, cap)
-            joint.setVelocityLowerLimit(0, -cap)
             self._joints.append(joint)
             self._wheels.append(body)
+            self._wheel_shapes.append(shape)
         self._dart.addSkeleton(skel)
         self._robot_skel = skel
+        self._frictions = [
+            skeleton.getShapeNode(i).getDynamicsAspect()
+            for skeleton in (env, skel)
+            for i in range(skeleton.getNumShapeNodes())
+        ]
+        self._apply_faults(f)
 
         if self._obstacles is not None:
             # Sphere wheels stick out of the footprint sideways; the chassis box is the footprint.
             blacklist = self._dart.getConstraintSolver().getCollisionOption().collisionFilter
             for body in self._wheels:
                 blacklist.addBodyNodePairToBlackList(body, self._obstacles)
+
+    def _apply_faults(self, f: Faults) -> None:
+        """Put fault values (without a schedule) into the DART world: the wheel joints' speed and torque limits,
+        the wheels' radii, the chassis' payload and the friction of every shape."""
+        r = self.robot
+        torque = r.max_wheel_torque * f.torque_scale
+        parts = zip(
+            self._joints, self._wheels, self._wheel_shapes, f.wheel_speed_caps, f.wheel_radius_scales, strict=True
+        )
+        for joint, body, shape, cap, scale in parts:
+            joint.setForceUpperLimit(0, torque)
+            joint.setForceLowerLimit(0, -torque)
+            top = r.max_wheel_speed if cap is None else min(cap, r.max_wheel_speed)
+            joint.setVelocityUpperLimit(0, top)
+            joint.setVelocityLowerLimit(0, -top)
+            radius = r.wheel_radius * scale
+            if shape.getRadius() != radius:
+                shape.setRadius(radius)
+            body.setInertia(_wheel_inertia(r.wheel_mass, radius))
+        self._chassis.setInertia(_chassis_inertia(r, f))
+        for aspect in self._frictions:
+            aspect.setFrictionCoeff(f.friction)
 
     # -- state ----------------------------------------------------------------------------------
 
@@ -148,7 +171,10 @@ class SkidSteerSim:
             grid = np.stack(np.meshgrid(np.linspace(-hl, hl, 5), np.linspace(-hw, hw, 5)), axis=-1).reshape(-1, 2)
             if self.world.overlaps_square(se2_transform_points(self.start, grid), 0.0).any():
                 raise InputError(f"sim start pose ({x:g}, {y:g}, {yaw:g}) puts the robot inside an obstacle")
-        lowest = max(self.faults.wheel_radius_scales) * r.wheel_radius
+        at_start = self.faults.at(0.0, r.max_wheel_speed)
+        if self.faults.schedule:
+            self._apply_faults(at_start)
+        lowest = max(at_start.wheel_radius_scales) * r.wheel_radius
         z = r.chassis_height - r.wheel_radius + lowest + _SPAWN_GAP
         self._robot_skel.resetPositions()
         self._robot_skel.resetVelocities()
@@ -160,6 +186,7 @@ class SkidSteerSim:
             self._dart.step(False)
         self._dart.setTime(0.0)
         self._steps = 0
+        self._next_change = 0
         self._last_cmd = [0.0] * 4
         self._hit = False
         skel = self._robot_skel
@@ -234,7 +261,14 @@ class SkidSteerSim:
         obstacles = self._obstacles
         collisions = self._dart.getLastCollisionResult
         steps, last, hit = self._steps, self._last_cmd, self._hit
+        changes, k = self._fault_changes, self._next_change
+        change_at = changes[k] if k < len(changes) else math.inf
         for cmd in wheel_cmds:
+            if steps * dt >= change_at - 1e-9:
+                while k < len(changes) and changes[k] <= steps * dt + 1e-9:
+                    k += 1
+                change_at = changes[k] if k < len(changes) else math.inf
+                self._apply_faults(self.faults.at(steps * dt + 1e-9, self.robot.max_wheel_speed))
             if cmd != last:
                 for joint, speed in zip(joints, cmd, strict=True):
                     joint.setCommand(0, speed)
@@ -246,7 +280,7 @@ class SkidSteerSim:
             if steps % every == 0:
                 samples.append((steps * dt, skel.getPositions(), last, skel.getVelocities(), hit))
                 hit = False
-        self._steps, self._last_cmd, self._hit = steps, last, hit
+        self._steps, self._last_cmd, self._hit, self._next_change = steps, last, hit, k
         self._cached_record = None
         return _to_record(samples[first:])
 

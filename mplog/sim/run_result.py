@@ -68,6 +68,7 @@ class NavigationTask:
             raise InputError(f"xy tolerance must be zero or positive, got {self.xy_tolerance}")
         if self.seed < 0:
             raise InputError(f"seed {self.seed} is negative; give a seed of 0 or more")
+        self.faults.check_run_length(self.time_limit, "the run's time limit")
         object.__setattr__(self, "start", (sx, sy, syaw))
         object.__setattr__(self, "goal", (gx, gy))
 

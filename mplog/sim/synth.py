@@ -88,6 +88,7 @@ class SynthSettings:
             raise InputError(f"seed {self.seed} is negative; give a seed of 0 or more")
         if not (np.isfinite(self.duration) and self.duration >= self.lidar.period):
             raise InputError(f"duration {self.duration} s is too short: give at least one scan ({self.lidar.period} s)")
+        self.faults.check_run_length(self.duration, "the log")
 
     def topics(self) -> dict[str, str]:
         """Topic names and message types of the bag."""
