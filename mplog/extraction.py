@@ -261,7 +261,7 @@ class _Extraction:
                     small.take(topic, receive, msg)
                     continue
                 scan: Scan = decode(msg, message_time(msg, receive, opts.clock))
-                check_forward(topic, index, scan.stamp, previous)
+                check_forward(topic, index, scan.stamp, previous, strictly=True)
                 previous, index = scan.stamp, index + 1
                 self.counts["points_dropped"] += scan.dropped
                 self.counts["points"] += len(scan)

@@ -24,6 +24,37 @@ FORMAT = typer.Option(
     help="Bag format: mcap (rosbag2 MCAP), db3 (rosbag2 sqlite3) or bag1 (ROS 1). Default: from --output.",
 )
 STAMPED = typer.Option(False, "--stamped", help="Write /cmd_vel as geometry_msgs/msg/TwistStamped instead of Twist.")
+LIDAR_DROPOUT = typer.Option(
+    False,
+    "--lidar-dropout",
+    help="Drop lidar returns as a real VLP-16 misses them: about 10%, more at low intensity (grazing hits) and long "
+    "range.",
+)
+DROP_SCANS = typer.Option(0.0, "--drop-scans", help="Probability (0 to 1) that a whole scan is missing from the log.")
+STAMP_JITTER = typer.Option(
+    0.0, "--stamp-jitter", help="Seconds (1-sigma) of noise on the header stamps of scans, stamped commands and IMU."
+)
+LIDAR_CLOCK_OFFSET = typer.Option(
+    0.0, "--lidar-clock-offset", help="Seconds added to every scan's header stamp (the lidar's clock runs apart)."
+)
+JOYSTICK = typer.Option(
+    False,
+    "--joystick",
+    help="Commands as unstamped Twist at an irregular rate (20 to 150 ms apart), as a joystick sends.",
+)
+TWIST_MUX = typer.Option(
+    False,
+    "--twist-mux",
+    help="Commands through a twist_mux: /joy_teleop/cmd_vel drives, /cmd_vel (navigation) is overridden, the output "
+    "is /jackal_velocity_controller/cmd_vel.",
+)
+FROZEN_STAMPS = typer.Option(
+    None,
+    "--frozen-stamps",
+    metavar="TOPIC",
+    help="A topic whose driver stamps every message with one frozen time (e.g. /velodyne_points).",
+)
+IMU = typer.Option(False, "--imu", help="Add /imu/data (sensor_msgs/Imu, 50 Hz): gravity and gyro with noise and bias.")
 OUTPUT = typer.Option(
     None,
     "--output",
@@ -44,6 +75,14 @@ def synth(
     azimuth_step: float = AZIMUTH_STEP,
     fmt: str = FORMAT,
     stamped: bool = STAMPED,
+    lidar_dropout: bool = LIDAR_DROPOUT,
+    drop_scans: float = DROP_SCANS,
+    stamp_jitter: float = STAMP_JITTER,
+    lidar_clock_offset: float = LIDAR_CLOCK_OFFSET,
+    joystick: bool = JOYSTICK,
+    twist_mux: bool = TWIST_MUX,
+    frozen_stamps: str = FROZEN_STAMPS,
+    imu: bool = IMU,
     output: Path = OUTPUT,
 ) -> None:
     """Drive the simulated robot (scripted teleop or a command script) and write the bag its sensors would give."""
@@ -51,6 +90,7 @@ def synth(
     from mplog.io.commands_csv import read_commands_csv
     from mplog.progress import task
     from mplog.robot import Robot
+    from mplog.sim.habits import LogHabits
     from mplog.sim.lidar import Vlp16
     from mplog.sim.synth import SynthSettings, synthesize
     from mplog.world import World
@@ -70,6 +110,16 @@ def synth(
         commands_source=str(commands or ""),
         lidar=Vlp16(azimuth_step_deg=azimuth_step),
         stamped=stamped,
+        habits=LogHabits(
+            lidar_dropout=lidar_dropout,
+            scan_drop=drop_scans,
+            stamp_jitter=stamp_jitter,
+            lidar_clock_offset=lidar_clock_offset,
+            joystick=joystick,
+            twist_mux=twist_mux,
+            frozen_stamps=frozen_stamps,
+            imu=imu,
+        ),
     )
     with task("synth (simulated s)", total=settings.duration, unit="s") as advance:
         summary = synthesize(settings, output, fmt, on_progress=advance)

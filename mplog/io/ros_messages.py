@@ -51,6 +51,20 @@ class RosMessages:
     def twist_stamped(self, t_ns: int, frame_id: str, v: float, w: float) -> object:
         return self.types["geometry_msgs/msg/TwistStamped"](header=self.header(t_ns, frame_id), twist=self.twist(v, w))
 
+    def imu(self, t_ns: int, frame_id: str, linear_acceleration: ArrayLike, angular_velocity: ArrayLike) -> object:
+        """sensor_msgs/Imu without an orientation (its covariance's first element -1, REP-145)."""
+        unknown = np.zeros(9)
+        unknown[0] = -1.0
+        return self.types["sensor_msgs/msg/Imu"](
+            header=self.header(t_ns, frame_id),
+            orientation=self.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+            orientation_covariance=unknown,
+            angular_velocity=self.vector3(angular_velocity),
+            angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=self.vector3(linear_acceleration),
+            linear_acceleration_covariance=np.zeros(9),
+        )
+
     def pose(self, transform: ArrayLike) -> object:
         xyz, q = se3_to_translation_quaternion(transform)
         x, y, z = (float(c) for c in xyz)

@@ -17,8 +17,14 @@ from mplog.io.messages import command_of, message_time, pose_of
 from mplog.timeseries import Commands
 
 
-def check_forward(topic: str, index: int, t: float, previous: float | None) -> None:
-    """A ``BagError`` if message ``index`` of ``topic`` is stamped before the one before it."""
+def check_forward(topic: str, index: int, t: float, previous: float | None, strictly: bool = False) -> None:
+    """A ``BagError`` if message ``index`` of ``topic`` is stamped before the one before it (``strictly``: or at
+    the same time, which two scans never are)."""
+    if strictly and previous is not None and t == previous:
+        raise BagError(
+            f"{topic}: messages {index - 1} and {index} carry the same header stamp ({t:.6f} s), as from a driver "
+            "whose clock is frozen; pass --clock receive to use the bag's receive times"
+        )
     if previous is not None and t < previous:
         raise BagError(
             f"{topic}: time goes backwards at message {index} ({t:.6f} s after {previous:.6f} s); "

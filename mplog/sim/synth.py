@@ -18,7 +18,11 @@ Bag contents (``TOPICS``; every header stamp equals the message's bag timestamp)
   controller commanded (what a capped or soft wheel fails to deliver);
 - ``/tf_static`` tf2_msgs/msg/TFMessage, latched: base_link -> velodyne;
 - ``/mplog/truth`` std_msgs/msg/String, latched: a versioned JSON document (``mplog.truth``) with the
-  world, the robot, the faults, the seed, the driver, the lidar settings and the mplog version.
+  world, the robot, the faults, the seed, the driver, the lidar settings, the log's habits and the
+  mplog version.
+
+``habits`` (``mplog.sim.habits``) make the log behave like a real robot's where asked: dropouts, dropped
+scans, jittered, offset or frozen stamps, joystick commands, a twist_mux, an IMU.
 
 Time in the bag starts at ``START_NS`` (a fixed instant, so the same arguments give the same bytes, and
 far from zero, which ROS tools read as "no stamp"); inside, time is seconds since the start.
@@ -42,6 +46,16 @@ from mplog.io.jsonfile import dumps_document
 from mplog.robot import Robot
 from mplog.sim.dart_robot import SkidSteerSim
 from mplog.sim.faults import Faults
+from mplog.sim.habits import (
+    MUX_INPUT,
+    MUX_OUTPUT,
+    MUX_OVERRIDDEN,
+    MUX_OVERRIDDEN_COMMAND,
+    Imu,
+    LogHabits,
+    dropout_keep,
+    joystick_times,
+)
 from mplog.sim.lidar import Vlp16
 from mplog.sim.record import SimRecord
 from mplog.sim.teleop import Driver, ScriptedCommands, ScriptedTeleop
@@ -61,6 +75,7 @@ JOINT_STATES = "/joint_states"
 WHEEL_COMMANDS = "/mplog/wheel_commands"
 TF_STATIC = "/tf_static"
 TRUTH = "/mplog/truth"
+IMU = "/imu/data"
 WHEEL_JOINTS = ("front_left_wheel", "front_right_wheel", "rear_left_wheel", "rear_right_wheel")
 """Jackal's wheel joint names, in the simulator's wheel order fl fr rl rr."""
 MAP_FRAME, BASE_FRAME, LIDAR_FRAME = "map", "base_link", "velodyne"
@@ -82,6 +97,7 @@ class SynthSettings:
     lidar: Vlp16 = field(default_factory=Vlp16)
     stamped: bool = False
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    habits: LogHabits = field(default_factory=LogHabits)
 
     def __post_init__(self) -> None:
         if self.seed < 0:
@@ -89,17 +105,30 @@ class SynthSettings:
         if not (np.isfinite(self.duration) and self.duration >= self.lidar.period):
             raise InputError(f"duration {self.duration} s is too short: give at least one scan ({self.lidar.period} s)")
         self.faults.check_run_length(self.duration, "the log")
+        if self.stamped and (self.habits.joystick or self.habits.twist_mux):
+            raise InputError("--stamped: joystick and twist_mux commands are unstamped Twist; leave out --stamped")
+        types = self.topics()
+        stamped = tuple(
+            t for t in (CMD_VEL, POINTS, JOINT_STATES, IMU) if t in types and types[t] != "geometry_msgs/msg/Twist"
+        )
+        self.habits.check_topics(stamped)
 
     def topics(self) -> dict[str, str]:
         """Topic names and message types of the bag."""
+        twist = "geometry_msgs/msg/Twist"
+        if self.habits.twist_mux:
+            commands = {MUX_INPUT: twist, MUX_OVERRIDDEN: twist, MUX_OUTPUT: twist}
+        else:
+            commands = {CMD_VEL: "geometry_msgs/msg/TwistStamped" if self.stamped else twist}
         return {
             TRUTH: "std_msgs/msg/String",
             TF_STATIC: "tf2_msgs/msg/TFMessage",
-            CMD_VEL: "geometry_msgs/msg/TwistStamped" if self.stamped else "geometry_msgs/msg/Twist",
+            **commands,
             POINTS: "sensor_msgs/msg/PointCloud2",
             GROUND_TRUTH: "nav_msgs/msg/Odometry",
             JOINT_STATES: "sensor_msgs/msg/JointState",
             WHEEL_COMMANDS: "sensor_msgs/msg/JointState",
+            **({IMU: "sensor_msgs/msg/Imu"} if self.habits.imu else {}),
         }
 
     def truth(self) -> dict[str, Any]:
@@ -125,6 +154,7 @@ class SynthSettings:
             },
             "frames": {"world": MAP_FRAME, "base": BASE_FRAME, "lidar": LIDAR_FRAME},
             "start_ns": START_NS,
+            **({} if self.habits.is_clean else {"habits": self.habits.to_dict()}),
         }
 
 
@@ -174,11 +204,15 @@ def synthesize(
     wall_start = time.perf_counter()
     timings = {"sim": 0.0, "driver": 0.0, "lidar": 0.0, "write": 0.0}
     s = settings
-    teleop_seed, lidar_seed = np.random.SeedSequence(s.seed).spawn(2)
+    # A third stream for the habits, so a clean log's draws stay what they always were.
+    teleop_seed, lidar_seed, habits_seed = np.random.SeedSequence(s.seed).spawn(3)
     driver: Driver = (
         ScriptedCommands(s.commands) if s.commands is not None else ScriptedTeleop(s.world, s.robot, seed=teleop_seed)
     )
     lidar_rng = np.random.default_rng(lidar_seed)
+    habits_rng = np.random.default_rng(habits_seed)
+    stamps = _Stamps(s, habits_rng)
+    imu = Imu(habits_rng) if s.habits.imu else None
     sim = SkidSteerSim(s.robot, s.world, s.faults, start=s.start)
     extrinsic = s.robot.lidar_extrinsic
     period = s.lidar.period
@@ -193,27 +227,41 @@ def synthesize(
             bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
         _write_latched(bag, s, extrinsic)
         states = StateWindow(sim.record)
+        held, next_joystick = (0.0, 0.0), 0.0
         for k in range(scans):
             t0 = k * period
             commands: list[tuple[float, float, float]] = []
-            for j in range(ticks_per_scan):
-                t = t0 + j / CMD_RATE
+            if s.habits.joystick:
+                times, next_joystick = joystick_times(t0, t0 + period, next_joystick, habits_rng)
+            else:
+                times = [t0 + j / CMD_RATE for j in range(ticks_per_scan)]
+            ends = [*times[1:], t0 + period] if times else []
+            if not times or times[0] > t0 + 1e-9:  # the last command holds until the next one comes
+                chunk = sim.step(*held, (times[0] if times else t0 + period) - t0)
+                states.extend(chunk)
+                collisions += int(chunk.collision[1:].sum())
+            for t, end in zip(times, ends, strict=True):
                 tic = time.perf_counter()
                 v, w = driver.command(t, sim.pose)
                 toc = time.perf_counter()
-                chunk = sim.step(v, w, 1.0 / CMD_RATE)
+                chunk = sim.step(v, w, end - t)
                 timings["driver"] += toc - tic
                 timings["sim"] += time.perf_counter() - toc
                 commands.append((t, v, w))
+                held = (v, w)
                 states.extend(chunk)
                 collisions += int(chunk.collision[1:].sum())
             tic = time.perf_counter()
             points = s.lidar.scan(s.world, lambda tq: states.pose_at(tq) @ extrinsic, t0, lidar_rng)
+            if s.habits.lidar_dropout:
+                points = points[dropout_keep(points, s.lidar.max_range, habits_rng)]
+            if s.habits.scan_drop and habits_rng.random() < s.habits.scan_drop:
+                points = None
             toc = time.perf_counter()
             timings["lidar"] += toc - tic
             t_states = t0 + np.arange(states_per_scan) / STATE_RATE
             path_length += states.path_length(t0, t0 + period)
-            _write_period(bag, s, commands, t0, points, t_states, states)
+            _write_period(bag, s, commands, t0, points, t_states, states, stamps, imu)
             states.forget_before(t0 + period - 2.0 / STATE_RATE)
             timings["write"] += time.perf_counter() - toc
             if on_progress is not None:
@@ -242,27 +290,59 @@ def _write_period(
     s: SynthSettings,
     commands: list[tuple[float, float, float]],
     t0: float,
-    points: np.ndarray,
+    points: np.ndarray | None,
     t_states: FloatArray,
     states: StateWindow,
+    stamps: _Stamps,
+    imu: Imu | None,
 ) -> None:
-    """Every message of one scan period, in time order (at a tie: command, states, scan)."""
+    """Every message of one scan period, in time order (at a tie: command, states, scan); ``points`` None for a
+    dropped scan."""
     m = bag.messages
     out: list[tuple[int, int, str, object]] = []
     for t, v, w in commands:
         ns = bag_ns(t)
-        out.append((ns, 0, CMD_VEL, m.twist_stamped(ns, BASE_FRAME, v, w) if s.stamped else m.twist(v, w)))
+        if s.habits.twist_mux:
+            out += [(ns, 0, MUX_INPUT, m.twist(v, w)), (ns, 0, MUX_OUTPUT, m.twist(v, w))]
+        elif s.stamped:
+            out.append((ns, 0, CMD_VEL, m.twist_stamped(stamps.ns(CMD_VEL, t), BASE_FRAME, v, w)))
+        else:
+            out.append((ns, 0, CMD_VEL, m.twist(v, w)))
+    if s.habits.twist_mux:
+        out.append((bag_ns(t0 + 0.05), 0, MUX_OVERRIDDEN, m.twist(*MUX_OVERRIDDEN_COMMAND)))
     poses, linear, angular = states.pose_twist_at(t_states)
     angles, speeds, wheel_cmds = states.wheels_at(t_states)
     for i, t in enumerate(t_states):
         ns = bag_ns(t)
         out.append((ns, 1, GROUND_TRUTH, m.odometry(ns, MAP_FRAME, BASE_FRAME, poses[i], linear[i], angular[i])))
-        out.append((ns, 2, JOINT_STATES, m.joint_state(ns, WHEEL_JOINTS, angles[i], speeds[i])))
+        out.append((ns, 2, JOINT_STATES, m.joint_state(stamps.ns(JOINT_STATES, t), WHEEL_JOINTS, angles[i], speeds[i])))
         out.append((ns, 3, WHEEL_COMMANDS, m.joint_state(ns, WHEEL_JOINTS, [], wheel_cmds[i])))
-    ns = bag_ns(t0)
-    out.append((ns, 4, POINTS, m.pointcloud2(ns, LIDAR_FRAME, points)))
+    if imu is not None:
+        force, gyro = imu.readings(poses[:, :3, :3], states.acceleration_at(t_states), angular)
+        for i, t in enumerate(t_states):
+            out.append((bag_ns(t), 3, IMU, m.imu(stamps.ns(IMU, t), BASE_FRAME, force[i], gyro[i])))
+    if points is not None:
+        out.append((bag_ns(t0), 4, POINTS, m.pointcloud2(stamps.ns(POINTS, t0), LIDAR_FRAME, points)))
     for ns, _, topic, message in sorted(out, key=lambda e: (e[0], e[1])):
         bag.write(topic, ns, message)
+
+
+class _Stamps:
+    """Header stamps as the log's drivers give them: exact, or jittered, offset (the lidar's clock) or frozen."""
+
+    def __init__(self, s: SynthSettings, rng: np.random.Generator) -> None:
+        self.habits = s.habits
+        self.rng = rng
+
+    def ns(self, topic: str, t: float) -> int:
+        h = self.habits
+        if topic == h.frozen_stamps:
+            return bag_ns(0.0)
+        if topic == POINTS:
+            t += h.lidar_clock_offset
+        if h.stamp_jitter and topic in (POINTS, CMD_VEL, IMU):
+            t += float(self.rng.normal(0.0, h.stamp_jitter))
+        return bag_ns(t)
 
 
 class StateWindow:
@@ -298,6 +378,11 @@ class StateWindow:
 
     def pose_at(self, t: FloatArray) -> FloatArray:
         return se3_interpolate(self.t, self.pose, t)
+
+    def acceleration_at(self, t: FloatArray, h: float = 0.02) -> FloatArray:
+        """World-frame accelerations (n, 3) of base_link by central second differences."""
+        before, now, after = (self.pose_at(t + d)[:, :3, 3] for d in (-h, 0.0, h))
+        return (after - 2.0 * now + before) / (h * h)
 
     def pose_twist_at(self, t: FloatArray, h: float = 0.01) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Poses (n, 4, 4) and body-frame linear and angular velocities (n, 3) by central differences."""
