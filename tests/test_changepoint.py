@@ -7,19 +7,24 @@ from report_logs import sim_log
 
 from mplog.report.changepoint import ChangePointConfig, estimate_change_point
 from mplog.report.degradation import estimate_degradation
+from mplog.report.document import _truth_table
 from mplog.report.truth import TruthValues
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
 
 
 def change_point(name: str, seed: int, **config):
+    return estimated(name, seed, **config)[1]
+
+
+def estimated(name: str, seed: int, **config):
     log = sim_log(name, seed)
-    _, fit = estimate_degradation(log.trajectory, log.commands, Robot.load())
-    return estimate_change_point(fit, float(log.commands.t[0]), ChangePointConfig(**config))
+    estimates, fit = estimate_degradation(log.trajectory, log.commands, Robot.load())
+    return estimates, estimate_change_point(fit, float(log.commands.t[0]), ChangePointConfig(**config))
 
 
 def test_a_cap_from_30_s_is_found_with_an_interval_holding_30_s():
-    cp = change_point("left_cap5_at30", 2)
+    estimates, cp = estimated("left_cap5_at30", 2)
     assert cp.detected and cp.p_value <= 0.01
     low, high = cp.interval
     assert low <= 30.0 <= high and high - low < 5.0
@@ -28,6 +33,9 @@ def test_a_cap_from_30_s_is_found_with_an_interval_holding_30_s():
     assert left.effect > 0.2 > right.effect
     text = "\n".join(cp.markdown())
     assert "The behaviour changed at **" in text and "| left |" in text
+    truth = TruthValues.from_truth({"faults": Faults.parse(["left_speed_cap=5@30"]).to_dict()}, 20.0)
+    row = _truth_table(truth, estimates, cp)[-1]
+    assert row.startswith("| fault onset (s) | 30 | ") and cp.describe_onset() in row
 
 
 def test_a_smaller_right_tyre_from_20_s_is_found():
