@@ -32,6 +32,7 @@ nav:
       - Primitives and libraries: primitives.md
       - Planning: planning.md
       - Simulation and faults: simulation.md
+      - Faults that change during a run: faults.md
       - Synthesized logs: synth.md
       - Verification: verification.md
       - Adaptive navigation: navigation.md
