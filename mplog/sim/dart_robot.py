@@ -23,6 +23,7 @@ from mplog.robot import Robot
 from mplog.sim.controller import TwistController
 from mplog.sim.faults import WHEELS, Faults
 from mplog.sim.record import SimRecord
+from mplog.sim.tyre import TyreForces
 from mplog.timeseries import Commands
 from mplog.world import World
 
@@ -102,6 +103,7 @@ class SkidSteerSim:
 
         self._joints = []
         self._wheels = []
+        hubs, radii = [], []
         radius_scales = f.wheel_radius_scales
         caps = f.wheel_speed_caps
         torque = r.max_wheel_torque * f.torque_scale
@@ -111,12 +113,14 @@ class SkidSteerSim:
             props.mName = f"{wheel}_wheel_joint"
             props.mAxis = [0.0, 1.0, 0.0]  # +y: a positive speed rolls the robot forward
             mount = dart.math.Isometry3()
-            mount.set_translation([0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height])
+            hub = [0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height]
+            mount.set_translation(hub)
             props.mT_ParentBodyToJoint = mount
             joint, body = skel.createRevoluteJointAndBodyNodePair(chassis, props)
             body.setName(f"{wheel}_wheel")
             radius = r.wheel_radius * radius_scales[i]
-            _add_shape(body, dart.dynamics.SphereShape(radius), (0.0, 0.0, 0.0), 0.0, f.friction)
+            # DART keeps the wheel's contacts rigid but frictionless; the tyre model adds the friction.
+            _add_shape(body, dart.dynamics.SphereShape(radius), (0.0, 0.0, 0.0), 0.0, 0.0)
             body.setInertia(_wheel_inertia(r.wheel_mass, radius))
             joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
             joint.setForceUpperLimit(0, torque)
@@ -126,8 +130,11 @@ class SkidSteerSim:
             joint.setVelocityLowerLimit(0, -cap)
             self._joints.append(joint)
             self._wheels.append(body)
+            hubs.append(hub)
+            radii.append(radius)
         self._dart.addSkeleton(skel)
         self._robot_skel = skel
+        self._tyres = TyreForces(self._dart, skel, self._wheels, hubs, radii, f.friction)
 
         if self._obstacles is not None:
             # Sphere wheels stick out of the footprint sideways; the chassis box is the footprint.
@@ -156,7 +163,9 @@ class SkidSteerSim:
         self._controller.reset()
         for joint in self._joints:
             joint.setCommand(0, 0.0)
+        self._tyres.reset()
         for _ in range(round(_SETTLE_TIME / self.time_step)):
+            self._tyres.apply()
             self._dart.step(False)
         self._dart.setTime(0.0)
         self._steps = 0
@@ -230,6 +239,7 @@ class SkidSteerSim:
         wheel_cmds = self._controller.wheel_commands(targets, self.time_step).tolist()
         # The loop runs once per DART step: keep it to local names and cheap calls.
         joints, step, every, dt = self._joints, self._dart.step, self._record_every, self.time_step
+        tyres = self._tyres.apply
         skel, samples = self._robot_skel, self._samples
         obstacles = self._obstacles
         collisions = self._dart.getLastCollisionResult
@@ -239,6 +249,7 @@ class SkidSteerSim:
                 for joint, speed in zip(joints, cmd, strict=True):
                     joint.setCommand(0, speed)
                 last = cmd
+            tyres()
             step(False)
             steps += 1
             if obstacles is not None and not hit:
