@@ -29,11 +29,14 @@ FrictionLookup = Callable[[FloatArray], FloatArray]
 SLIP_REGULARIZATION = 0.02
 """m/s: the slip speed under which the Coulomb force fades to zero (a stiff viscous law there, which keeps the
 explicit force smooth; a wheel slipping 2 cm/s already gets 71% of mu * N)."""
+REGULARIZATION_PER_STEP = 8.0
+"""m/s per second of time step: the regularization grows with steps longer than 2.5 ms, so that the viscous
+law's stiffness times the step stays below what an explicit force keeps stable on the chassis."""
 LOAD_TIME_CONSTANT = 0.01
 """s: how fast a tyre's load follows the normal forces of DART's rigid contacts (a tyre's vertical compliance)."""
-CONTACT_REFRESH = 4
-"""DART steps between reads of the contacts (which wheel touches what, normal, load): reading them is the
-model's main cost, and they change slowly next to LOAD_TIME_CONSTANT; the forces are computed every step."""
+CONTACT_REFRESH = 0.008
+"""s between reads of the contacts (which wheel touches what, normal, load; at least every step): reading them
+is the model's main cost, and they change slowly next to LOAD_TIME_CONSTANT; forces are computed every step."""
 _ZERO = np.zeros(3)
 _HOLD_MARGIN = 0.8
 """Below this fraction of its torque limit a wheel motor is taken to hold its commanded speed."""
@@ -70,10 +73,12 @@ class TyreForces:
         self._radii = [float(r) for r in radii]
         self._friction = float(friction)
         self._mu_at = mu_at
-        self._eps2 = float(slip_regularization) ** 2
         time_step = world.getTimeStep()
+        self._eps2 = max(float(slip_regularization), REGULARIZATION_PER_STEP * time_step) ** 2
         self._inv_dt = 1.0 / time_step
-        self._load_blend = CONTACT_REFRESH * time_step / (LOAD_TIME_CONSTANT + CONTACT_REFRESH * time_step)
+        self._refresh_steps = max(1, round(CONTACT_REFRESH / time_step))
+        refresh = self._refresh_steps * time_step
+        self._load_blend = refresh / (LOAD_TIME_CONSTANT + refresh)
         # Newtons at the tyre that the wheel motors' torque limits hold.
         self._traction_limits = [
             wheel.getParentJoint().getForceUpperLimit(0) / radius
@@ -100,7 +105,7 @@ class TyreForces:
         """Set the robot's joint forces for the coming step: the tyre forces at the wheels' contacts."""
         if self._until_refresh == 0:
             self._read_contacts()
-            self._until_refresh = CONTACT_REFRESH
+            self._until_refresh = self._refresh_steps
         self._until_refresh -= 1
         tau = [0.0] * 10
         if self._touching:
