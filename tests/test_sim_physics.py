@@ -6,6 +6,7 @@ from scipy.spatial.transform import Rotation
 
 from mplog.errors import InputError
 from mplog.robot import Robot
+from mplog.sim.dart_bench import heading_sweep
 from mplog.sim.dart_robot import SkidSteerSim
 from mplog.sim.faults import Faults
 from mplog.timeseries import Commands
@@ -34,7 +35,7 @@ def test_straight_drive_matches_commanded_speed():
     sim = drive((0.5, 0.0, 4.0))
     x, y, yaw = sim.pose
     assert sim.time == pytest.approx(4.0)
-    # Measured 1.9825 m: the start from rest costs about 1%.
+    # Measured 1.9764 m: the start from rest costs about 1% (the tyres slip a little while it accelerates).
     assert x == pytest.approx(0.5 * 4.0, rel=0.03)
     assert abs(y) < 1e-3 and abs(yaw) < 1e-3
     rec = sim.record
@@ -46,16 +47,30 @@ def test_in_place_turn_turns_less_than_the_unicycle():
     sim = drive((0.0, 1.0, 3.0))
     yaw = np.unwrap(sim.record.poses[:, 2])[-1]
     ratio = yaw / 3.0
-    # A skid steer scrubs its wheels sideways: measured 0.761 of the ideal yaw (the DESIGN's 76%).
-    assert 0.72 < ratio < 0.80
+    # A skid steer scrubs its wheels sideways: measured 0.667 of the ideal yaw with isotropic Coulomb tyres,
+    # which is what the real Jackal's controller assumes (wheel separation multiplier 1.5, 1 / 1.5 = 0.667).
+    # DART's own world-aligned friction pyramid gave 0.761 here, and anything from 0.60 to 0.98 by heading.
+    assert 0.62 < ratio < 0.72
     x, y, _ = sim.pose
     assert np.hypot(x, y) < 0.01
+
+
+def test_turning_on_the_spot_does_not_depend_on_the_heading():
+    headings = (0.0, 15.0, 30.0, 37.0, 45.0, 60.0, 75.0, 90.0, 143.0)
+    ratios = np.array(heading_sweep(JACKAL, headings))
+    # Measured 0.6732 at every heading (spread below 1e-4); DART's friction pyramid gave 0.98 square to the
+    # world axes and 0.60 at 45 degrees.
+    assert (ratios.max() - ratios.min()) / ratios.mean() <= 0.02
+    assert 0.62 < ratios.mean() < 0.72
+    # From rest, too: the same turn started at 0 and at 37 degrees turns the same.
+    turned = [np.unwrap(drive((0.0, 1.0, 1.5), start=(0.0, 0.0, h)).record.poses[:, 2]) for h in (0.0, 0.65)]
+    assert turned[0][-1] - turned[0][0] == pytest.approx(turned[1][-1] - turned[1][0], rel=0.02)
 
 
 def test_left_speed_cap_veers_left_and_right_cap_right():
     left = drive((0.8, 0.0, 3.0), faults=["left_speed_cap=5"])
     right = drive((0.8, 0.0, 3.0), faults=["right_speed_cap=5"])
-    # Measured yaw +-1.85 rad after 3 s, mirror images of each other.
+    # Measured yaw +-1.62 rad after 3 s, mirror images of each other.
     assert left.pose[2] > 1.0 and left.pose[1] > 0.5
     assert right.pose[2] < -1.0 and right.pose[1] < -0.5
     assert left.pose[2] == pytest.approx(-right.pose[2], abs=1e-6)
@@ -79,7 +94,7 @@ def test_both_sides_capped_goes_straight_no_faster_than_the_cap():
 def test_soft_left_tyres_curve_the_path_left():
     sim = drive((0.8, 0.0, 3.0), faults=["wheel_radius_scale_fl=0.9", "wheel_radius_scale_rl=0.9"])
     _, y, yaw = sim.pose
-    # Measured yaw 0.48 rad and y 0.46 m after 2.1 m.
+    # Measured yaw 0.41 rad and y 0.43 m after 2.2 m.
     assert yaw > 0.2 and y > 0.2
     soft_right = drive((0.8, 0.0, 3.0), faults=["wheel_radius_scale_fr=0.9", "wheel_radius_scale_rr=0.9"])
     assert soft_right.pose[2] < -0.2
@@ -87,7 +102,8 @@ def test_soft_left_tyres_curve_the_path_left():
 
 def test_payload_slows_acceleration():
     healthy, loaded = peak_acceleration(), peak_acceleration(["payload_kg=10"])
-    # Measured 6.9 and 6.4 m/s^2: with the payload the 5 N m wheel motors, not traction, set the pace.
+    # Measured 5.4 and 3.8 m/s^2 (half torque 3.8): accelerating moves the load onto the rear wheels, whose
+    # 5 N m motors then set the pace, the more so with the payload.
     assert loaded < 0.96 * healthy
     weak = peak_acceleration(["torque_scale=0.5"])
     assert weak < 0.8 * healthy

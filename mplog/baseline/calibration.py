@@ -8,10 +8,10 @@ floor through a set of turns, and compare the yaw rate its wheel commands stand 
 with the yaw rate it really achieved (the simulator's ground truth). The least-squares ratio is the
 ``track_scale``; the effective track is ``track_scale * robot.track_width``.
 
-Each turn is timed over a whole ``SWEEP`` of heading (half a turn) after it settles, not over a fixed time:
-DART's friction pyramid is aligned with the world axes, so the Jackal turning on the spot makes 0.92 of
-the nominal yaw rate square to the axes and 0.65 at 45 degrees (measured), and only whole quarter turns
-average that out.
+Each turn is timed over a whole ``SWEEP`` of heading (half a turn) after it settles, not over a fixed time,
+so that a floor with a preferred direction would be averaged over it; the simulator's tyre model has none
+(``mplog.sim.tyre``), and the healthy Jackal turning on the spot makes 0.673 of the nominal yaw rate at
+every heading (measured).
 
 Where it is stored and why: a calibration is a measurement of one robot on one floor, not part of the
 robot's description (which holds what its URDF and spec sheet say), so it is a file of its own, versioned

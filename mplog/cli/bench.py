@@ -145,6 +145,9 @@ FRICTIONS = typer.Option(
     "0.3,0.5,0.6,0.8,1.0,1.2", "--frictions", help="Comma-separated ground-wheel friction coefficients to try."
 )
 PAYLOAD = typer.Option(10.0, "--payload-kg", help="Payload (kg, at base_link) for the loaded columns.")
+HEADINGS = typer.Option(
+    "0,15,30,37,45,60,75,90", "--headings", help="Comma-separated headings (degrees) of the turn-on-the-spot sweep."
+)
 
 
 @bench.command("friction")
@@ -154,13 +157,27 @@ def bench_friction(
     robot: str = options.ROBOT,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
+    headings: str = HEADINGS,
 ) -> None:
-    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence)."""
+    """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence),
+    and how the turn's rate depends on the heading (it should not: the floor has no preferred direction)."""
     from mplog.robot import Robot
-    from mplog.sim.dart_bench import friction_sweep
+    from mplog.sim.dart_bench import friction_sweep, heading_sweep
 
     mus = _floats(frictions, "--frictions")
-    rows = friction_sweep(Robot.load(robot), mus, payload_kg, options.faults_from_options(faults_file, fault))
+    angles = _floats(headings, "--headings")
+    bot, faults = Robot.load(robot), options.faults_from_options(faults_file, fault)
+    ratios = heading_sweep(bot, angles, faults)
+    mean = sum(ratios) / len(ratios)
+    typer.echo(f"{'heading':>8} {'yaw ratio':>9} {'vs mean':>8}")
+    for angle, ratio in zip(angles, ratios, strict=True):
+        typer.echo(f"{angle:7g}° {ratio:9.4f} {100.0 * (ratio / mean - 1.0):+7.2f}%")
+    spread = 100.0 * (max(ratios) - min(ratios)) / mean
+    typer.echo(
+        f"heading sweep: steady turn on the spot at 1 rad/s, friction {faults.friction:g}; "
+        f"spread {spread:.2f}% of the mean {mean:.4f}"
+    )
+    rows = friction_sweep(bot, mus, payload_kg, faults)
     loaded = f"+{payload_kg:g} kg"
     typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
     for r in rows:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from mplog.errors import InputError
 from mplog.geometry import wrap_angle
 from mplog.progress import task
 from mplog.robot import Robot
@@ -136,6 +137,48 @@ def start_acceleration(robot: Robot, faults: Faults | None = None, v: float = 1.
     speed = np.diff(rec.poses[:, 0]) / np.diff(rec.t)
     reached = np.flatnonzero(speed >= 0.9 * v)
     return float(0.9 * v / rec.t[1 + reached[0]]) if reached.size else float("nan")
+
+
+_SWEEP_TIME_LIMIT = 60.0
+"""Seconds a heading sweep may take before the robot is deemed not to turn."""
+
+
+def heading_sweep(
+    robot: Robot,
+    headings_deg: tuple[float, ...],
+    faults: Faults | None = None,
+    w: float = 1.0,
+    settle: float = 1.0,
+) -> list[float]:
+    """Yaw rate over the commanded ``w`` (rad/s) of a steady turn on the spot as it passes each heading.
+
+    One turn from heading 0, timed after ``settle`` seconds until it has passed every heading once; the
+    rate at a heading is the heading change over the 0.1 s around the moment it was passed. On a floor with
+    no preferred direction every heading gives the same ratio.
+    """
+    sim = SkidSteerSim(robot, None, faults)
+    sim.step(0.0, w, settle)
+    start = sim.record.poses[-1, 2]
+    targets = [math.radians(h) for h in headings_deg]
+    # The first pass of every heading after settling, counted in the direction of the turn.
+    ahead = [(t - start) % (2.0 * math.pi) if w > 0 else (start - t) % (2.0 * math.pi) for t in targets]
+
+    def swept() -> tuple[np.ndarray, np.ndarray]:
+        rec = sim.record
+        after = rec.t >= settle
+        return rec.t[after], np.abs(np.unwrap(rec.poses[after, 2]) - rec.poses[after, 2][0])
+
+    while swept()[1][-1] < max(ahead) + 0.2:
+        if sim.time > _SWEEP_TIME_LIMIT:
+            raise InputError(f"heading sweep: the robot does not turn on the spot at w={w:g} rad/s")
+        sim.step(0.0, w, 0.5)
+    t, turned = swept()
+    ratios = []
+    for a in ahead:
+        passed = float(np.interp(a, turned, t))
+        before, later = np.interp([passed - 0.05, passed + 0.05], t, turned)
+        ratios.append(float((later - before) / 0.1 / abs(w)))
+    return ratios
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,10 @@
 The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
 the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
 driven by SERVO actuators, whose velocity limits carry the wheel speed caps and whose force limits
-carry the torque limit. Twist commands go through the robot's own controller
+carry the torque limit. DART keeps the wheels' contacts with the ground rigid but frictionless; the friction
+is a tyre model (``mplog.sim.tyre``: isotropic Coulomb friction at each contact, from DART's normal force)
+applied before every step, because DART's own friction pyramid follows the world axes and would make the
+robot turn faster square to them than at 45 degrees. Twist commands go through the robot's own controller
 (``mplog.sim.controller``), which knows nothing of the faults. Only the chassis collides with
 obstacles, so the collision the record reports is the footprint the planners use touching something.
 """
