@@ -100,7 +100,9 @@ def test_dart_faults_are_estimated_within_the_issue_tolerances(name, left_cap, r
 def test_a_payload_makes_the_robot_turn_less():
     healthy, _ = estimate_degradation(sim_log("healthy").trajectory, sim_log("healthy").commands, ROBOT, QUICK)
     loaded, _ = estimate_degradation(sim_log("payload10").trajectory, sim_log("payload10").commands, ROBOT, QUICK)
-    assert 1.2 < healthy.track_scale.value < 1.45, "a skid steer's scrub: about 1 / 0.76"
+    # Measured 1.481: isotropic tyres scrub the turn to about 0.67 of the unicycle's (the shipped calibration
+    # says 1.451, the real Jackal's controller uses 1.5); DART's world-aligned friction gave about 1 / 0.76.
+    assert 1.35 < healthy.track_scale.value < 1.6, "a skid steer's scrub: about 1 / 0.67"
     assert loaded.track_scale.value > 1.1 * healthy.track_scale.value
     assert not (loaded.left.saturated or loaded.right.saturated)
 
