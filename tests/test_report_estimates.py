@@ -103,7 +103,10 @@ def test_a_payload_makes_the_robot_turn_less():
     # Measured 1.481: isotropic tyres scrub the turn to about 0.67 of the unicycle's (the shipped calibration
     # says 1.451, the real Jackal's controller uses 1.5); DART's world-aligned friction gave about 1 / 0.76.
     assert 1.35 < healthy.track_scale.value < 1.6, "a skid steer's scrub: about 1 / 0.67"
-    assert loaded.track_scale.value > 1.1 * healthy.track_scale.value
+    # With friction proportional to the load a payload over the centre scales every tyre force alike, so it
+    # turns the robot less only where the motors' torque limit binds: measured 1.508 against 1.481 (+1.8%,
+    # each +-0.004; DART's friction pyramid had made it +10% or more). Their ranges must not overlap.
+    assert loaded.track_scale.low > healthy.track_scale.high
     assert not (loaded.left.saturated or loaded.right.saturated)
 
 
