@@ -41,8 +41,8 @@ _ZERO = np.zeros(3)
 _HOLD_MARGIN = 0.8
 """Below this fraction of its torque limit a wheel motor is taken to hold its commanded speed."""
 _RADIAL_TOLERANCE = 0.2
-"""A contact belongs to a wheel when its point lies this fraction of the radius squared or closer to the
-wheel's sphere; anything else (the chassis touching something) is left to DART."""
+"""A contact belongs to a wheel when its point's squared distance from the wheel's hub is within this fraction
+of the radius squared of the radius squared; anything else (the chassis touching something) is left to DART."""
 
 
 class TyreForces:
@@ -79,11 +79,8 @@ class TyreForces:
         self._refresh_steps = max(1, round(CONTACT_REFRESH / time_step))
         refresh = self._refresh_steps * time_step
         self._load_blend = refresh / (LOAD_TIME_CONSTANT + refresh)
-        # Newtons at the tyre that the wheel motors' torque limits hold.
-        self._traction_limits = [
-            wheel.getParentJoint().getForceUpperLimit(0) / radius
-            for wheel, radius in zip(wheels, self._radii, strict=True)
-        ]
+        self._joints = [wheel.getParentJoint() for wheel in wheels]
+        self._traction_limits = [0.0, 0.0, 0.0, 0.0]
         # Spin inertia over radius squared: the mass the ground feels along the rolling direction once the
         # motor is at its torque limit and no longer holds the wheel's speed.
         self._spin_masses = [
@@ -119,6 +116,10 @@ class TyreForces:
 
     def _read_contacts(self) -> None:
         """Which wheels touch the ground, with what normal and load, from DART's last collision result."""
+        # Newtons at the tyre that the wheel motors' torque limits hold (read here: a fault may change them).
+        self._traction_limits = [
+            joint.getForceUpperLimit(0) / radius for joint, radius in zip(self._joints, self._radii, strict=True)
+        ]
         rx, ry, rz, ox, oy, oz = self._skeleton.getPositions()[:6].tolist()
         r0, r1, r2, r3, r4, r5, r6, r7, r8 = _rotation(rx, ry, rz)
         found = []
