@@ -131,4 +131,4 @@ def test_navigate_and_calibrate_commands(tmp_path):
     cal = tmp_path / "cal.json"
     result = CliRunner().invoke(app, ["calibrate", "--output", str(cal)])
     assert result.exit_code == 0, result.output
-    assert "track scale 1.307" in result.stdout and TrackCalibration.load(cal).fits(JACKAL)
+    assert "track scale 1.451" in result.stdout and TrackCalibration.load(cal).fits(JACKAL)

@@ -63,8 +63,10 @@ def test_fit_track_scale_recovers_a_known_scale():
 def test_the_healthy_jackal_turns_less_than_its_wheels_say_and_the_shipped_calibration_is_reproducible(tmp_path):
     fresh = calibrate_track(JACKAL, speeds=(0.0, 0.5), turn_rates=(1.0,))
     ratios = [s.achieved_yaw_rate / s.commanded_yaw_rate for s in fresh.samples]
-    assert all(0.75 < r < 0.78 for r in ratios)  # the scrubbing skid steer (DESIGN: about 76%)
-    assert 1.28 < fresh.track_scale < 1.34 and fresh.encoder_track_scale == pytest.approx(fresh.track_scale, 1e-3)
+    # The scrubbing skid steer: measured 0.673 and 0.676 with isotropic tyres (0.76 under DART's friction
+    # pyramid), track scale 1.483 (the real Jackal's controller uses 1.5).
+    assert all(0.66 < r < 0.69 for r in ratios)
+    assert 1.45 < fresh.track_scale < 1.52 and fresh.encoder_track_scale == pytest.approx(fresh.track_scale, 1e-3)
     shipped = builtin_calibration(JACKAL)
     assert shipped is not None and shipped.fits(JACKAL)
     full = calibrate_track(JACKAL)
