@@ -43,9 +43,13 @@ def test_bench_friction_prints_one_row_per_coefficient():
     result = CliRunner().invoke(app, ["bench", "friction", "--frictions", "0.5,0.8"])
     assert result.exit_code == 0, result.output
     lines = result.output.strip().splitlines()
-    assert len(lines) == 4 and lines[1].split()[0] == "0.50" and lines[2].split()[0] == "0.80"
+    assert lines[1].split()[0] == "0.50" and lines[2].split()[0] == "0.80" and lines[3].startswith("friction sweep")
     # Below about 0.6 a start from rest is traction-limited: its acceleration is close to friction * g.
     assert float(lines[1].split()[3]) == pytest.approx(0.5 * 9.81, rel=0.05)
+    # Then the heading sweep, one row per default heading: the floor has no preferred direction.
+    assert len(lines) == 4 + 1 + 8 + 1 and lines[-1].startswith("heading sweep")
+    spread = float(lines[-1].split("spread ")[1].split("%")[0])
+    assert spread < 2.0
 
 
 def test_bench_takes_a_robot_file(tmp_path):

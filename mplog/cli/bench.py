@@ -167,6 +167,15 @@ def bench_friction(
     mus = _floats(frictions, "--frictions")
     angles = _floats(headings, "--headings")
     bot, faults = Robot.load(robot), options.faults_from_options(faults_file, fault)
+    rows = friction_sweep(bot, mus, payload_kg, faults)
+    loaded = f"+{payload_kg:g} kg"
+    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
+    for r in rows:
+        typer.echo(
+            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        )
+    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
     ratios = heading_sweep(bot, angles, faults)
     mean = sum(ratios) / len(ratios)
     typer.echo(f"{'heading':>8} {'yaw ratio':>9} {'vs mean':>8}")
@@ -177,15 +186,6 @@ def bench_friction(
         f"heading sweep: steady turn on the spot at 1 rad/s, friction {faults.friction:g}; "
         f"spread {spread:.2f}% of the mean {mean:.4f}"
     )
-    rows = friction_sweep(bot, mus, payload_kg, faults)
-    loaded = f"+{payload_kg:g} kg"
-    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
-    for r in rows:
-        typer.echo(
-            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
-            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
-        )
-    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
 
 
 CLUSTER_TARGET_SECONDS = 60.0
