@@ -58,9 +58,11 @@ def test_bench_takes_a_robot_file(tmp_path):
     strong.write_text(text.replace("max_wheel_torque = 5.0", "max_wheel_torque = 10.0"))
     result = CliRunner().invoke(app, ["bench", "friction", "--frictions", "0.8", "--robot", str(strong)])
     assert result.exit_code == 0, result.output
-    # With twice the torque a 10 kg payload no longer costs acceleration (the start is traction-limited).
+    # With twice the torque a 10 kg payload costs little acceleration: measured 6.62 against 7.63 m/s^2 (the
+    # stock 5 N m motors: 3.75 against 5.36). It still costs some, as accelerating moves the load onto the
+    # rear wheels until even their doubled torque binds.
     _, _, _, healthy, loaded = result.output.splitlines()[1].split()
-    assert float(loaded) == pytest.approx(float(healthy), rel=0.02)
+    assert 0.8 * float(healthy) < float(loaded) < float(healthy)
     broken = tmp_path / "broken.toml"
     broken.write_text(text.replace("max_wheel_torque = 5.0", "max_wheel_torque = -1.0"))
     result = CliRunner().invoke(app, ["bench", "sim", "--duration", "1", "--robot", str(broken)])
