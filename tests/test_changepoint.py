@@ -42,8 +42,11 @@ def test_a_smaller_right_tyre_from_20_s_is_found():
     cp = change_point("right_radius085_at20", 0)
     assert cp.detected and cp.interval[0] <= 20.0 <= cp.interval[1]
     left, right = cp.sides
-    assert right.effect > 0.1 > left.effect
+    assert right.effect > 0.1 and right.effect > left.effect
+    # The tyre shows in the right side's gain alone. (The tyre model's torque-limited starts make both sides
+    # fit a spurious cap near 8 rad/s on either side of the split, which the left side's effect picks up.)
     assert right.after.gain < right.before.gain - 0.1
+    assert abs(left.after.gain - left.before.gain) < 0.02
 
 
 @pytest.mark.parametrize("name", ["healthy", "left_cap5"])

@@ -3,7 +3,10 @@
 The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
 the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
 driven by SERVO actuators, whose velocity limits carry the wheel speed caps and whose force limits
-carry the torque limit. Twist commands go through the robot's own controller
+carry the torque limit. DART keeps the wheels' contacts with the ground rigid but frictionless; the friction
+is a tyre model (``mplog.sim.tyre``: isotropic Coulomb friction at each contact, from DART's normal force)
+applied before every step, because DART's own friction pyramid follows the world axes and would make the
+robot turn faster square to them than at 45 degrees. Twist commands go through the robot's own controller
 (``mplog.sim.controller``), which knows nothing of the faults. Only the chassis collides with
 obstacles, so the collision the record reports is the footprint the planners use touching something.
 """
@@ -23,6 +26,7 @@ from mplog.robot import Robot
 from mplog.sim.controller import TwistController
 from mplog.sim.faults import WHEELS, Faults
 from mplog.sim.record import SimRecord
+from mplog.sim.tyre import TyreForces
 from mplog.timeseries import Commands
 from mplog.world import World
 
@@ -105,29 +109,37 @@ class SkidSteerSim:
         self._joints = []
         self._wheels = []
         self._wheel_shapes = []
+        hubs = []
         for wheel in WHEELS:
             sx, sy = _WHEEL_SIGNS[wheel]
             props = dart.dynamics.RevoluteJointProperties()
             props.mName = f"{wheel}_wheel_joint"
             props.mAxis = [0.0, 1.0, 0.0]  # +y: a positive speed rolls the robot forward
             mount = dart.math.Isometry3()
-            mount.set_translation([0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height])
+            hub = [0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height]
+            mount.set_translation(hub)
             props.mT_ParentBodyToJoint = mount
             joint, body = skel.createRevoluteJointAndBodyNodePair(chassis, props)
             body.setName(f"{wheel}_wheel")
+            # DART keeps the wheel's contacts rigid but frictionless; the tyre model adds the friction.
             shape = dart.dynamics.SphereShape(r.wheel_radius)
-            _add_shape(body, shape, (0.0, 0.0, 0.0), 0.0, f.friction)
+            _add_shape(body, shape, (0.0, 0.0, 0.0), 0.0, 0.0)
             joint.setActuatorType(dart.dynamics.ActuatorType.SERVO)
             self._joints.append(joint)
             self._wheels.append(body)
             self._wheel_shapes.append(shape)
+            hubs.append(hub)
         self._dart.addSkeleton(skel)
         self._robot_skel = skel
+        # Every shape but the wheels takes the fault's friction from DART; the wheels' comes from the tyres.
         self._frictions = [
-            skeleton.getShapeNode(i).getDynamicsAspect()
+            node.getDynamicsAspect()
             for skeleton in (env, skel)
-            for i in range(skeleton.getNumShapeNodes())
+            for node in (skeleton.getShapeNode(i) for i in range(skeleton.getNumShapeNodes()))
+            if node.getBodyNodePtr().getName() not in {body.getName() for body in self._wheels}
         ]
+        radii = [r.wheel_radius * scale for scale in f.wheel_radius_scales]
+        self._tyres = TyreForces(self._dart, skel, self._wheels, hubs, radii, f.friction)
         self._apply_faults(f)
 
         if self._obstacles is not None:
@@ -157,6 +169,7 @@ class SkidSteerSim:
         self._chassis.setInertia(_chassis_inertia(r, f))
         for aspect in self._frictions:
             aspect.setFrictionCoeff(f.friction)
+        self._tyres.set_ground([r.wheel_radius * scale for scale in f.wheel_radius_scales], f.friction)
 
     # -- state ----------------------------------------------------------------------------------
 
@@ -182,7 +195,9 @@ class SkidSteerSim:
         self._controller.reset()
         for joint in self._joints:
             joint.setCommand(0, 0.0)
+        self._tyres.reset()
         for _ in range(round(_SETTLE_TIME / self.time_step)):
+            self._tyres.apply()
             self._dart.step(False)
         self._dart.setTime(0.0)
         self._steps = 0
@@ -257,6 +272,7 @@ class SkidSteerSim:
         wheel_cmds = self._controller.wheel_commands(targets, self.time_step).tolist()
         # The loop runs once per DART step: keep it to local names and cheap calls.
         joints, step, every, dt = self._joints, self._dart.step, self._record_every, self.time_step
+        tyres = self._tyres.apply
         skel, samples = self._robot_skel, self._samples
         obstacles = self._obstacles
         collisions = self._dart.getLastCollisionResult
@@ -273,6 +289,7 @@ class SkidSteerSim:
                 for joint, speed in zip(joints, cmd, strict=True):
                     joint.setCommand(0, speed)
                 last = cmd
+            tyres()
             step(False)
             steps += 1
             if obstacles is not None and not hit:
