@@ -1,36 +1,36 @@
-"""Reading bags: rosbag2 (MCAP or sqlite3, a bag folder or the bare file) and ROS1, through rosbags.
+"""Reading bags: rosbag2 (MCAP or sqlite3, a bag folder or the bare file) and ROS 1, one facade over
+the storage backends (``mplog.io.storage``).
 
 ``open_bag(path)`` gives a read-only ``Bag`` that lists its topics and streams deserialized messages
-one at a time, so memory stays flat however long the bag is. Bags that carry no message definitions
-(sqlite3 bags of older ROS 2 releases) are read with the ROS 2 Humble types plus ``velodyne_msgs``,
-which no rosbags type store holds. Every failure to read becomes a one-line ``BagError``.
+one at a time, so memory stays flat however long the bag is. Which backend reads a file:
+
+- a rosbag2 folder, a ``.db3`` file, an MCAP file of the ROS 2 profile with its summary, a ROS 1 bag of
+  format 2.0 with its index: rosbags (``storage_rosbags``);
+- a ROS 1 bag whose index is missing or damaged: the chunks are scanned (``storage_ros1_scan``);
+- an MCAP file of the ROS 1 profile, or one rosbags cannot open (no summary, damage): the ``mcap``
+  library, record by record (``storage_mcap``).
+
+Bags that carry no message definitions are read with the ROS 2 Humble types plus ``velodyne_msgs``. What
+a backend had to do to read a file is in ``Bag.notes``. Every failure to read, whatever the library
+raised, becomes a one-line ``BagError`` that names the file, the byte offset where known, and what to do.
 """
 
 from __future__ import annotations
 
+import contextlib
+import re
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag1 import ReaderError as Reader1Error
-from rosbags.rosbag2 import ReaderError as Reader2Error
-from rosbags.serde import SerdeError
-from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
-
-from mplog.errors import BagError
+from mplog.errors import BagError, MplogError
+from mplog.io.storage import Storage, StorageDamage, deserialize
 
 BAG_SUFFIXES = (".mcap", ".db3", ".bag")
-_READ_ERRORS = (AnyReaderError, Reader1Error, Reader2Error, SerdeError, TypesysError, EOFError)
-
-# velodyne_msgs as the ROS 2 velodyne driver defines them (ROS1's differ only in ``time`` for the stamp,
-# which rosbags maps to the same builtin_interfaces/msg/Time).
-VELODYNE_MSGS = {
-    "velodyne_msgs/msg/VelodyneScan": "std_msgs/Header header\nvelodyne_msgs/VelodynePacket[] packets\n",
-    "velodyne_msgs/msg/VelodynePacket": "builtin_interfaces/Time stamp\nuint8[1206] data\n",
-}
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+ROS1_MAGIC = re.compile(rb"#(ROSBAG|ROSRECORD|ROSLOG) V(\d+)\.(\d+)\n")
+"""The first line of a ROS 1 bag: ``#ROSBAG V2.0`` since 2010, ``#ROSRECORD V1.2`` and ``#ROSLOG V1.x`` before."""
 
 
 @dataclass(frozen=True)
@@ -41,20 +41,6 @@ class TopicInfo:
     count: int
     readable: bool
     """Whether mplog knows the type's definition and can deserialize its messages."""
-
-
-def _extra_types() -> dict[str, Any]:
-    types: dict[str, Any] = {}
-    for name, text in VELODYNE_MSGS.items():
-        types.update(get_types_from_msg(text, name))
-    return types
-
-
-def default_typestore() -> Typestore:
-    """ROS 2 Humble's types plus velodyne_msgs: used where a bag carries no definitions."""
-    store = get_typestore(Stores.ROS2_HUMBLE)
-    store.register(_extra_types())
-    return store
 
 
 def resolve_bag_path(path: str | Path) -> Path:
@@ -76,14 +62,88 @@ def resolve_bag_path(path: str | Path) -> Path:
     return path
 
 
-def _read_failure(path: Path, exc: Exception) -> BagError:
-    detail = " ".join(str(exc).split()) or type(exc).__name__
-    hint = ""
-    if path.suffix == ".mcap" or "magic" in detail.lower():
-        hint = "; the file looks truncated or damaged (an interrupted recording can be repaired with `mcap recover`)"
-    elif path.suffix == ".bag":
-        hint = "; the file looks truncated or damaged (`rosbag reindex` can repair an interrupted recording)"
-    return BagError(f"{path}: cannot read the bag ({detail}){hint}")
+def _detail(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 160 else text[:157] + "..."
+
+
+def _advice(kind: str) -> str:
+    if kind == "ros1":
+        return "`rosbag reindex` repairs an interrupted ROS 1 recording; a damaged one may only be partly readable"
+    if kind == "mcap":
+        return "`mcap recover in.mcap -o out.mcap` repairs an interrupted or damaged MCAP file"
+    return "check that the bag was closed by its recorder (`ros2 bag reindex` rebuilds a rosbag2 folder's metadata)"
+
+
+def read_failure(path: Path, kind: str, exc: BaseException, what: str = "cannot read the bag") -> BagError:
+    """The one-line error for a reader's exception: the file, the offset if known, the cause, what to do."""
+    at = f" at byte {exc.offset}" if isinstance(exc, StorageDamage) and exc.offset is not None else ""
+    return BagError(f"{path}: {what}{at} ({_detail(exc)}); {_advice(kind)}")
+
+
+def _storage_kind(file: Path) -> str:
+    if file.suffix == ".bag":
+        return "ros1"
+    if file.suffix == ".mcap":
+        return "mcap"
+    if file.suffix == ".db3":
+        return "sqlite3"
+    return "mcap" if any(p.suffix == ".mcap" for p in file.iterdir()) else "sqlite3"
+
+
+def _ros1_version(file: Path) -> tuple[int, int] | None:
+    with file.open("rb") as f:
+        match = ROS1_MAGIC.match(f.read(20))
+    return (int(match[2]), int(match[3])) if match else None
+
+
+def _open_ros1(file: Path) -> Storage:
+    from mplog.io.storage_ros1_scan import Ros1ScanStorage
+    from mplog.io.storage_rosbags import RosbagsStorage
+
+    version = _ros1_version(file)
+    if version is None:
+        raise BagError(f"{file}: not a ROS 1 bag (it does not start with #ROSBAG V2.0); is it another kind of file?")
+    if version < (2, 0):
+        raise BagError(
+            f"{file}: a ROS 1 bag of format {version[0]}.{version[1]} (ROS 1.0 and earlier, before 2010); mplog reads "
+            "format 2.0: convert it in ROS 1 with `rosbag filter old.bag new.bag True` (rosbag reads 1.2 and writes 2.0)"
+        )
+    if version > (2, 0):
+        raise BagError(f"{file}: a ROS 1 bag of format {version[0]}.{version[1]}, which no ROS 1 release writes")
+    try:
+        return RosbagsStorage(file, "ros1")
+    except Exception as exc:  # rosbags asserts or raises on a damaged index; the chunks may still be whole
+        reason = "the bag has no index (an interrupted recording)" if "not indexed" in str(exc) else None
+        reason = reason or f"the bag's index is damaged ({_detail(exc)})"
+    return Ros1ScanStorage(file, reason)
+
+
+def _open_mcap(file: Path) -> Storage:
+    from mplog.io.storage_mcap import McapStorage
+    from mplog.io.storage_rosbags import RosbagsStorage
+
+    with file.open("rb") as f:
+        if f.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+            raise BagError(f"{file}: not an MCAP file (it does not start with the MCAP magic bytes)")
+    try:
+        return RosbagsStorage(file, "mcap")
+    except Exception as exc:  # the ROS 1 profile, a missing summary, damage: read it record by record
+        detail = _detail(exc)
+        reason = "" if "profile" in detail.lower() else f"the file has no readable summary section ({detail})"
+        if "end magic" in detail.lower():
+            reason = "the file ends before its summary section (an interrupted recording)"
+    return McapStorage(file, reason)
+
+
+def _open_storage(file: Path, kind: str) -> Storage:
+    from mplog.io.storage_rosbags import RosbagsStorage
+
+    if kind == "ros1":
+        return _open_ros1(file)
+    if kind == "mcap" and file.is_file():
+        return _open_mcap(file)
+    return RosbagsStorage(file, kind)
 
 
 class Bag:
@@ -92,44 +152,23 @@ class Bag:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self._file = resolve_bag_path(self.path)
-        self._reader = AnyReader([self._file], default_typestore=default_typestore())
-        try:
-            self._reader.open()
-        except _READ_ERRORS as exc:
-            raise _read_failure(self._file, exc) from None
-        except OSError as exc:
-            raise BagError(f"{self._file}: cannot open ({exc.strerror or exc})") from None
-        self._complete_typestore()
-        self.topics: dict[str, TopicInfo] = {
-            name: TopicInfo(
-                name=name,
-                msgtype=info.msgtype or "(mixed types)",
-                count=int(info.msgcount),
-                readable=(info.msgtype or "") in self._reader.typestore.fielddefs,
-            )
-            for name, info in self._reader.topics.items()
-        }
-
-    def _complete_typestore(self) -> None:
-        """Register the types a bag uses but does not define (it may define some topics and not others)."""
-        store = self._reader.typestore
-        fallback = default_typestore()
-        missing = {c.msgtype for c in self._reader.connections} - set(store.fielddefs)
-        known = {name: fallback.fielddefs[name] for name in fallback.fielddefs if name not in store.fielddefs}
-        if missing & set(known):
-            store.register(known)
-
-    @property
-    def storage(self) -> str:
+        self.storage = _storage_kind(self._file)
         """``mcap``, ``sqlite3`` or ``ros1``."""
-        if self._file.suffix == ".bag":
-            return "ros1"
-        if self._file.suffix == ".db3":
-            return "sqlite3"
-        if self._file.suffix == ".mcap":
-            return "mcap"
-        files = {p.suffix for p in self._file.iterdir()}
-        return "mcap" if ".mcap" in files else "sqlite3"
+        try:
+            self._storage = _open_storage(self._file, self.storage)
+        except MplogError:
+            raise
+        except PermissionError as exc:
+            raise BagError(f"{self._file}: cannot open ({exc.strerror or exc}); check the file's permissions") from None
+        except Exception as exc:  # the boundary: rosbags and mcap raise many kinds on damaged input
+            raise read_failure(self._file, self.storage, exc) from None
+        self.notes: list[str] = list(self._storage.notes)
+        """What reading the file took (recovered messages, assumed formats), one sentence each."""
+        store = self._storage.typestore
+        self.topics: dict[str, TopicInfo] = {
+            name: TopicInfo(name, c.msgtype, c.count, c.msgtype in store.fielddefs)
+            for name, c in self._storage.channels.items()
+        }
 
     @property
     def message_count(self) -> int:
@@ -138,11 +177,11 @@ class Bag:
     @property
     def start_time(self) -> float:
         """Receive time of the first message, seconds (0 for an empty bag)."""
-        return self._reader.start_time * 1e-9 if self.message_count else 0.0
+        return self._storage.start_ns * 1e-9 if self.message_count else 0.0
 
     @property
     def end_time(self) -> float:
-        return self._reader.end_time * 1e-9 if self.message_count else 0.0
+        return self._storage.end_ns * 1e-9 if self.message_count else 0.0
 
     @property
     def duration(self) -> float:
@@ -163,28 +202,38 @@ class Bag:
         if unreadable:
             t = self.topics[unreadable[0]]
             raise BagError(f"{self._file}: topic {t.name} has type {t.msgtype}, which the bag does not define")
-        connections = [c for c in self._reader.connections if c.topic in set(topics)]
-        if not connections:
-            return
-        try:
-            for connection, stamp, raw in self._reader.messages(connections=connections):
-                yield connection.topic, int(stamp), self._reader.deserialize(raw, connection.msgtype)
-        except _READ_ERRORS as exc:
-            raise _read_failure(self._file, exc) from None
+        channels, store = self._storage.channels, self._storage.typestore
+        index: dict[str, int] = dict.fromkeys(topics, 0)
+        for topic, stamp, raw in self._raw(topics):
+            try:
+                msg = deserialize(store, raw, channels[topic])
+            except Exception as exc:  # a damaged message: rosbags' deserializers raise several kinds
+                raise BagError(
+                    f"{self._file}: message {index[topic]} of {topic} does not deserialize as "
+                    f"{channels[topic].msgtype} ({_detail(exc)}); the bag is damaged there; {_advice(self.storage)}"
+                ) from None
+            index[topic] += 1
+            yield topic, stamp, msg
 
     def receive_times(self, topics: Sequence[str]) -> Iterator[tuple[str, int]]:
         """``(topic, receive time ns)`` of the messages of ``topics`` in order, without deserializing them."""
-        connections = [c for c in self._reader.connections if c.topic in set(topics)]
-        if not connections:
+        for topic, stamp, _ in self._raw([t for t in topics if t in self.topics]):
+            yield topic, stamp
+
+    def _raw(self, topics: Sequence[str]) -> Iterator[tuple[str, int, bytes]]:
+        """The backend's raw messages, its exceptions turned into one ``BagError``."""
+        if not topics:
             return
         try:
-            for connection, stamp, _ in self._reader.messages(connections=connections):
-                yield connection.topic, int(stamp)
-        except _READ_ERRORS as exc:
-            raise _read_failure(self._file, exc) from None
+            yield from self._storage.raw_messages(topics)
+        except MplogError:
+            raise
+        except Exception as exc:  # the boundary, as in __init__
+            raise read_failure(self._file, self.storage, exc, "cannot read the messages") from None
 
     def close(self) -> None:
-        self._reader.close()
+        with contextlib.suppress(Exception):  # closing a damaged file may raise again; nothing is left to read
+            self._storage.close()
 
     def __enter__(self) -> Bag:
         return self

@@ -136,7 +136,8 @@ def _file(path, data: bytes):
     [
         (lambda p: p / "missing.mcap", "no such file"),
         (lambda p: _file(p / "empty.mcap", b""), "the file is empty"),
-        (lambda p: _file(p / "junk.mcap", b"hello world" * 10), "cannot read the bag"),
+        (lambda p: _file(p / "junk.mcap", b"hello world" * 10), "not an MCAP file"),
+        (lambda p: _file(p / "junk.bag", b"hello world" * 10), "not a ROS 1 bag"),
         (lambda p: _file(p / "notes.txt", b"x"), "not a bag"),
         (lambda p: (p / "folder").mkdir() or p / "folder", "without metadata.yaml"),
     ],
@@ -146,13 +147,19 @@ def test_unreadable_paths_are_bag_errors(tmp_path, make, message):
         open_bag(make(tmp_path))
 
 
-def test_truncated_mcap_is_a_one_line_bag_error(tmp_path):
-    folder = write_bag(tmp_path / "b", command_messages(0.2, 0.0, 2.0))
-    (mcap,) = folder.glob("*.mcap")
+def test_truncated_mcap_is_recovered_up_to_the_cut_with_a_note(tmp_path, synth_bags):
+    mcap = synth_bags["mcap"]  # about 4 chunks of 1 MiB
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])
-    with pytest.raises(BagError, match="truncated or damaged"), open_bag(cut) as bag:
-        list(bag.messages(list(bag.topics)))
+    cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 3 // 4])
+    with open_bag(mcap) as whole:
+        total = whole.message_count
+    with open_bag(cut) as bag:
+        got = list(bag.messages(list(bag.topics)))
+        assert total // 3 < len(got) < total and bag.message_count == len(got)
+        assert any("recovered" in n and "`mcap recover`" in n for n in bag.notes)
+    cut.write_bytes(mcap.read_bytes()[:40])  # the header alone: nothing to recover
+    with pytest.raises(BagError, match="found no message"):
+        open_bag(cut)
 
 
 def test_bag_folder_resolution(tmp_path):
