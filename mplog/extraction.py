@@ -5,9 +5,14 @@ shows a new view, and dropped, so memory stays flat however long the log. Comman
 ``--pose-topic``) are small and are kept. Nothing is written until everything has been computed;
 ``write_outputs`` then replaces the output folder's files together (``io.atomic.staged_outputs``).
 
-Clocks: with ``clock="header"`` (the default) a message's time is its header stamp, and the bag's
-receive time for messages without a header (``geometry_msgs/Twist``); ``clock="receive"`` uses the
-receive time for every message, for bags whose header stamps are on another clock.
+Clocks: with ``clock="auto"`` (the default) each topic's header stamps are checked against its receive
+times (``io.clock``): sound stamps time the messages, zero, frozen or foreign ones fall back on receive
+times with a note. ``clock="header"`` and ``clock="receive"`` force one for every topic; messages
+without a header (``geometry_msgs/Twist``) always take their receive time.
+
+Commands are taken as the robot's base controller executes them: a command not followed by another
+within ``command_timeout`` stops the robot (``Commands.with_timeout``). A scan stamped before the scan
+received before it (it arrived late, out of order) is skipped and counted.
 """
 
 from __future__ import annotations
@@ -25,13 +30,15 @@ from mplog.errors import BagError, InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
 from mplog.io.atomic import staged_outputs
-from mplog.io.bag import Bag, open_bag, resolve_bag_path
+from mplog.io.bag import Bag, TopicInfo, open_bag, resolve_bag_path
+from mplog.io.clock import ClockChoice, choose_clocks
 from mplog.io.jsonfile import write_document
 from mplog.io.map_files import save_map
-from mplog.io.messages import ODOMETRY, VELODYNE_SCAN, message_time, transforms_of
-from mplog.io.pointcloud import Scan, VelodyneDecoder, decode_pointcloud2
+from mplog.io.messages import LASER_SCAN, ODOMETRY, TWIST, message_time, transforms_of
+from mplog.io.pointcloud import Scan, scan_decoder
 from mplog.io.results_mcap import write_results_mcap
-from mplog.io.series import SeriesCollector, check_forward
+from mplog.io.series import SeriesCollector
+from mplog.io.side_data import SIDE_FILES, SideData, read_joint_states_and_truth, write_side_files
 from mplog.io.topics import (
     TopicChoice,
     choose_command_topic,
@@ -41,7 +48,7 @@ from mplog.io.topics import (
 )
 from mplog.io.tum import write_tum
 from mplog.odometry.extrinsic import static_extrinsic
-from mplog.odometry.ground import estimate_ground
+from mplog.odometry.ground import Ground, estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
 from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base, smooth
@@ -63,8 +70,11 @@ OUTPUT_NAMES = (
     "library.json",
     "summary.json",
     "results.mcap",
+    *SIDE_FILES,
 )
-CLOCKS = ("header", "receive")
+COMMAND_TIMEOUT = 0.5
+"""Seconds: ros_control's diff_drive_controller stops the wheels when no command came for this long
+(its ``cmd_vel_timeout`` default), as twist_mux's usual input timeouts do."""
 
 
 @dataclass(frozen=True)
@@ -76,7 +86,8 @@ class ExtractOptions:
     extrinsic: tuple[float, float, float, float, float, float] | None = None
     """base_link -> sensor as x y z roll pitch yaw; overrides /tf_static."""
     base_frame: str = "base_link"
-    clock: str = "header"
+    clock: str = "auto"
+    command_timeout: float = COMMAND_TIMEOUT
     smooth: float = 1.1
     """Seconds of the local quadratic fit that takes the scan-to-scan jitter out of the lidar odometry's
     base trajectory (0 keeps the raw poses). Chosen by measurement on three synthesized logs (lab 200 s
@@ -103,6 +114,8 @@ class ExtractResult:
     """None without a command topic."""
     summary: dict[str, Any]
     notes: list[str]
+    side: SideData
+    """The commands as used, the joint states' wheel speeds and a synthesized bag's truth (for reports)."""
 
 
 class _Timer:
@@ -134,6 +147,7 @@ class _Extraction:
         self.scan_choice: TopicChoice | None = None
         self.cmd_choice: TopicChoice | None = None
         self.pose_choice: TopicChoice | None = None
+        self.clocks: dict[str, ClockChoice] = {}
         self.extrinsic: FloatArray | None = None
         self.extrinsic_source = ""
         self.transforms: list[tuple[str, str, FloatArray]] = []
@@ -145,20 +159,26 @@ class _Extraction:
         bag, opts = self.bag, self.options
         if bag.message_count == 0:
             raise BagError(f"{bag.path}: the bag is empty (no messages)")
-        if opts.clock not in CLOCKS:
-            raise InputError(f"--clock must be one of {', '.join(CLOCKS)}, got {opts.clock!r}")
         self.scan_choice = choose_scan_topic(bag, opts.scan_topic)
         self.cmd_choice = choose_command_topic(bag, opts.cmd_topic)
         self.pose_choice = choose_pose_topic(bag, opts.pose_topic) if opts.pose_topic else None
         if self.scan_choice is None and self.pose_choice is None:
             listing = ", ".join(f"{t.name} ({t.msgtype})" for t in bag.topics.values())
             raise BagError(
-                f"{bag.path}: no lidar topic (sensor_msgs/PointCloud2 or velodyne_msgs/VelodyneScan) to run "
-                f"odometry on; the bag has {listing}; to use an existing localization name it with --pose-topic"
+                f"{bag.path}: no lidar topic (sensor_msgs/PointCloud2, velodyne_msgs/VelodyneScan or "
+                f"sensor_msgs/LaserScan) to run odometry on; the bag has {listing}; to use an existing "
+                "localization name it with --pose-topic"
             )
         for role, choice in (("scans", self.scan_choice), ("commands", self.cmd_choice)):
-            if choice is not None and choice.others:
+            if choice is not None and choice.others and not choice.by_motion:
                 self.notes.append(choice.note(role))
+        self.clocks = choose_clocks(bag, self.timed_topics(), opts.clock)
+        for name, clock in self.clocks.items():
+            if opts.clock == "auto" and clock.clock == "receive" and name in bag.topics and _has_header(bag, name):
+                self.notes.append(
+                    f"{name}: {clock.reason}: its messages are timed by when the bag received them "
+                    "(--clock header keeps the stamps)"
+                )
         if self.cmd_choice is None:
             self.notes.append(
                 "no velocity command topic (geometry_msgs/Twist or TwistStamped): no motion primitives can be cut; "
@@ -181,6 +201,58 @@ class _Extraction:
                 if i + 1 >= tf.count:
                     break
 
+    def command_candidates(self) -> list[TopicInfo]:
+        """The command topics to read: the chosen one, or all where the motion is to decide."""
+        if self.cmd_choice is None:
+            return []
+        if not self.cmd_choice.by_motion:
+            return [self.cmd_choice.topic]
+        return [self.cmd_choice.topic, *(self.bag.topics[name] for name in self.cmd_choice.others)]
+
+    def timed_topics(self) -> list[TopicInfo]:
+        chosen = [c.topic for c in (self.scan_choice, self.pose_choice) if c is not None]
+        return [*chosen, *self.command_candidates()]
+
+    def clock_of(self, topic: str) -> str:
+        return self.clocks[topic].clock if topic in self.clocks else "receive"
+
+    def decide_commands(self, small: SeriesCollector, trajectory: Trajectory) -> Commands | None:
+        """The commands that drove the robot: the chosen topic's, or of several candidates the one whose
+        commands best explain the motion (noted with the residuals), as the base controller ran them."""
+        if self.cmd_choice is None:
+            return None
+        topic = self.cmd_choice.topic.name
+        if self.cmd_choice.by_motion:
+            scores = {
+                t.name: _unexplained_motion(self._timed_out(small.commands(t.name)), trajectory)
+                for t in self.command_candidates()
+            }
+            ranked = sorted(scores, key=lambda name: (scores[name], name))
+            topic = ranked[0]
+            shares = ", ".join(f"{name} {scores[name]:.2f}" for name in ranked)
+            self.cmd_choice = TopicChoice(
+                self.bag.topics[topic],
+                tuple(ranked[1:]),
+                "--cmd-topic",
+                f"whose commands best explain the motion (share of the motion left unexplained: {shares})",
+            )
+            self.notes.append(self.cmd_choice.note("commands"))
+        commands = small.commands(topic)
+        assert commands is not None
+        timed_out = self._timed_out(commands, trajectory.t[-1] if len(trajectory) else None)
+        self.counts["command_stops_added"] = len(timed_out) - len(commands)
+        if self.counts["command_stops_added"]:
+            self.notes.append(
+                f"{topic}: {self.counts['command_stops_added']} times the commands stopped for more than "
+                f"{self.options.command_timeout:g} s without a final zero: taken as a stop "
+                f"{self.options.command_timeout:g} s after the last command, as the base controller's timeout does"
+            )
+        return timed_out
+
+    def _timed_out(self, commands: Commands | None, end: float | None = None) -> Commands:
+        assert commands is not None
+        return commands.with_timeout(self.options.command_timeout, end)[0]
+
     def resolve_extrinsic(self, sensor_frame: str) -> FloatArray:
         """base_T_sensor, fixed at the first scan (whose frame names the sensor)."""
         if self.extrinsic is None:
@@ -200,9 +272,9 @@ class _Extraction:
         self.choose_topics()
         opts = self.options
         small = SeriesCollector(
-            self.cmd_choice.topic if self.cmd_choice else None,
+            self.command_candidates(),
             self.pose_choice.topic if self.pose_choice else None,
-            opts.clock,
+            {name: clock.clock for name, clock in self.clocks.items()},
         )
         given: Trajectory | None = None
         alongside = small.names
@@ -230,15 +302,25 @@ class _Extraction:
         grid = mapper.grid() if mapper is not None and mapper.keyframes else None
 
         start = time.perf_counter()
-        commands = small.commands()
+        commands = self.decide_commands(small, trajectory)
         primitives, mp_stats = None, None
         if commands is not None:
             self._check_overlap(commands, trajectory)
             primitives, mp_stats = extract_primitives(trajectory, commands, opts.primitives, source=str(self.bag.path))
         self.timer.add("primitives", start)
+        speeds, truth = read_joint_states_and_truth(self.bag, "header" if opts.clock == "auto" else opts.clock)
         summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
         return ExtractResult(
-            self.bag.path, trajectory, sensor_t, sensor_poses, grid, commands, primitives, summary, self.notes
+            self.bag.path,
+            trajectory,
+            sensor_t,
+            sensor_poses,
+            grid,
+            commands,
+            primitives,
+            summary,
+            self.notes,
+            SideData(commands, speeds, truth),
         )
 
     def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
@@ -247,7 +329,8 @@ class _Extraction:
             return None
         opts = self.options
         topic_name, total = self.scan_choice.topic.name, self.scan_choice.topic.count
-        decode = VelodyneDecoder().decode if self.scan_choice.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
+        decode = scan_decoder(self.scan_choice.topic.msgtype)
+        planar = self.scan_choice.topic.msgtype == LASER_SCAN
         odometry = LidarOdometry(opts.odometry) if given is None else None
         mapper: OccupancyMapper | None = None
         times: list[float] = []
@@ -260,17 +343,21 @@ class _Extraction:
                 if topic != topic_name:
                     small.take(topic, receive, msg)
                     continue
-                scan: Scan = decode(msg, message_time(msg, receive, opts.clock))
-                check_forward(topic, index, scan.stamp, previous)
+                scan: Scan = decode(msg, message_time(msg, receive, self.clock_of(topic)))
+                if previous is not None and scan.stamp <= previous:
+                    self.counts["late_scans"] += 1  # stamped at or before the scan received before it
+                    continue
                 previous, index = scan.stamp, index + 1
                 self.counts["points_dropped"] += scan.dropped
                 self.counts["points"] += len(scan)
                 tick = self.timer.add("read", tick)
                 base_t_sensor = self.resolve_extrinsic(scan.frame_id)
                 if mapper is None:
-                    mapper = OccupancyMapper(estimate_ground(scan.points, base_t_sensor), opts.map)
+                    # A planar lidar sees no floor: its points are all obstacles, none is left out as floor.
+                    ground = Ground(base_t_sensor, 0.0) if planar else estimate_ground(scan.points, base_t_sensor)
+                    mapper = OccupancyMapper(ground, opts.map, planar=planar)
                 if odometry is not None:
-                    registered = odometry.register(scan, mapper.ground)
+                    registered = odometry.register(scan, None if planar else mapper.ground)
                     tick = self.timer.add("odometry", tick)
                     if registered is None:
                         continue
@@ -292,6 +379,11 @@ class _Extraction:
             self._odometry_notes(odometry.stats, index, topic_name)
         if self.counts["points_dropped"]:
             self.notes.append(f"{self.counts['points_dropped']} NaN or infinite points dropped")
+        if self.counts["late_scans"]:
+            self.notes.append(
+                f"{topic_name}: {self.counts['late_scans']} scans skipped: stamped at or before the scan received "
+                "before them (they arrived late, out of order, or repeat a stamp)"
+            )
         if odometry is None:
             return _ScanPass(None, None, mapper)
         return _ScanPass(np.asarray(times), np.stack(poses), mapper)
@@ -299,9 +391,16 @@ class _Extraction:
     def _odometry_notes(self, stats: OdometryStats, read: int, topic: str) -> None:
         self.odometry_stats = stats
         if stats.scans < 2:
+            late = self.counts["late_scans"]
+            why = (
+                f"; {late} more were stamped at or before the scan before them: their header stamps look frozen "
+                "(try --clock receive)"
+                if late
+                else ""
+            )
             raise BagError(
                 f"{topic}: {read} scan(s), {stats.scans} usable; lidar odometry needs at least two "
-                f"(scans with fewer than {MIN_POINTS} points in range are skipped)"
+                f"(scans with fewer than {MIN_POINTS} points in range are skipped){why}"
             )
         for reason, what in (
             ("equal_times", "all their points share one time"),
@@ -347,6 +446,7 @@ class _Extraction:
             "bag_duration": self.bag.duration,
             "topics": topics,
             "clock": opts.clock,
+            "clocks": {name: clock.to_dict() for name, clock in self.clocks.items()},
             "localization": "given" if self.pose_choice else "kiss-icp",
             "smooth_seconds": 0.0 if self.pose_choice else opts.smooth,
             "extrinsic": {"source": self.extrinsic_source or "assumed identity", "xyz": xyz, "quaternion_xyzw": quat},
@@ -357,7 +457,11 @@ class _Extraction:
                 "duration": trajectory.duration,
                 "path_length": trajectory.path_length(),
             },
-            "scans": {"read": self.counts["scans"], "points": self.counts["points"]},
+            "scans": {
+                "read": self.counts["scans"],
+                "points": self.counts["points"],
+                "late_skipped": self.counts["late_scans"],
+            },
             "points_dropped_nonfinite": self.counts["points_dropped"],
         }
         if self.odometry_stats is not None:
@@ -394,7 +498,13 @@ class _Extraction:
                 "max_height": opts.map.max_height,
             }
         if commands is not None:
-            summary["commands"] = {"messages": len(commands), "start": float(commands.t[0]) if len(commands) else None}
+            summary["commands"] = {
+                "messages": len(commands) - self.counts["command_stops_added"],
+                "start": float(commands.t[0]) if len(commands) else None,
+                "timeout": opts.command_timeout,
+                "stops_added": self.counts["command_stops_added"],
+                "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
+            }
         if primitives is not None and mp_stats is not None:
             summary["primitives"] = {
                 "count": len(primitives),
@@ -472,6 +582,7 @@ def write_outputs(result: ExtractResult, output: str | Path, library: Library | 
         if library is not None:
             library.save(stage / "library.json")
         write_results_mcap(stage / "results.mcap", t, result.sensor_t, result.sensor_poses, result.grid)
+        write_side_files(stage, result.side)
         result.summary["timings"]["write"] = round(time.perf_counter() - start, 6)
         write_document(stage / "summary.json", "extract_summary", SUMMARY_FORMAT_VERSION, result.summary)
         written = sorted(p.name for p in stage.iterdir())
@@ -488,3 +599,30 @@ def _primitive_metadata(result: ExtractResult) -> dict[str, Any]:
         "samples": s.get("primitives", {}).get("samples"),
         "mplog_version": __version__,
     }
+
+
+def _has_header(bag: Bag, topic: str) -> bool:
+    return bag.topics[topic].msgtype != TWIST
+
+
+def _unexplained_motion(commands: Commands, trajectory: Trajectory) -> float:
+    """How much of the motion a command stream leaves unexplained: the mean squared difference between
+    the commanded and the travelled forward speed and yaw rate, each over the travelled one's mean square
+    (0 explains it all; commands that never moved the robot give about 1)."""
+    t = trajectory.t
+    if len(t) < 3 or len(commands) == 0:
+        return float("inf")
+    dt = np.diff(t)
+    mid = 0.5 * (t[1:] + t[:-1])
+    yaw = np.unwrap(trajectory.poses[:, 2])
+    step = np.diff(trajectory.poses[:, :2], axis=0)
+    heading = 0.5 * (yaw[1:] + yaw[:-1])
+    v = (step[:, 0] * np.cos(heading) + step[:, 1] * np.sin(heading)) / dt
+    w = np.diff(yaw) / dt
+    held = commands.at(mid)
+    score = 0.0
+    for measured, commanded in ((v, held[:, 0]), (w, held[:, 1])):
+        power = float(np.mean(measured**2))
+        if power > 1e-6:
+            score += float(np.mean((commanded - measured) ** 2)) / power
+    return score

@@ -17,8 +17,8 @@ import numpy as np
 
 from mplog.extraction import ExtractOptions, extract, write_outputs
 from mplog.io.bag import open_bag
-from mplog.io.messages import VELODYNE_SCAN, message_time
-from mplog.io.pointcloud import VelodyneDecoder, decode_pointcloud2
+from mplog.io.messages import message_time
+from mplog.io.pointcloud import scan_decoder
 from mplog.io.topics import choose_scan_topic
 from mplog.odometry.lidar import kiss_config, normalised_times
 from mplog.progress import task
@@ -56,7 +56,7 @@ def bare_kiss_seconds(bag_path: str | Path, options: ExtractOptions) -> tuple[in
     with open_bag(bag_path) as bag:
         choice = choose_scan_topic(bag, options.scan_topic)
         assert choice is not None
-        decode = VelodyneDecoder().decode if choice.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
+        decode = scan_decoder(choice.topic.msgtype)
         with task("bench: bare KISS-ICP", choice.topic.count) as advance:
             for _, receive, msg in bag.messages([choice.topic.name]):
                 scan = decode(msg, message_time(msg, receive, options.clock))

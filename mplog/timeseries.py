@@ -103,3 +103,42 @@ class Commands:
         held = np.stack([self.v[np.clip(i, 0, None)], self.w[np.clip(i, 0, None)]], axis=-1)
         held[i < 0] = 0.0
         return held
+
+    def with_timeout(self, timeout: float, end: float | None = None) -> tuple[Commands, int]:
+        """The commands as a robot's base controller executes them: a non-zero command not followed by
+        another within ``timeout`` seconds (a sender that stopped, a gap in an irregular stream) stops the
+        robot ``timeout`` after it was sent, as ros_control's ``cmd_vel_timeout`` does. After the last
+        command the stop is added only if the log (``end``) runs that long. Also how many stops were added."""
+        if len(self) == 0:
+            return self, 0
+        nxt = np.append(self.t[1:], np.inf if end is None else end)
+        moving = (self.v != 0.0) | (self.w != 0.0)
+        late = moving & (nxt - self.t > timeout)
+        if not np.any(late):
+            return self, 0
+        t = np.concatenate([self.t, self.t[late] + timeout])
+        order = np.argsort(t, kind="stable")
+        zeros = np.zeros(int(late.sum()))
+        v = np.concatenate([self.v, zeros])[order]
+        w = np.concatenate([self.w, zeros])[order]
+        return Commands(t[order], v, w), int(late.sum())
+
+
+@dataclass(frozen=True)
+class WheelSpeeds:
+    """Per-side wheel speeds over time (rad/s), e.g. the mean of each side's joint states."""
+
+    t: FloatArray
+    left: FloatArray
+    right: FloatArray
+
+    def at(self, t: FloatArray) -> FloatArray:
+        """Left and right speeds (..., 2) at times ``t``, linearly interpolated (zero outside the span)."""
+        t = np.asarray(t, dtype=float)
+        return np.stack(
+            [
+                np.interp(t, self.t, self.left, left=0.0, right=0.0),
+                np.interp(t, self.t, self.right, left=0.0, right=0.0),
+            ],
+            axis=-1,
+        )

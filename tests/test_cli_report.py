@@ -60,17 +60,23 @@ def test_report_on_a_bag_then_on_its_extract_folder(bag, tmp_path, mplog):
 
 
 @pytest.mark.slow
-def test_report_on_what_mplog_extract_wrote(bag, tmp_path, mplog):
-    """An extract folder holds no commands: they, the joint states and the truth come from the bag it names."""
+def test_report_on_what_mplog_extract_wrote_without_the_bag(bag, tmp_path, mplog):
+    """An extract folder holds the commands, the joint states and the truth: the report needs no bag."""
+    import shutil
+
+    moved = tmp_path / "gone.mcap"
+    shutil.copyfile(bag, moved)
     folder = tmp_path / "extracted"
-    assert mplog("extract", str(bag), "--output", str(folder))[0] == 0
-    assert not (folder / "commands.csv").exists()
+    assert mplog("extract", str(moved), "--output", str(folder))[0] == 0
+    assert {"commands.csv", "wheel_speeds.csv", "truth.json"} <= {p.name for p in folder.iterdir()}
+    moved.unlink()
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
     out = tmp_path / "rep"
     assert mplog("report", str(folder), "-o", str(out), "--bootstrap", "20")[0] == 0
     doc = json.loads((out / "report.json").read_text())
     assert doc["log"]["has_joint_states"] and doc["truth"]["left_cap"] == 5.0
     assert doc["libraries"]["log"]["primitives"] > 0, "the folder's library.json"
-    assert not (folder / "commands.csv").exists(), "the input folder is not written to"
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before, "the input folder is not written to"
 
 
 @pytest.mark.parametrize(

@@ -33,7 +33,11 @@ def ros1_compressed(source: Path, target: Path, compression: str) -> Path:
         conns = {}
         for c in reader.connections:
             conns[c.id] = writer.add_connection(
-                c.topic, c.msgtype, msgdef=c.msgdef.data, md5sum=c.digest, callerid=c.ext.callerid,
+                c.topic,
+                c.msgtype,
+                msgdef=c.msgdef.data,
+                md5sum=c.digest,
+                callerid=c.ext.callerid,
                 latching=c.ext.latching,
             )
         for c, t, raw in reader.messages():
@@ -153,8 +157,12 @@ def sqlite3_empty_format(source: Path, target: Path) -> Path:
         "message_count": count,
         "topics_with_message_count": [
             {
-                "topic_metadata": {"name": t.name, "type": t.msgtype, "serialization_format": "",
-                                   "offered_qos_profiles": ""},
+                "topic_metadata": {
+                    "name": t.name,
+                    "type": t.msgtype,
+                    "serialization_format": "",
+                    "offered_qos_profiles": "",
+                },
                 "message_count": t.count,
             }
             for t in topics.values()

@@ -17,7 +17,9 @@ from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
     bench_dwa,  # noqa: F401
     bench_extract,  # noqa: F401
+    bench_fuzz,  # noqa: F401
     bench_navigate,  # noqa: F401
+    bench_planar,  # noqa: F401
     bench_report,  # noqa: F401
     calibrate,  # noqa: F401
     cluster,  # noqa: F401
@@ -53,13 +55,17 @@ def _root(
 
 
 def main() -> None:
-    """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback."""
+    """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback.
+    Ctrl-C and SIGTERM end the run with every partial output removed (exit 130 and 143)."""
+    from mplog.io.atomic import Terminated, interrupts_as_exceptions
+
+    interrupts_as_exceptions()
     try:
         app()
     except MplogError as exc:
         message = " ".join(str(exc).split())
         err_console.print(Text("mplog: error: ", style="bold red") + Text(message))
         sys.exit(exc.exit_code)
-    except KeyboardInterrupt:
-        err_console.print("mplog: interrupted")
-        sys.exit(130)
+    except KeyboardInterrupt as exc:
+        err_console.print("mplog: terminated" if isinstance(exc, Terminated) else "mplog: interrupted")
+        sys.exit(143 if isinstance(exc, Terminated) else 130)

@@ -18,29 +18,6 @@ def extract(
     output: Annotated[
         Path | None, typer.Option("--output", "-o", help="Output folder (default: <bag name>-extract).")
     ] = None,
-    scan_topic: Annotated[
-        str | None, typer.Option("--scan-topic", help="Lidar topic (PointCloud2 or VelodyneScan).")
-    ] = None,
-    cmd_topic: Annotated[
-        str | None,
-        typer.Option("--cmd-topic", help="Command topic (Twist, TwistStamped, or an Odometry whose twist stands in)."),
-    ] = None,
-    pose_topic: Annotated[
-        str | None,
-        typer.Option(
-            "--pose-topic", help="Use this localization (Odometry, PoseStamped...) instead of lidar odometry."
-        ),
-    ] = None,
-    extrinsic: Annotated[
-        tuple[float, float, float, float, float, float] | None,
-        typer.Option("--extrinsic", help="base_link -> sensor as x y z roll pitch yaw (m, rad); overrides /tf_static."),
-    ] = None,
-    base_frame: Annotated[
-        str, typer.Option("--base-frame", help="The robot's base frame in /tf_static.")
-    ] = "base_link",
-    clock: Annotated[
-        str, typer.Option("--clock", help="Message times: header stamps (header) or the bag's receive times (receive).")
-    ] = "header",
     smooth: Annotated[
         float, typer.Option("--smooth", help="Seconds of the local fit that smooths the odometry (0: raw poses).")
     ] = 1.1,
@@ -72,6 +49,12 @@ def extract(
         int | None, typer.Option("--clusters", help="Aim the library at about this many clusters (default: median).")
     ] = None,
     robot: str = options.ROBOT,
+    scan_topic: str | None = options.SCAN_TOPIC,
+    cmd_topic: str | None = options.CMD_TOPIC,
+    pose_topic: str | None = options.POSE_TOPIC,
+    clock: str = options.CLOCK,
+    extrinsic: options.Extrinsic | None = options.EXTRINSIC,
+    base_frame: str = options.BASE_FRAME,
 ) -> None:
     """Recover the trajectory (KISS-ICP), the occupancy map and the motion primitives of a bag."""
     from mplog.errors import InputError
@@ -88,20 +71,15 @@ def extract(
         raise InputError(f"--threads must be 0 (every core) or a positive count, got {threads}")
     if not map_max_height > map_min_height:
         raise InputError("--map-max-height must be above --map-min-height")
-    options = ExtractOptions(
-        scan_topic=scan_topic,
-        cmd_topic=cmd_topic,
-        pose_topic=pose_topic,
-        extrinsic=extrinsic,
-        base_frame=base_frame,
-        clock=clock,
+    settings = ExtractOptions(
+        **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame),
         smooth=smooth,
         odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew, threads=threads),
         map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
         primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),
     )
     robot_description = Robot.load(robot)
-    result = extract(bag, options)
+    result = extract(bag, settings)
     out = output if output is not None else Path(f"{bag.name.split('.')[0]}-extract")
     learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description) if library else None
     write_outputs(result, out, learned)

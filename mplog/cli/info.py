@@ -10,6 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from mplog.cli import options
 from mplog.cli.app import app
 
 
@@ -17,11 +18,23 @@ from mplog.cli.app import app
 def info(
     bag: Annotated[Path, typer.Argument(help="A bag: .mcap, .db3 or .bag file, or a rosbag2 folder.")],
     as_json: Annotated[bool, typer.Option("--json", help="Print the overview as JSON instead of a table.")] = False,
+    scan_topic: str | None = options.SCAN_TOPIC,
+    cmd_topic: str | None = options.CMD_TOPIC,
+    pose_topic: str | None = options.POSE_TOPIC,
+    clock: str = options.CLOCK,
+    extrinsic: options.Extrinsic | None = options.EXTRINSIC,
+    base_frame: str = options.BASE_FRAME,
+    robot: str = options.ROBOT,
 ) -> None:
-    """Topics, types, counts, rates and duration of a bag, and the topics extract would use."""
+    """Topics, types, counts, rates and duration of a bag, and the topics and clocks extract would use
+    (with the same input options as extract; --extrinsic, --base-frame and --robot are checked and shown)."""
     from mplog.io.overview import bag_overview
+    from mplog.robot import Robot
 
-    overview = bag_overview(bag)
+    inputs = options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame)
+    robot_description = Robot.load(robot)
+    overview = bag_overview(bag, scan_topic, cmd_topic, pose_topic, clock)
+    overview["inputs"] = {**inputs, "robot": robot_description.name}
     if as_json:
         typer.echo(json.dumps(overview, indent=1))
         return
@@ -34,13 +47,21 @@ def info(
         kind = t["type"] if t["readable"] else f"{t['type']} (no definition)"
         table.add_row(t["name"], kind, str(t["count"]), rate)
     console.print(table)
+    for note in overview["notes"]:
+        console.print(f"note: {note}")
     uses = overview["extract_would_use"]
-    for role in ("scans", "commands", "ground_truth"):
+    for role in ("scans", "commands", "poses", "ground_truth"):
         choice = uses[role]
+        if role == "poses" and choice is None:
+            continue
         text = "none" if choice is None else f"{choice['topic']} ({choice['type']})"
+        if choice and choice["reason"]:
+            text += f", {choice['reason']}"
         if choice and choice["alternatives"]:
             text += f"; also possible: {', '.join(choice['alternatives'])}"
         console.print(f"{role.replace('_', ' ')}: {text}")
+    for name, decision in uses["clocks"].items():
+        console.print(f"clock of {name}: {decision['clock']} ({decision['reason']})")
     if "first_scan" in overview:
         s = overview["first_scan"]
         times = f"per-point times over {s['sweep_seconds'] * 1000:.1f} ms" if s["per_point_times"] else "no point times"

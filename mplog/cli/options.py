@@ -1,8 +1,14 @@
-"""Options shared by several commands, so they read the same everywhere."""
+"""Options shared by several commands, so they read the same everywhere.
+
+The input options (which topics, which clock, where the sensor sits) are the same for every command
+that reads a bag: ``mplog extract``, ``info`` and ``report`` take them alike, and ``input_options``
+turns them into the keyword arguments of ``ExtractOptions``.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -20,6 +26,48 @@ FAULT = typer.Option(
         "payload_kg, payload_offset ('x y z' m), torque_scale, friction. Applied over --faults."
     ),
 )
+SCAN_TOPIC = typer.Option(
+    None, "--scan-topic", help="Lidar topic: PointCloud2, VelodyneScan or LaserScan (default: found by type and name)."
+)
+CMD_TOPIC = typer.Option(
+    None,
+    "--cmd-topic",
+    help="Command topic: Twist, TwistStamped, or an Odometry whose twist stands in (default: the one that drives).",
+)
+POSE_TOPIC = typer.Option(
+    None, "--pose-topic", help="Use this localization (Odometry, PoseStamped...) instead of lidar odometry."
+)
+CLOCK = typer.Option(
+    "auto",
+    "--clock",
+    help="Message times: auto (header stamps where they are sound, else receive times, per topic), header, receive.",
+)
+EXTRINSIC = typer.Option(
+    None, "--extrinsic", help="base_link -> sensor as x y z roll pitch yaw (m, rad); overrides /tf_static."
+)
+BASE_FRAME = typer.Option("base_link", "--base-frame", help="The robot's base frame in /tf_static.")
+Extrinsic = tuple[float, float, float, float, float, float]
+
+
+def input_options(
+    scan_topic: str | None,
+    cmd_topic: str | None,
+    pose_topic: str | None,
+    clock: str,
+    extrinsic: Extrinsic | None,
+    base_frame: str,
+) -> dict[str, Any]:
+    """The input options as keyword arguments of ``mplog.extraction.ExtractOptions``."""
+    return {
+        "scan_topic": scan_topic,
+        "cmd_topic": cmd_topic,
+        "pose_topic": pose_topic,
+        "clock": clock,
+        "extrinsic": extrinsic,
+        "base_frame": base_frame,
+    }
+
+
 FAULTS_FILE = typer.Option(None, "--faults", help="A TOML file of faults (NAME = VALUE lines); --fault overrides it.")
 
 

@@ -33,12 +33,14 @@ def report(
             help="Show the simulator's truth of a synthesized bag beside the estimates, in a section of its own.",
         ),
     ] = True,
-    cmd_topic: Annotated[str | None, typer.Option("--cmd-topic", help="Velocity command topic of a bag.")] = None,
-    pose_topic: Annotated[
-        str | None, typer.Option("--pose-topic", help="Use this localization topic of a bag instead of lidar odometry.")
-    ] = None,
     bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap refits behind each uncertainty.")] = 200,
     seed: int = options.SEED,
+    scan_topic: str | None = options.SCAN_TOPIC,
+    cmd_topic: str | None = options.CMD_TOPIC,
+    pose_topic: str | None = options.POSE_TOPIC,
+    clock: str = options.CLOCK,
+    extrinsic: options.Extrinsic | None = options.EXTRINSIC,
+    base_frame: str = options.BASE_FRAME,
 ) -> None:
     """How the robot really responds to its commands (speed caps, wheel radii, track, speed gain), and what is wrong."""
     import shlex
@@ -63,7 +65,9 @@ def report(
         reference=reference,
         robot=Robot.load(robot),
         show_truth=truth,
-        extract_options=ExtractOptions(cmd_topic=cmd_topic, pose_topic=pose_topic),
+        extract_options=ExtractOptions(
+            **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame)
+        ),
         config=DegradationConfig(bootstrap=bootstrap),
         seed=seed,
         command="mplog " + shlex.join(sys.argv[1:]),

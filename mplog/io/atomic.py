@@ -8,7 +8,9 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import tempfile
+import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -50,20 +52,60 @@ def staged_outputs(directory: str | Path, names: Iterable[str]) -> Iterator[Path
 
     Write the outputs into the yielded folder. When the block ends without error each staged file is
     renamed into ``directory`` and any of ``names`` the run did not produce is removed, so the folder
-    never mixes two runs; on error the folder is left as it was.
+    never mixes two runs; on error or interruption (Ctrl-C, SIGTERM: ``interrupts_as_exceptions``) the
+    folder is left exactly as it was, and a folder the run created is removed again. The renames run with
+    SIGINT and SIGTERM held back, so an interruption cannot fall between two of them.
     """
     directory = Path(directory)
+    created = not directory.exists()
     directory.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=directory))
+    committed = False
     try:
-        yield stage
-        produced = {p.name for p in stage.iterdir()}
-        for name in sorted(produced):
-            os.replace(stage / name, directory / name)
-        for name in set(names) - produced:
-            (directory / name).unlink(missing_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=directory))
+        try:
+            yield stage
+            with _signals_held():
+                produced = {p.name for p in stage.iterdir()}
+                for name in sorted(produced):
+                    os.replace(stage / name, directory / name)
+                for name in set(names) - produced:
+                    (directory / name).unlink(missing_ok=True)
+                committed = True
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        if created and not committed:
+            shutil.rmtree(directory, ignore_errors=True)
+
+
+_HELD = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM are delivered after the block, not inside it (main thread, POSIX only)."""
+    can_hold = hasattr(signal, "pthread_sigmask") and threading.current_thread() is threading.main_thread()
+    if can_hold:
+        signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+    try:
+        yield
+    finally:
+        if can_hold:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _HELD)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so every cleanup runs."""
+
+
+def interrupts_as_exceptions() -> None:
+    """Make SIGTERM raise ``Terminated`` (as SIGINT raises KeyboardInterrupt), so outputs are cleaned up."""
+
+    def _raise(signum: int, frame: object) -> None:
+        raise Terminated()
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise)
 
 
 def refuse_overwriting_inputs(inputs: Iterable[str | Path | None], outputs: Iterable[str | Path | None]) -> None:

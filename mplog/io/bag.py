@@ -106,8 +106,9 @@ def _open_ros1(file: Path) -> Storage:
         raise BagError(f"{file}: not a ROS 1 bag (it does not start with #ROSBAG V2.0); is it another kind of file?")
     if version < (2, 0):
         raise BagError(
-            f"{file}: a ROS 1 bag of format {version[0]}.{version[1]} (ROS 1.0 and earlier, before 2010); mplog reads "
-            "format 2.0: convert it in ROS 1 with `rosbag filter old.bag new.bag True` (rosbag reads 1.2 and writes 2.0)"
+            f"{file}: a ROS 1 bag of format {version[0]}.{version[1]} (ROS 1.0 and earlier, before 2010); mplog "
+            "reads format 2.0: convert it in ROS 1 with `rosbag filter old.bag new.bag True` "
+            "(rosbag reads 1.2 and writes 2.0)"
         )
     if version > (2, 0):
         raise BagError(f"{file}: a ROS 1 bag of format {version[0]}.{version[1]}, which no ROS 1 release writes")
@@ -202,26 +203,31 @@ class Bag:
         if unreadable:
             t = self.topics[unreadable[0]]
             raise BagError(f"{self._file}: topic {t.name} has type {t.msgtype}, which the bag does not define")
-        channels, store = self._storage.channels, self._storage.typestore
         index: dict[str, int] = dict.fromkeys(topics, 0)
-        for topic, stamp, raw in self._raw(topics):
-            try:
-                msg = deserialize(store, raw, channels[topic])
-            except Exception as exc:  # a damaged message: rosbags' deserializers raise several kinds
-                raise BagError(
-                    f"{self._file}: message {index[topic]} of {topic} does not deserialize as "
-                    f"{channels[topic].msgtype} ({_detail(exc)}); the bag is damaged there; {_advice(self.storage)}"
-                ) from None
+        for topic, stamp, raw in self.raw_messages(topics):
+            yield topic, stamp, self.deserialize(topic, raw, index[topic])
             index[topic] += 1
-            yield topic, stamp, msg
+
+    def deserialize(self, topic: str, raw: bytes, index: int | None = None) -> Any:
+        """A raw message of ``topic`` as a message object (``index``: its place in the topic, for the error)."""
+        channel = self._storage.channels[topic]
+        try:
+            return deserialize(self._storage.typestore, raw, channel)
+        except Exception as exc:  # a damaged message: rosbags' deserializers raise several kinds
+            which = f"message {index} of {topic}" if index is not None else f"a message of {topic}"
+            raise BagError(
+                f"{self._file}: {which} does not deserialize as {channel.msgtype} ({_detail(exc)}); "
+                f"the bag is damaged there; {_advice(self.storage)}"
+            ) from None
 
     def receive_times(self, topics: Sequence[str]) -> Iterator[tuple[str, int]]:
         """``(topic, receive time ns)`` of the messages of ``topics`` in order, without deserializing them."""
-        for topic, stamp, _ in self._raw([t for t in topics if t in self.topics]):
+        for topic, stamp, _ in self.raw_messages([t for t in topics if t in self.topics]):
             yield topic, stamp
 
-    def _raw(self, topics: Sequence[str]) -> Iterator[tuple[str, int, bytes]]:
-        """The backend's raw messages, its exceptions turned into one ``BagError``."""
+    def raw_messages(self, topics: Sequence[str]) -> Iterator[tuple[str, int, bytes]]:
+        """``(topic, receive time ns, serialized message)`` in receive-time order; the backend's exceptions
+        turned into one ``BagError``."""
         if not topics:
             return
         try:

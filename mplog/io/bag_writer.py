@@ -153,6 +153,12 @@ class BagWriter:
         entry.count += 1
         return len(data)
 
+    def write_raw(self, topic: str, t_ns: int, data: bytes) -> None:
+        """Write one message already serialized for this bag's format (a copy from another bag)."""
+        entry = self.topics[topic]
+        self._writer.write(entry.connection, int(t_ns), data)
+        entry.count += 1
+
     @property
     def counts(self) -> dict[str, int]:
         """Messages written per topic so far."""

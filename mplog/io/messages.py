@@ -22,12 +22,14 @@ POSE_STAMPED = "geometry_msgs/msg/PoseStamped"
 POSE_COV_STAMPED = "geometry_msgs/msg/PoseWithCovarianceStamped"
 POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
 VELODYNE_SCAN = "velodyne_msgs/msg/VelodyneScan"
+LASER_SCAN = "sensor_msgs/msg/LaserScan"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 
 COMMAND_TYPES = (TWIST, TWIST_STAMPED, ODOMETRY)
 """Types ``--cmd-topic`` accepts; only the first two are picked without being asked for."""
 POSE_TYPES = (ODOMETRY, POSE_STAMPED, POSE_COV_STAMPED)
-SCAN_TYPES = (POINTCLOUD2, VELODYNE_SCAN)
+SCAN_TYPES = (POINTCLOUD2, VELODYNE_SCAN, LASER_SCAN)
+"""Lidar types, the 3D ones first: a robot with both a 3D and a planar lidar is odometered on the 3D one."""
 
 
 def stamp_seconds(stamp: Any) -> float:
@@ -39,7 +41,7 @@ def message_time(msg: Any, receive_ns: int, clock: str) -> float:
     """When a message was taken: its header stamp on ``clock="header"`` where it has a non-zero one,
     else (and always on ``clock="receive"``) the time the bag received it."""
     header = getattr(msg, "header", None)
-    if clock == "header" and header is not None:
+    if clock != "receive" and header is not None:
         t = stamp_seconds(header.stamp)
         if t > 0.0:
             return t

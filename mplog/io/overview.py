@@ -13,9 +13,16 @@ from typing import Any
 
 from mplog.errors import BagError
 from mplog.io.bag import Bag, open_bag
-from mplog.io.messages import VELODYNE_SCAN, message_time
-from mplog.io.pointcloud import VelodyneDecoder, decode_pointcloud2
-from mplog.io.topics import TopicChoice, choose_command_topic, choose_ground_truth_topic, choose_scan_topic
+from mplog.io.clock import choose_clocks
+from mplog.io.messages import message_time
+from mplog.io.pointcloud import scan_decoder
+from mplog.io.topics import (
+    TopicChoice,
+    choose_command_topic,
+    choose_ground_truth_topic,
+    choose_pose_topic,
+    choose_scan_topic,
+)
 
 RATE_SAMPLE = 50
 
@@ -45,11 +52,23 @@ def _rates(bag: Bag) -> dict[str, float]:
 def _choice(choice: TopicChoice | None) -> dict[str, Any] | None:
     if choice is None:
         return None
-    return {"topic": choice.topic.name, "type": choice.topic.msgtype, "alternatives": list(choice.others)}
+    return {
+        "topic": choice.topic.name,
+        "type": choice.topic.msgtype,
+        "alternatives": list(choice.others),
+        "reason": choice.reason,
+    }
 
 
-def bag_overview(path: str | Path) -> dict[str, Any]:
-    """Topics (type, count, mean rate), span, storage, and the topics extract would use, as plain data."""
+def bag_overview(
+    path: str | Path,
+    scan_topic: str | None = None,
+    cmd_topic: str | None = None,
+    pose_topic: str | None = None,
+    clock: str = "auto",
+) -> dict[str, Any]:
+    """Topics (type, count, mean rate), span, storage, what reading it took, and the topics and clocks
+    extract would use (with the same topic and clock options), as plain data."""
     with open_bag(path) as bag:
         duration = bag.duration
         rates = _rates(bag)
@@ -63,11 +82,18 @@ def bag_overview(path: str | Path) -> dict[str, Any]:
             }
             for t in sorted(bag.topics.values(), key=lambda t: t.name)
         ]
-        scan = choose_scan_topic(bag)
+        scan = choose_scan_topic(bag, scan_topic)
+        commands = choose_command_topic(bag, cmd_topic)
+        poses = choose_pose_topic(bag, pose_topic) if pose_topic else None
         try:
             truth = choose_ground_truth_topic(bag)
         except BagError:
             truth = None
+        candidates = [] if commands is None else [commands.topic.name]
+        if commands is not None and commands.by_motion:
+            candidates += list(commands.others)
+        timed = [c.topic for c in (scan, poses) if c is not None] + [bag.topics[n] for n in candidates]
+        clocks = choose_clocks(bag, timed, clock)
         overview: dict[str, Any] = {
             "bag": str(path),
             "storage": bag.storage,
@@ -76,17 +102,20 @@ def bag_overview(path: str | Path) -> dict[str, Any]:
             "end": bag.end_time,
             "duration": duration,
             "topics": topics,
+            "notes": bag.notes,
             "extract_would_use": {
                 "scans": _choice(scan),
-                "commands": _choice(choose_command_topic(bag)),
+                "commands": _choice(commands),
+                "poses": _choice(poses),
                 "ground_truth": _choice(truth),
                 "tf_static": "/tf_static" if "/tf_static" in bag.topics else None,
+                "clocks": {name: c.to_dict() for name, c in clocks.items()},
             },
         }
         if scan is not None:
-            decode = VelodyneDecoder().decode if scan.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
+            decode = scan_decoder(scan.topic.msgtype)
             for _, receive, msg in bag.messages([scan.topic.name]):
-                first = decode(msg, message_time(msg, receive, "header"))
+                first = decode(msg, message_time(msg, receive, clocks[scan.topic.name].clock))
                 overview["first_scan"] = {
                     "frame_id": first.frame_id,
                     "points": len(first),

@@ -1,4 +1,5 @@
-"""Lidar scans out of ``sensor_msgs/PointCloud2`` and raw ``velodyne_msgs/VelodyneScan`` messages.
+"""Lidar scans out of ``sensor_msgs/PointCloud2``, raw ``velodyne_msgs/VelodyneScan`` and planar
+``sensor_msgs/LaserScan`` messages.
 
 A ``Scan`` holds finite points in the sensor frame and, where the cloud has them, per-point times in
 seconds since the scan's first point. Drivers spell per-point time in several ways; all of these are
@@ -13,6 +14,7 @@ Non-finite points (NaN or infinite coordinates or times) are dropped and counted
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,7 +22,7 @@ import numpy as np
 
 from mplog.errors import BagError
 from mplog.geometry import FloatArray
-from mplog.io.messages import stamp_seconds
+from mplog.io.messages import LASER_SCAN, VELODYNE_SCAN, stamp_seconds
 
 TIME_FIELDS = ("time", "t", "timestamp", "timestamps", "time_stamp", "offset_time")
 _ABSOLUTE_AFTER = 1e6
@@ -181,3 +183,26 @@ class VelodyneDecoder:
         times = points[:, vd.PointField.time].astype(np.float64) + float(pair.host)
         xyz = points[:, : vd.PointField.z + 1]
         return _scan(xyz, times, True, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)
+
+
+def decode_laserscan(msg: Any, stamp: float) -> Scan:
+    """A ``Scan`` from a planar ``sensor_msgs/LaserScan``: one point (z = 0 in the sensor frame) per beam
+    whose range lies within ``[range_min, range_max]``, timed by ``time_increment`` from the header stamp,
+    which is the first beam's time; a scan without ``time_increment`` has no per-point times."""
+    ranges = np.asarray(msg.ranges, dtype=np.float64)
+    angles = float(msg.angle_min) + float(msg.angle_increment) * np.arange(ranges.size)
+    valid = np.isfinite(ranges) & (ranges >= float(msg.range_min)) & (ranges <= float(msg.range_max))
+    r, a = ranges[valid], angles[valid]
+    xyz = np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(r)], axis=-1)
+    increment = float(msg.time_increment)
+    times = np.flatnonzero(valid) * increment if increment > 0 and np.isfinite(increment) else None
+    return _scan(xyz, times, False, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)
+
+
+def scan_decoder(msgtype: str) -> Callable[[Any, float], Scan]:
+    """The decoder of a scan topic's type (a Velodyne decoder keeps state: one per topic)."""
+    if msgtype == VELODYNE_SCAN:
+        return VelodyneDecoder().decode
+    if msgtype == LASER_SCAN:
+        return decode_laserscan
+    return decode_pointcloud2

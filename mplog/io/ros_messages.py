@@ -126,3 +126,29 @@ class RosMessages:
             data=data,
             is_dense=True,
         )
+
+    def laser_scan(
+        self,
+        t_ns: int,
+        frame_id: str,
+        ranges: ArrayLike,
+        angle_min: float,
+        angle_increment: float,
+        time_increment: float,
+        scan_time: float,
+        range_limits: tuple[float, float],
+    ) -> object:
+        """A planar scan: ``ranges`` (beams without a return as +inf) from ``angle_min`` by ``angle_increment``."""
+        r = np.asarray(ranges, dtype=np.float32)
+        return self.types["sensor_msgs/msg/LaserScan"](
+            header=self.header(t_ns, frame_id),
+            angle_min=float(angle_min),
+            angle_max=float(angle_min + angle_increment * (r.size - 1)),
+            angle_increment=float(angle_increment),
+            time_increment=float(time_increment),
+            scan_time=float(scan_time),
+            range_min=float(range_limits[0]),
+            range_max=float(range_limits[1]),
+            ranges=r,
+            intensities=np.zeros(0, dtype=np.float32),
+        )

@@ -6,6 +6,7 @@ message index, since nothing later could pair commands with motion correctly.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -27,25 +28,40 @@ def check_forward(topic: str, index: int, t: float, previous: float | None) -> N
 
 
 class SeriesCollector:
-    """Collects a command topic and a pose topic from messages handed to ``take``."""
+    """Collects command topics and a pose topic from messages handed to ``take``.
 
-    def __init__(self, commands: TopicInfo | None, poses: TopicInfo | None, clock: str) -> None:
-        self.command_topic, self.pose_topic, self.clock = commands, poses, clock
-        self.cmd_t: list[float] = []
-        self.cmd_vw: list[tuple[float, float]] = []
+    ``clock`` is one clock for every topic or a clock per topic name (``io.clock.choose_clocks``). Several
+    command topics can be collected at once, for the choice of the one that drove the robot.
+    """
+
+    def __init__(
+        self,
+        commands: TopicInfo | Sequence[TopicInfo] | None,
+        poses: TopicInfo | None,
+        clock: str | Mapping[str, str],
+    ) -> None:
+        listed = [] if commands is None else [commands] if isinstance(commands, TopicInfo) else list(commands)
+        self.command_topics = {t.name: t for t in listed}
+        self.command_topic = listed[0] if listed else None
+        self.pose_topic, self.clock = poses, clock
+        self._cmd: dict[str, tuple[list[float], list[tuple[float, float]]]] = {t.name: ([], []) for t in listed}
         self.pose_t: list[float] = []
         self.poses: list[FloatArray] = []
 
     @property
     def names(self) -> list[str]:
-        return sorted({t.name for t in (self.command_topic, self.pose_topic) if t is not None})
+        return sorted({*self.command_topics, *([self.pose_topic.name] if self.pose_topic else [])})
+
+    def _clock(self, topic: str) -> str:
+        return self.clock if isinstance(self.clock, str) else self.clock.get(topic, "header")
 
     def take(self, topic: str, receive: int, msg: Any) -> None:
-        t = message_time(msg, receive, self.clock)
-        if self.command_topic is not None and topic == self.command_topic.name:
-            check_forward(topic, len(self.cmd_t), t, self.cmd_t[-1] if self.cmd_t else None)
-            self.cmd_t.append(t)
-            self.cmd_vw.append(command_of(msg, self.command_topic.msgtype))
+        t = message_time(msg, receive, self._clock(topic))
+        if topic in self.command_topics:
+            times, values = self._cmd[topic]
+            check_forward(topic, len(times), t, times[-1] if times else None)
+            times.append(t)
+            values.append(command_of(msg, self.command_topics[topic].msgtype))
         if self.pose_topic is not None and topic == self.pose_topic.name:
             check_forward(topic, len(self.pose_t), t, self.pose_t[-1] if self.pose_t else None)
             try:
@@ -59,11 +75,14 @@ class SeriesCollector:
         for item in bag.messages(self.names):
             self.take(*item)
 
-    def commands(self) -> Commands | None:
-        if self.command_topic is None:
+    def commands(self, topic: str | None = None) -> Commands | None:
+        """The commands of ``topic`` (default: the first command topic), or None without one."""
+        name = topic or (self.command_topic.name if self.command_topic else None)
+        if name is None:
             return None
-        vw = np.asarray(self.cmd_vw, dtype=float).reshape(-1, 2)
-        return Commands(np.asarray(self.cmd_t), vw[:, 0], vw[:, 1])
+        times, values = self._cmd[name]
+        vw = np.asarray(values, dtype=float).reshape(-1, 2)
+        return Commands(np.asarray(times), vw[:, 0], vw[:, 1])
 
     def pose_series(self) -> tuple[FloatArray, FloatArray]:
         """Times (N,) and 4 x 4 poses (N, 4, 4) of the pose topic."""

@@ -49,7 +49,7 @@ def _fields(header: bytes) -> dict[str, bytes]:
     return out
 
 
-def _records(data: bytes | memoryview, base: int = 0) -> Iterator[tuple[int, dict[str, bytes], int, int]]:
+def read_records(data: bytes | memoryview, base: int = 0) -> Iterator[tuple[int, dict[str, bytes], int, int]]:
     """``(offset, header fields, data start, data length)`` of the records in ``data``; raises
     ``StorageDamage`` (with the file offset ``base`` + position) at the first that does not parse."""
     pos, end = 0, len(data)
@@ -157,7 +157,7 @@ class Ros1ScanStorage:
         if bytes(data[: len(MAGIC)]) != MAGIC:
             return StorageDamage("not a ROS 1 bag of format 2.0", 0)
         try:
-            for pos, fields, start, length in _records(data[len(MAGIC) :], len(MAGIC)):
+            for pos, fields, start, length in read_records(data[len(MAGIC) :], len(MAGIC)):
                 offset = pos + len(MAGIC)
                 start += len(MAGIC)
                 op = fields["op"][0]
@@ -195,7 +195,7 @@ class Ros1ScanStorage:
             damage.offset = offset
             raise
         try:
-            for _, rec, rstart, rlen in _records(inner):
+            for _, rec, rstart, rlen in read_records(inner):
                 op = rec["op"][0]
                 if rstart + rlen > len(inner):
                     break
@@ -220,7 +220,7 @@ class Ros1ScanStorage:
         inner = _decompress(chunk.compression, self._file.read(chunk.data_length))
         found = []
         try:
-            for _, rec, start, length in _records(inner):
+            for _, rec, start, length in read_records(inner):
                 if start + length > len(inner):
                     break
                 if rec["op"][0] == OP_MESSAGE and (cid := _u32(rec, "conn")) in ids:

@@ -8,7 +8,7 @@ was there and which option picks another. A topic the user names must exist and 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from mplog.errors import BagError
 from mplog.io.bag import Bag, TopicInfo
@@ -22,8 +22,12 @@ from mplog.io.messages import (
     TWIST_STAMPED,
 )
 
-SCAN_NAMES = ("/velodyne_points", "/points", "/points_raw", "/lidar/points", "/velodyne_packets")
-COMMAND_NAMES = ("/cmd_vel", "/cmd_vel_out", "/cmd_vel_mux/output", "/nav_vel", "/teleop/cmd_vel")
+SCAN_NAMES = ("/velodyne_points", "/points", "/points_raw", "/lidar/points", "/velodyne_packets", "/scan", "/base_scan")
+MUX_OUTPUTS = ("/cmd_vel_mux/output", "/twist_mux/cmd_vel", "/cmd_vel_out", "/mobile_base/commands/velocity")
+"""The output topics of yocs_cmd_vel_mux, twist_mux and the TurtleBot's mux: what reaches the base."""
+CONTROLLER_INPUT = "_velocity_controller/cmd_vel"
+"""The ending of a ros_control diff-drive controller's input (``/jackal_velocity_controller/cmd_vel``)."""
+COMMAND_NAMES = (*MUX_OUTPUTS, "/cmd_vel")
 GROUND_TRUTH_NAMES = ("/ground_truth", "/ground_truth/odom", "/base_pose_ground_truth", "/gt")
 TF_STATIC = "/tf_static"
 
@@ -35,10 +39,17 @@ class TopicChoice:
     """Other topics that could have served."""
     option: str = ""
     """The option that picks another topic."""
+    reason: str = ""
+    """Why this topic, where several could serve."""
+    by_motion: bool = False
+    """No name tells which of several command topics drove the robot: the one whose commands best explain
+    the motion is to be taken (``extraction`` decides once the trajectory is known)."""
 
     def note(self, role: str) -> str:
         """A one-line account of the choice, naming the alternatives."""
         text = f"{role}: {self.topic.name} ({self.topic.msgtype}, {self.topic.count} messages)"
+        if self.reason:
+            text += f", {self.reason}"
         if self.others:
             text += f"; also possible: {', '.join(self.others)} (choose with {self.option})"
         return text
@@ -77,15 +88,32 @@ def _choose(
 
 
 def choose_scan_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
-    """The lidar topic (PointCloud2 preferred over raw Velodyne packets), or None if the bag has none."""
+    """The lidar topic (PointCloud2 preferred over raw Velodyne packets, both over a planar LaserScan), or
+    None if the bag has none."""
     return _choose(bag, requested, SCAN_TYPES, SCAN_NAMES, "--scan-topic", "scans")
 
 
 def choose_command_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
-    """The velocity command topic. Only a named topic may be an Odometry (its twist standing in)."""
+    """The velocity command topic that drove the robot. Only a named topic may be an Odometry (its twist
+    standing in). Of several (a twist_mux's teleop, navigation and safety inputs and its output), the
+    mux output wins, then a base controller's input, then ``/cmd_vel`` (where a mux's output or the
+    controller's input usually is); where no name tells, the choice is left to the motion (``by_motion``)."""
     if requested:
         return _choose(bag, requested, COMMAND_TYPES, COMMAND_NAMES, "--cmd-topic", "commands")
-    return _choose(bag, None, (TWIST, TWIST_STAMPED), COMMAND_NAMES, "--cmd-topic", "commands")
+    choice = _choose(bag, None, (TWIST, TWIST_STAMPED), COMMAND_NAMES, "--cmd-topic", "commands")
+    if choice is None or not choice.others:
+        return choice
+    name = choice.topic.name
+    if name in MUX_OUTPUTS:
+        return replace(choice, reason="the velocity multiplexer's output, what reaches the base")
+    controller = [t for t in (choice.topic.name, *choice.others) if t.endswith(CONTROLLER_INPUT)]
+    if controller:
+        topic = bag.topics[controller[0]]
+        others = tuple(t for t in (name, *choice.others) if t != topic.name)
+        return TopicChoice(topic, others, "--cmd-topic", "the base controller's input, what reaches the wheels")
+    if name == "/cmd_vel":
+        return replace(choice, reason="the usual topic of a mux's output and a base controller's input")
+    return replace(choice, reason="the one whose commands best explain the motion", by_motion=True)
 
 
 def choose_pose_topic(bag: Bag, requested: str) -> TopicChoice:

@@ -10,6 +10,8 @@ whose tilt drifts), so heights are measured from the floor (``odometry.ground``)
   the band free nothing, since a beam passing over a low box proves nothing below it. Bins no beam
   fell in take the smaller reach of their nearest neighbours within ``max_gap``, so a scan coarser than
   the bins still frees the space between its beams.
+- A planar lidar's returns (``planar``) all lie in one plane: each is an obstacle hit, and its beam
+  frees the space before it.
 - A scan is added when the robot has moved ``keyframe_distance`` or turned ``keyframe_angle`` since
   the last one added, so standing still does not count the same view many times.
 - A cell is occupied where hits make up at least ``occupied_ratio`` of its observations (hits plus
@@ -49,8 +51,9 @@ _GROW_MARGIN = 5.0
 
 
 class OccupancyMapper:
-    def __init__(self, ground: Ground, config: MapConfig | None = None) -> None:
+    def __init__(self, ground: Ground, config: MapConfig | None = None, planar: bool = False) -> None:
         self.config = config or MapConfig()
+        self.planar = planar
         self.ground = ground
         self._b = ground.base_t_sensor
         self.keyframes = 0
@@ -84,9 +87,12 @@ class OccupancyMapper:
         pts = self.ground.in_base(points)
         if pts.shape[0] == 0:
             return
-        height = pts[:, 2] - self.ground.floor_z
-        obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
-        floor = height < cfg.min_height
+        if self.planar:
+            obstacle = floor = np.ones(pts.shape[0], dtype=bool)  # each beam frees up to its return
+        else:
+            height = pts[:, 2] - self.ground.floor_z
+            obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
+            floor = height < cfg.min_height
         xy = se2_transform_points(self._last, pts[:, :2])
         sensor = se2_transform_points(self._last, self._b[None, :2, 3])[0]
 

@@ -18,8 +18,7 @@ from mplog.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from mplog.io.atomic import atomic_path
 from mplog.primitives.library import Library
 from mplog.report.degradation import SIDES, Fit
-from mplog.report.inputs import WheelSpeeds
-from mplog.timeseries import Trajectory
+from mplog.timeseries import Trajectory, WheelSpeeds
 
 DPI = 110
 LOG_COLOUR, REF_COLOUR, CMD_COLOUR, MODEL_COLOUR, ENCODER_COLOUR = (

@@ -9,33 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from mplog.geometry import FloatArray
 from mplog.grid import OccupancyGrid
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive
-from mplog.timeseries import Commands, Trajectory
-
-
-@dataclass(frozen=True)
-class WheelSpeeds:
-    """Per-side wheel speeds over time (rad/s), e.g. the mean of each side's joint states."""
-
-    t: FloatArray
-    left: FloatArray
-    right: FloatArray
-
-    def at(self, t: FloatArray) -> FloatArray:
-        """Left and right speeds (..., 2) at times ``t``, linearly interpolated (zero outside the span)."""
-        t = np.asarray(t, dtype=float)
-        return np.stack(
-            [
-                np.interp(t, self.t, self.left, left=0.0, right=0.0),
-                np.interp(t, self.t, self.right, left=0.0, right=0.0),
-            ],
-            axis=-1,
-        )
+from mplog.timeseries import Commands, Trajectory, WheelSpeeds
 
 
 @dataclass(frozen=True)

@@ -25,10 +25,11 @@ from mplog.report.document import (
     report_json,
     report_markdown,
 )
-from mplog.report.inputs import LogData, WheelSpeeds
+from mplog.report.inputs import LogData
 from mplog.report.truth import TruthValues
 from mplog.report.verdict import Thresholds, Verdict, judge
 from mplog.robot import Robot
+from mplog.timeseries import WheelSpeeds
 
 
 @dataclass(frozen=True)

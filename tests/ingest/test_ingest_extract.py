@@ -23,6 +23,7 @@ from mplog.primitives.primitive import load_primitives
 from mplog.timeseries import Trajectory
 
 OUTPUTS = {"trajectory.tum", "trajectory_sensor.tum", "map.pgm", "map.yaml", "primitives.json", "summary.json"}
+SIDE = {"commands.csv", "wheel_speeds.csv", "truth.json"}
 
 
 def _truth(bag: Path) -> Trajectory:
@@ -33,7 +34,7 @@ def _truth(bag: Path) -> Trajectory:
 
 def test_extract_writes_every_output(extracted):
     out, result = extracted
-    assert {p.name for p in out.iterdir()} == OUTPUTS | {"results.mcap"}
+    assert {p.name for p in out.iterdir()} == OUTPUTS | SIDE | {"results.mcap"}
     t, base = read_tum(out / "trajectory.tum")
     ts, sensor = read_tum(out / "trajectory_sensor.tum")
     assert np.array_equal(t, ts) and np.all(np.diff(t) > 0) and len(t) == len(result.trajectory)
@@ -47,6 +48,9 @@ def test_extract_writes_every_output(extracted):
     assert summary["topics"]["scans"]["name"] == "/velodyne_points"
     assert summary["topics"]["commands"]["name"] == "/cmd_vel"
     assert summary["extrinsic"]["source"] == "/tf_static"
+    assert summary["clock"] == "auto"
+    assert summary["clocks"]["/velodyne_points"]["clock"] == "header"
+    assert summary["clocks"]["/cmd_vel"] == {"clock": "receive", "reason": "the message type has no header"}
     assert summary["scans"]["read"] == summary["scans"]["registered"] == summary["scans"]["deskewed"] == 80
     assert summary["primitives"]["count"] == len(prims)
     assert set(summary["timings"]) >= {"read", "odometry", "map", "primitives", "write", "total_extract"}
@@ -183,10 +187,18 @@ def test_missing_bag(tmp_path, mplog):
     _rejects(mplog, tmp_path, tmp_path / "nothing.mcap", match="no such file")
 
 
-def test_truncated_mcap(tmp_path, mplog, synth_bag):
+def test_truncated_mcap_is_extracted_as_far_as_it_goes(tmp_path, mplog, synth_bag):
     cut = tmp_path / "cut.mcap"
-    cut.write_bytes(synth_bag.read_bytes()[: synth_bag.stat().st_size // 3])
-    _rejects(mplog, tmp_path, cut, match="truncated or damaged")
+    cut.write_bytes(synth_bag.read_bytes()[: synth_bag.stat().st_size // 2])
+    before = file_state(cut)
+    code, _, stderr = mplog("extract", cut, "--output", tmp_path / "out")
+    assert code == 0 and file_state(cut) == before
+    assert "the file ends before its summary section" in stderr and "recovered" in stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert 20 <= summary["scans"]["read"] < 80
+    assert any("recovered" in note for note in summary["notes"])
+    cut.write_bytes(synth_bag.read_bytes()[:5000])  # not one whole message left
+    _rejects(mplog, tmp_path, cut, match="found no message")
 
 
 def test_empty_bag(tmp_path, mplog):
@@ -209,10 +221,14 @@ def test_command_topic_of_the_wrong_type(tmp_path, mplog, synth_bag):
     _rejects(mplog, tmp_path, synth_bag, "--cmd-topic", "/nope", match="no such topic")
 
 
-def test_scan_stamps_going_backwards(tmp_path, mplog):
+def test_a_scan_that_arrives_late_is_skipped_and_counted(tmp_path, mplog):
     scans = _static_scans(6)
     scans[4].msg.header.stamp = scans[1].msg.header.stamp  # received in order, stamped out of order
-    _rejects(mplog, tmp_path, _bag(tmp_path, "back", scans), match="time goes backwards at message 4")
+    code, _, stderr = mplog("extract", _bag(tmp_path, "back", scans), "--output", tmp_path / "out")
+    assert code == 0, stderr
+    assert "1 scans skipped: stamped at or before the scan received before them" in stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["scans"]["late_skipped"] == 1 and summary["scans"]["read"] == 5
 
 
 def test_a_single_scan(tmp_path, mplog):

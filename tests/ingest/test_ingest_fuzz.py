@@ -1,0 +1,126 @@
+"""A fast seeded subset of ``mplog bench fuzz``: damaged copies of small synthesized bags of every storage
+and of the real recordings end in success or one error line, never a traceback, a hang or a changed input;
+and an interrupted ``mplog extract`` leaves its output folder exactly as it was."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+import traceback
+
+import numpy as np
+import pytest
+from bagtools import file_state
+from mplog_cli import invoke
+
+from mplog.bench.fuzz import MUTATIONS, classify, make_cases, mutate, real_sources, run_case, synthesized_sources
+
+
+class _Hang(BaseException):
+    """Raised by the alarm; a BaseException, so no reader's ``except Exception`` can swallow it."""
+
+
+def _in_process(args: list[str], timeout: float) -> tuple[int | None, str]:
+    """The command line run in this process, with a time limit: exit code (None on a hang) and stderr."""
+    err = io.StringIO()
+
+    def alarm(*_: object) -> None:
+        raise _Hang()
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, timeout)
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = invoke(*args)
+    except _Hang:
+        return None, err.getvalue()
+    except Exception:
+        return 1, err.getvalue() + traceback.format_exc()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    return code, err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def sources(tmp_path_factory, request):
+    """Small synthesized bags of every storage and variant, and the real recordings where they are."""
+    found = synthesized_sources(tmp_path_factory.mktemp("fuzz-sources"), seed=0)
+    try:
+        return found + real_sources(request.getfixturevalue("realdata"))
+    except pytest.skip.Exception:
+        return found
+
+
+def test_every_storage_is_among_the_sources(sources):
+    assert {s.storage for s in sources} == {"ros1", "mcap", "sqlite3"}
+    assert len(sources) >= 11
+
+
+def test_damaged_bags_end_in_success_or_one_error_line(sources, tmp_path):
+    cases = make_cases(sources, len(MUTATIONS), seed=13, folder=tmp_path)
+    outcomes = []
+    for i, case in enumerate(cases):
+        outcomes.append(run_case(case, "info", 60.0, tmp_path / "out", runner=_in_process))
+        if i % 4 == 0:  # extract is slower: every fourth case
+            outcomes.append(run_case(case, "extract", 120.0, tmp_path / f"out{i}", runner=_in_process))
+    bad = [(o.case.source.name, o.case.mutation, o.case.detail, o.command, o.status, o.message) for o in outcomes]
+    bad = [b for b in bad if b[4] not in ("ok", "error")]
+    assert not bad, bad
+    assert {o.status for o in outcomes} == {"ok", "error"}, "the mutations both spare and break some bags"
+
+
+def test_mutations_are_seeded_and_each_changes_the_bytes(sources):
+    data = sources[0].path.read_bytes()
+    for mutation in MUTATIONS:
+        a, _ = mutate(data, sources[0].storage, mutation, np.random.default_rng(5))
+        b, _ = mutate(data, sources[0].storage, mutation, np.random.default_rng(5))
+        assert a == b and a != data, mutation
+
+
+@pytest.mark.parametrize(
+    ("code", "stderr", "status"),
+    [
+        (0, "note: something\n", "ok"),
+        (2, "mplog: error: x.bag: cannot read\n", "error"),
+        (2, "mplog: error: a\nmplog: error: b\n", "bad_error"),
+        (1, "Traceback (most recent call last):\n  File ...\nAssertionError\n", "traceback"),
+        (1, "Aborted!\n", "bad_error"),
+    ],
+)
+def test_outcomes_are_classified(code, stderr, status):
+    assert classify(code, stderr)[0] == status
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.parametrize("existed", [True, False])
+def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tmp_path, signum, existed):
+    bag = synth_bag  # 80 scans: several seconds of extraction
+    out = tmp_path / "out"
+    if existed:
+        out.mkdir()
+        (out / "summary.json").write_text("an earlier run\n")
+        (out / "notes.txt").write_text("the user's own file\n")
+    before = file_state(out) if existed else None
+    env = {**os.environ, "MPLOG_NO_PROGRESS": "1"}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mplog", "extract", str(bag), "-o", str(out), "--threads", "1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    time.sleep(4.0)  # imported and reading or registering scans
+    proc.send_signal(signum)
+    proc.wait(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip("the extraction finished before the signal came (a very fast machine)")
+    assert "Traceback" not in proc.stderr.read().decode()
+    if existed:
+        assert file_state(out) == before
+    else:
+        assert not out.exists()
