@@ -142,7 +142,7 @@ class _Extraction:
     def __init__(self, bag: Bag, options: ExtractOptions) -> None:
         self.bag = bag
         self.options = options
-        self.notes: list[str] = []
+        self.notes: list[str] = list(bag.notes)  # what reading the bag took (recovery, assumed formats)
         self.timer = _Timer()
         self.scan_choice: TopicChoice | None = None
         self.cmd_choice: TopicChoice | None = None

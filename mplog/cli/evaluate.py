@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+from mplog.cli import options
 from mplog.cli.app import app
 
 
@@ -19,14 +20,13 @@ def evaluate(
     gt_topic: Annotated[
         str | None, typer.Option("--gt-topic", help="Ground-truth Odometry topic [default: /ground_truth].")
     ] = None,
-    clock: Annotated[
-        str, typer.Option("--clock", help="Ground-truth times: header stamps or receive times.")
-    ] = "header",
+    clock: str = options.CLOCK,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
     """Print the ATE RMSE (after SE(2) alignment) and the yaw RMSE against the ground truth."""
     from mplog.geometry import se3_to_se2
     from mplog.io.bag import open_bag
+    from mplog.io.clock import choose_clocks
     from mplog.io.series import read_poses
     from mplog.io.topics import choose_ground_truth_topic
     from mplog.io.tum import read_tum
@@ -36,7 +36,7 @@ def evaluate(
     t, poses = read_tum(trajectory)
     with open_bag(gt) as bag:
         topic = choose_ground_truth_topic(bag, gt_topic).topic
-        gt_t, gt_poses = read_poses(bag, topic, clock)
+        gt_t, gt_poses = read_poses(bag, topic, choose_clocks(bag, [topic], clock)[topic.name].clock)
     result = trajectory_error(Trajectory(t, se3_to_se2(poses)), Trajectory(gt_t, se3_to_se2(gt_poses)))
     if as_json:
         typer.echo(json.dumps({"trajectory": str(trajectory), "ground_truth": topic.name, **result.to_dict()}))

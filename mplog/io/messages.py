@@ -28,7 +28,8 @@ TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 COMMAND_TYPES = (TWIST, TWIST_STAMPED, ODOMETRY)
 """Types ``--cmd-topic`` accepts; only the first two are picked without being asked for."""
 POSE_TYPES = (ODOMETRY, POSE_STAMPED, POSE_COV_STAMPED)
-SCAN_TYPES = (POINTCLOUD2, VELODYNE_SCAN, LASER_SCAN)
+SCAN_TYPES_3D = (POINTCLOUD2, VELODYNE_SCAN)
+SCAN_TYPES = (*SCAN_TYPES_3D, LASER_SCAN)
 """Lidar types, the 3D ones first: a robot with both a 3D and a planar lidar is odometered on the 3D one."""
 
 

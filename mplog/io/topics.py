@@ -14,9 +14,11 @@ from mplog.errors import BagError
 from mplog.io.bag import Bag, TopicInfo
 from mplog.io.messages import (
     COMMAND_TYPES,
+    LASER_SCAN,
     ODOMETRY,
     POSE_TYPES,
     SCAN_TYPES,
+    SCAN_TYPES_3D,
     TF_MESSAGE,
     TWIST,
     TWIST_STAMPED,
@@ -88,9 +90,15 @@ def _choose(
 
 
 def choose_scan_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
-    """The lidar topic (PointCloud2 preferred over raw Velodyne packets, both over a planar LaserScan), or
-    None if the bag has none."""
-    return _choose(bag, requested, SCAN_TYPES, SCAN_NAMES, "--scan-topic", "scans")
+    """The lidar topic (PointCloud2 preferred over raw Velodyne packets, and a 3D lidar's topic whatever its
+    name over a planar LaserScan), or None if the bag has none."""
+    if requested:
+        return _choose(bag, requested, SCAN_TYPES, SCAN_NAMES, "--scan-topic", "scans")
+    choice = _choose(bag, None, SCAN_TYPES_3D, SCAN_NAMES, "--scan-topic", "scans")
+    planar = _choose(bag, None, (LASER_SCAN,), SCAN_NAMES, "--scan-topic", "scans")
+    if choice is None or planar is None:
+        return choice or planar
+    return replace(choice, others=(*choice.others, planar.topic.name, *planar.others))
 
 
 def choose_command_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
