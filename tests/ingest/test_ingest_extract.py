@@ -197,8 +197,10 @@ def test_truncated_mcap_is_extracted_as_far_as_it_goes(tmp_path, mplog, synth_ba
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert 20 <= summary["scans"]["read"] < 80
     assert any("recovered" in note for note in summary["notes"])
-    cut.write_bytes(synth_bag.read_bytes()[:5000])  # not one whole message left
-    _rejects(mplog, tmp_path, cut, match="found no message")
+    short = tmp_path / "short"
+    short.mkdir()
+    (short / "cut.mcap").write_bytes(synth_bag.read_bytes()[:5000])  # not one whole message left
+    _rejects(mplog, short, short / "cut.mcap", match="found no message")
 
 
 def test_empty_bag(tmp_path, mplog):

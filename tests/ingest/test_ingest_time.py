@@ -150,3 +150,11 @@ def test_info_shows_the_clock_decisions_and_the_reading_notes(tmp_path, mplog):
     assert doc["extract_would_use"]["clocks"]["/velodyne_points"]["clock"] == "receive"
     code, out, _ = mplog("info", bag)
     assert "clock of /velodyne_points: receive (header stamps frozen" in " ".join(out.split())
+
+
+@pytest.mark.parametrize("command", ["extract", "info", "report"])
+def test_every_bag_reading_command_takes_the_same_input_options(command, mplog):
+    code, out, _ = mplog(command, "--help")
+    assert code == 0
+    for option in ("--scan-topic", "--cmd-topic", "--pose-topic", "--clock", "--extrinsic", "--base-frame", "--robot"):
+        assert option in out, (command, option)
