@@ -105,7 +105,7 @@ def test_jittered_stamps_are_off_the_bag_times_and_extraction_copes(bags, tmp_pa
 def test_a_lidar_clock_offset_shifts_the_trajectory_and_receive_times_undo_it(bags, tmp_path, capsys):
     scans = read_bag(bags["offset"])["/velodyne_points"]
     assert all(stamp_ns(m) - t == 500_000_000 for t, m, _ in scans)
-    extract(bags["offset"], tmp_path / "h")
+    extract(bags["offset"], tmp_path / "h", "--clock", "header")
     t, _ = read_tum(tmp_path / "h" / "trajectory.tum")
     extract(bags["offset"], tmp_path / "r", "--clock", "receive")
     t_receive, _ = read_tum(tmp_path / "r" / "trajectory.tum")
@@ -122,31 +122,28 @@ def test_joystick_commands_are_unstamped_and_irregular_and_extraction_reads_them
     assert summary["commands"]["messages"] == len(bag["/cmd_vel"]) and summary["primitives"]["count"] >= 1
 
 
-def test_a_twist_mux_works_with_cmd_topic_and_today_picks_cmd_vel_by_name(bags, tmp_path, capsys):
+def test_a_twist_mux_is_read_from_the_topic_that_reaches_the_wheels(bags, tmp_path, capsys):
     bag = read_bag(bags["mux"])
     driving = [(t, m.linear.x, m.angular.z) for t, m, _ in bag[MUX_INPUT]]
     assert [(t, m.linear.x, m.angular.z) for t, m, _ in bag[MUX_OUTPUT]] == driving
     assert {(m.linear.x, m.angular.z) for _, m, _ in bag[MUX_OVERRIDDEN]} == {(0.1, 0.3)}
-    summary = extract(bags["mux"], tmp_path / "m", "--cmd-topic", MUX_OUTPUT)
-    assert summary["topics"]["commands"]["name"] == MUX_OUTPUT
-    capsys.readouterr()
+    summary = extract(bags["mux"], tmp_path / "m", "--cmd-topic", MUX_OVERRIDDEN)
+    assert summary["topics"]["commands"]["name"] == MUX_OVERRIDDEN, "--cmd-topic decides"
     summary = extract(bags["mux"], tmp_path / "n")
-    note = capsys.readouterr().err
-    # Without the option today's reader goes by name (/cmd_vel is the usual one) and says what else there was.
-    assert summary["topics"]["commands"]["name"] == MUX_OVERRIDDEN
-    assert f"also possible: {MUX_OUTPUT}, {MUX_INPUT} (choose with --cmd-topic)" in note
+    assert summary["topics"]["commands"]["name"] == MUX_OUTPUT, "without it, the base controller's input"
 
 
-def test_frozen_scan_stamps_are_refused_in_one_line_and_receive_times_cope(bags, tmp_path, capsys):
+def test_frozen_scan_stamps_fall_back_to_receive_times_and_a_forced_header_clock_is_refused(bags, tmp_path, capsys):
     scans = read_bag(bags["frozen"])["/velodyne_points"]
     assert {stamp_ns(m) for _, m, _ in scans} == {START_NS}
-    capsys.readouterr()
-    assert invoke("extract", bags["frozen"], "-o", tmp_path / "f", "--no-library") == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "carry the same header stamp" in err and "pass --clock receive" in err
-    assert not (tmp_path / "f").exists()
-    extract(bags["frozen"], tmp_path / "g", "--clock", "receive")
+    summary = extract(bags["frozen"], tmp_path / "g")
+    assert summary["clocks"]["/velodyne_points"]["clock"] == "receive"
     assert ate(tmp_path / "g", bags["frozen"], capsys) < 0.05
+    capsys.readouterr()
+    assert invoke("extract", bags["frozen"], "-o", tmp_path / "f", "--no-library", "--clock", "header") == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "try --clock receive" in err
+    assert not (tmp_path / "f").exists()
 
 
 def test_the_imu_reads_gravity_and_the_turn_with_noise_and_bias(bags, tmp_path):
