@@ -92,6 +92,14 @@ class Cluster:
     votes: int = 0
     enabled: bool = True
     candidate: bool = False
+    parent: int | None = None
+    """For a cluster born while driving: the cluster whose commands were sent (a family shares one root); None
+    for a cluster from clustering or design."""
+
+    @property
+    def root(self) -> int:
+        """The cluster whose commands this one carries: its parent, or itself."""
+        return self.id if self.parent is None else self.parent
 
     @property
     def spread(self) -> FloatArray:
@@ -114,6 +122,7 @@ class Cluster:
             "enabled": self.enabled,
             "candidate": self.candidate,
             "votes": self.votes,
+            "parent": self.parent,
             "spread": self.spread,
             "exemplar": self.exemplar.to_dict(),
             "members": [m.to_dict() for m in self.members],
@@ -129,6 +138,7 @@ class Cluster:
             votes=int(d.get("votes", 0)),
             enabled=bool(d.get("enabled", True)),
             candidate=bool(d.get("candidate", False)),
+            parent=None if d.get("parent") is None else int(d["parent"]),
         )
 
 
@@ -175,7 +185,9 @@ class Library:
 
     @property
     def next_id(self) -> int:
-        return max((c.id for c in self.clusters), default=-1) + 1
+        """The id a new cluster gets: never one a removed cluster had (``provenance["last_removed_id"]``)."""
+        highest = max((c.id for c in self.clusters), default=-1)
+        return max(highest, int(self.provenance.get("last_removed_id", -1))) + 1
 
     @property
     def member_count(self) -> int:
@@ -201,9 +213,21 @@ class Library:
         self.clusters.append(cluster)
         return cid
 
-    def add_candidate(self, observed: MotionPrimitive) -> int:
-        """A candidate cluster made of one observed MP (disabled until promoted); returns its id."""
-        return self.add_cluster(observed, candidate=True)
+    def add_candidate(self, observed: MotionPrimitive, parent: int | None = None) -> int:
+        """A candidate cluster made of one observed MP (disabled until promoted), born from ``parent``'s commands;
+        returns its id."""
+        cid = self.add_cluster(observed, candidate=True)
+        self.cluster(cid).parent = parent
+        return cid
+
+    def remove(self, cluster_id: int) -> None:
+        """Forget a cluster; its id is never given again (plans and run records may name it)."""
+        self.clusters.remove(self.cluster(cluster_id))
+        self.provenance["last_removed_id"] = max(cluster_id, int(self.provenance.get("last_removed_id", -1)))
+
+    def family(self, root: int) -> list[Cluster]:
+        """The cluster ``root`` and every cluster born from its commands, in id order."""
+        return [c for c in sorted(self.clusters, key=lambda c: c.id) if c.root == root]
 
     def add_member(self, cluster_id: int, mp: MotionPrimitive, distance: float) -> None:
         """Record that ``mp`` belongs to a cluster, at ``distance`` from its exemplar."""
