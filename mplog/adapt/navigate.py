@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, ccdmp, end_pose_error
 from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
@@ -60,6 +60,9 @@ stay under one primitive's second; a count, unlike a clock, gives the same run o
 
 FIRST_PLAN_EXPANSIONS = PlannerSettings().max_expansions
 """Expansions the first plan of a run may take (the robot is at rest): the planner's own default."""
+
+EXECUTIONS = ("replan", "paper")
+"""How a plan is driven (``NavigatorSettings.execution``)."""
 
 NO_CLOCK = 1e9
 """Seconds: the navigator's searches are bounded by expansions only."""
@@ -87,8 +90,14 @@ class NavigatorSettings:
     adapt: bool = True
     """Vote and adapt the library; False keeps it as it is and only replans from the observed pose (the same
     loop without the paper's adaptation, for comparison)."""
+    execution: str = "replan"
+    """``replan``: plan again from the observed pose after every primitive. ``paper``: the paper's execution,
+    drive the plan primitive by primitive and plan again only when a primitive was inconsistent (CCDMP), touched
+    an obstacle, or the plan ended."""
 
     def __post_init__(self) -> None:
+        if self.execution not in EXECUTIONS:
+            raise ConfigError(f"navigator execution must be one of {', '.join(EXECUTIONS)}, got {self.execution!r}")
         for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -208,33 +217,39 @@ def _drive(
         run_log.localization(sim.time, pose)
     planners: list[MotionPlanner] = []
     planned_with: tuple[int, ...] | None = None
+    plan: Plan | None = None
+    index = 0
     while True:
         distance = float(np.hypot(*(pose[:2] - goal)))
         if distance <= settings.stop_tolerance:
             return "goal reached", sim.time
         if sim.time >= task.time_limit - 1e-9:
             return "time limit", None
-        enabled = library.enabled_exemplars()
-        if not enabled:
-            return "no enabled primitives left", None
-        ids = tuple(cid for cid, _ in enabled)
-        replan_start = time.perf_counter()
-        if ids != planned_with:
-            primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
-            loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
-            planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
-            planned_with = ids
-        try:
-            plan = _plan(planners, pose, goal, penalty, first=not state.plans)
-        except PlanningError as exc:
-            if not state.plans:
-                raise  # before anything was driven or learned: the request itself cannot be planned
-            _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
-            return f"no plan: {exc}", None
-        _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
-        if not plan.steps:
-            return "goal reached", sim.time
-        step = plan.steps[0]
+        if plan is None or index >= len(plan.steps):
+            enabled = library.enabled_exemplars()
+            if not enabled:
+                return "no enabled primitives left", None
+            ids = tuple(cid for cid, _ in enabled)
+            replan_start = time.perf_counter()
+            if ids != planned_with:
+                primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
+                loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
+                planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
+                planned_with = ids
+            try:
+                plan = _plan(planners, pose, goal, penalty, first=not state.plans)
+            except PlanningError as exc:
+                if not state.plans:
+                    raise  # before anything was driven or learned: the request itself cannot be planned
+                _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
+                return f"no plan: {exc}", None
+            _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
+            if plan.settings.get("clearing"):  # too close to an obstacle to plan from: the robot got stuck here
+                _add_failure(state, penalty, settings, sim.time, pose[:2], "stuck", plan.steps[0].cluster_id)
+            index = 0
+            if not plan.steps:
+                return "goal reached", sim.time
+        step = plan.steps[index]
         cluster_id = step.cluster_id
         exemplar = library.cluster(cluster_id).exemplar
         start, t0 = pose, sim.time
@@ -271,6 +286,7 @@ def _drive(
             "samples": len(poses),
             "collided": collided,
         }
+        consistent = False
         if len(poses) == step.commands.shape[0]:
             observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
             if settings.adapt:
@@ -280,6 +296,7 @@ def _drive(
             else:
                 error = end_pose_error(exemplar.end_pose, observed.end_pose)
                 record["error"] = error
+            consistent = ccdmp(exemplar.end_pose, observed.end_pose, settings.consistency)
             _record_failure(state, penalty, settings, sim, t0, record, error[0])
         elif collided:
             _record_failure(state, penalty, settings, sim, t0, record, 0.0)
@@ -289,6 +306,9 @@ def _drive(
             run_log.flush()
         if stopped:
             return stopped, sim.time if stopped == "goal reached" else None
+        index += 1
+        if settings.execution == "replan" or not consistent or collided:
+            plan = None
 
 
 def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
@@ -319,12 +339,22 @@ def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, pen
 
 
 def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan | None:
-    """A one-step plan: the collision-free primitive whose end is nearest the goal (penalty added), or None."""
+    """A one-step plan: the collision-free primitive whose end is nearest the goal (penalty added), or None.
+
+    Collision-free is the planner's rule from a start (``MotionPlanner.successors``). A robot that drifted
+    closer to an obstacle than the planner can start from (``Costmap.start_clearance``) gets, as a recovery,
+    the primitives that never take it nearer than it is (``_clearing``); the settings of such a plan say
+    ``"clearing": True``.
+    """
     start = time.perf_counter()
     idx, ends = planner.successors(pose)
+    score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1])
+    clearing = idx.size == 0
+    if clearing:
+        idx, ends, score = _clearing(planner, pose, goal)
     if idx.size == 0:
         return None
-    score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1]) + penalty.value_at(ends[:, :2])
+    score = score + penalty.value_at(ends[:, :2])
     best = int(np.argmin(score))
     i, prims = int(idx[best]), planner.primitives
     mp = prims.primitives[i]
@@ -337,8 +367,29 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
         path=se2_compose(pose, mp.path),
         length=float(prims.lengths[i]),
     )
-    settings = {**planner.settings.to_dict(), "greedy": True}
+    settings = {**planner.settings.to_dict(), "greedy": True, "clearing": clearing}
     return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
+
+
+def _clearing(planner: MotionPlanner, pose: FloatArray, goal: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+    """Primitives that never take the robot nearer to an obstacle than it is at ``pose`` (exact distances at every
+    collision sample), their end poses and scores (lower is better): towards the goal while the footprint's disk
+    is clear of every obstacle, away from the nearest one while it overlaps one (the disk holds the footprint, so
+    the chassis need not touch). Nothing from inside an obstacle."""
+    costmap, prims = planner.costmap, planner.primitives
+    x, y, yaw = (float(v) for v in np.asarray(pose, dtype=float).reshape(3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    px, py = prims.points[..., 0], prims.points[..., 1]
+    points = np.stack([x + c * px - s * py, y + s * px + c * py], axis=-1)
+    here = float(costmap.obstacle_distance([x, y]))
+    nearest = costmap.obstacle_distance(points).min(axis=1)
+    idx = np.flatnonzero(nearest >= min(here, costmap.start_clearance)) if here > 0 else np.zeros(0, dtype=np.int64)
+    ends = se2_compose([x, y, yaw], prims.ends[idx])
+    if here >= costmap.robot_radius:
+        score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1])
+    else:
+        score = -costmap.obstacle_distance(ends[:, :2])
+    return idx, ends, score
 
 
 def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: float) -> None:
@@ -347,6 +398,7 @@ def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: f
         "replan_time": replan_time,
         "xy_tolerance": plan.settings.get("xy_tolerance"),
         "greedy": bool(plan.settings.get("greedy", False)),
+        "clearing": bool(plan.settings.get("clearing", False)),
         "steps": [s.cluster_id for s in plan.steps],
         "length": plan.length,
         "expected_duration": plan.duration,
@@ -379,8 +431,14 @@ def _record_failure(
         reason = "deviation"
     else:
         return
+    _add_failure(state, penalty, settings, sim.time, where, reason, record["cluster_id"])
+
+
+def _add_failure(
+    state: _Run, penalty: PenaltyGrid, settings: NavigatorSettings, t: float, where: Any, reason: str, cluster_id: int
+) -> None:
     penalty.add_failure(where, settings.penalty_strength, settings.penalty_radius)
-    state.failures.append({"t": sim.time, "reason": reason, "xy": where, "cluster_id": record["cluster_id"]})
+    state.failures.append({"t": t, "reason": reason, "xy": np.asarray(where, dtype=float), "cluster_id": cluster_id})
 
 
 def _event(run_log: Any, t: float, doc: dict[str, Any]) -> None:
