@@ -4,9 +4,11 @@ Until the goal is reached or time runs out: plan from the pose the robot believe
 library's enabled primitives, with the beta penalty grid), execute the plan's first primitive by replaying
 its commands, observe the motion it really made, vote (``mplog.adapt.voting``: upvote, or downvote and
 add or upvote a candidate; promote, disable), record failures in the penalty grid, and plan again from
-the observed pose. The simulation holds still while the planner works: replanning takes milliseconds
-against a primitive's second (``mplog bench navigate``), so a real robot would plan the next primitive
-while driving the current one.
+the observed pose (``execution="replan"``, the default). With ``execution="paper"`` the robot drives the
+plan on, primitive by primitive, and plans again only when a primitive was inconsistent with its cluster
+(CCDMP), touched an obstacle, or the plan ended, as the paper executes its plans. The simulation holds
+still while the planner works: replanning takes milliseconds against a primitive's second (``mplog bench
+navigate``), so a real robot would plan the next primitive while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
 that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
@@ -16,7 +18,14 @@ but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localiza
 plan that lands at its edge still succeeds; where that search runs out of its budget (``REPLAN_EXPANSIONS``,
 near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
 that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal. Budgets are
-counted in expansions, not seconds, so a run is the same on a busy or a slow machine.
+counted in expansions, not seconds, so a run is the same on a busy or a slow machine. A robot that drifted
+nearer to an obstacle than the planner can start from takes a clearing step instead (never nearer to any
+obstacle; away from it first while the footprint's disk overlaps it).
+
+Failures, laid in the penalty grid where they happened: a primitive that touched an obstacle (where the
+chassis first touched), a greedy step (where the robot stood: no plan from there within the budget, or too
+close to an obstacle to plan from, the spots where a degraded robot gets stuck at a door or in a corridor),
+and a primitive that missed its end by more than ``failure_xy`` (where it started).
 
 The library is updated in place (votes, members, candidates, flags, a history entry): save it to keep
 what was learned.
@@ -82,7 +91,8 @@ class NavigatorSettings:
     failure_xy: float = 1.0
     """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid. Set well
     above what a capped wheel does to a one-second primitive (a 1 m/s primitive capped at 0.49 m/s misses by
-    0.5 m): voting handles a robot that moves differently, the penalty grid places where moving failed."""
+    0.5 m): voting handles a robot that moves differently, the penalty grid places where moving failed, which in
+    the simulation are contacts and the spots a robot cannot plan out of (both recorded without this test)."""
     penalty_strength: float = DEFAULT_STRENGTH
     penalty_radius: float = DEFAULT_RADIUS
     resolution: float = 0.05
@@ -244,8 +254,12 @@ def _drive(
                 _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
                 return f"no plan: {exc}", None
             _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
-            if plan.settings.get("clearing"):  # too close to an obstacle to plan from: the robot got stuck here
-                _add_failure(state, penalty, settings, sim.time, pose[:2], "stuck", plan.steps[0].cluster_id)
+            if plan.settings.get("greedy"):
+                # Too close to an obstacle to plan from (stuck), or no plan within the budget from here: the
+                # heuristic's dead end (a wall between the robot and the goal). Either way the search and the
+                # greedy step should look elsewhere first.
+                reason = "stuck" if plan.settings.get("clearing") else "no plan"
+                _add_failure(state, penalty, settings, sim.time, pose[:2], reason, plan.steps[0].cluster_id)
             index = 0
             if not plan.steps:
                 return "goal reached", sim.time
@@ -480,6 +494,7 @@ def navigator_settings(
     disable_at: int = VotingSettings.disable_at,
     vote_cap: int = VotingSettings.vote_cap,
     adapt: bool = True,
+    execution: str = "replan",
 ) -> NavigatorSettings:
     """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
     return NavigatorSettings(
@@ -488,4 +503,5 @@ def navigator_settings(
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
         stop_tolerance=plan_tolerance,
         adapt=adapt,
+        execution=execution,
     )

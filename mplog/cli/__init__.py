@@ -15,6 +15,7 @@ from rich.text import Text
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
+    bench_adapt,  # noqa: F401
     bench_dwa,  # noqa: F401
     bench_extract,  # noqa: F401
     bench_navigate,  # noqa: F401

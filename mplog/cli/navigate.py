@@ -49,6 +49,11 @@ AZIMUTH_STEP = typer.Option(
     0.2, "--azimuth-step", help="mp, kiss-icp: degrees between the simulated VLP-16's firings (0.2 as the real one)."
 )
 NO_ADAPT = typer.Option(False, "--no-adapt", help="mp: replan from the observed pose but never vote (for comparison).")
+EXECUTION = typer.Option(
+    "replan",
+    "--execution",
+    help="mp: replan (after every primitive) or paper (drive the plan on, replan after an inconsistent primitive).",
+)
 
 
 @app.command("navigate")
@@ -78,6 +83,7 @@ def navigate_command(
     disable_at: int = DISABLE_AT,
     vote_cap: int = VOTE_CAP,
     no_adapt: bool = NO_ADAPT,
+    execution: str = EXECUTION,
     azimuth_step: float = AZIMUTH_STEP,
 ) -> None:
     """Navigate to --goal in the simulation under --fault ..., re-planning after every primitive (mp) or with DWA."""
@@ -130,6 +136,7 @@ def navigate_command(
                 disable_at=disable_at,
                 vote_cap=vote_cap,
                 adapt=not no_adapt,
+                execution=execution,
             )
             localizer = _localizer(localization, pose_noise, azimuth_step, the_task)
             result = run_adaptive(the_task, lib, settings, localizer, log=log, on_progress=advance)

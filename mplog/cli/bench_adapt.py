@@ -1,0 +1,61 @@
+"""``mplog bench adapt``: does adaptation help? Arms of the adaptive navigator on tight doorway layouts under
+severe and compound faults, with Wilson intervals and paired comparisons against no adaptation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.bench import bench
+from mplog.cli.bench_navigate import LIBRARY, _library
+from mplog.cli.experiment import JOBS
+
+N = typer.Option(10, "--n", help="Scenarios per fault family (each driven by every arm).")
+ARMS = typer.Option("adapt,no-adapt,paper,kept", "--arms", help="Comma-separated arms: adapt, no-adapt, paper, kept.")
+FAMILIES = typer.Option("one side 2-3,compound", "--families", help="Comma-separated fault families.")
+OUTPUT = typer.Option(None, "--output", help="Also write every run's outcome and the summary as JSON.")
+
+
+@bench.command("adapt")
+def bench_adapt(
+    library: Path = LIBRARY,
+    robot: str = options.ROBOT,
+    n: int = N,
+    seed: int = options.SEED,
+    arms: str = ARMS,
+    families: str = FAMILIES,
+    jobs: int = JOBS,
+    output: Path | None = OUTPUT,
+) -> None:
+    """Every arm on the same seeded doorway scenarios: successes (no collision), Wilson 95%, paired with no-adapt."""
+    from dataclasses import asdict
+
+    from mplog.adapt.compare import compare_arms, draw_scenarios, summarize
+    from mplog.io.jsonfile import write_document
+    from mplog.progress import task
+
+    lib = _library(library, robot)
+    arm_list = [a.strip() for a in arms.split(",") if a.strip()]
+    scenarios = draw_scenarios(n, seed, [f.strip() for f in families.split(",") if f.strip()])
+    sequences = len({s.family for s in scenarios}) * len(arm_list)
+    with task("bench adapt (arm x family sequences)", total=sequences) as advance:
+        outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=lambda _: advance(1))
+    rows = summarize(outcomes)
+    typer.echo(f"library: {library or 'designed'}; {n} doorway scenarios per family, seed {seed}; ground truth")
+    typer.echo("family         arm        success  Wilson 95%     vs no-adapt: wins losses  McNemar p  collisions")
+    for r in rows:
+        typer.echo(
+            f"{r.family:13s}  {r.arm:9s}  {r.successes:3d}/{r.runs:<3d}  {r.interval[0]:.2f}-{r.interval[1]:.2f}"
+            f"      {r.wins:4d} {r.losses:6d}  {r.p_value:9.3f}  {r.collisions:10d}"
+        )
+    if output is not None:
+        body = {
+            "n": n,
+            "seed": seed,
+            "arms": arm_list,
+            "summary": [asdict(r) for r in rows],
+            "runs": [asdict(o) for o in outcomes],
+        }
+        write_document(output, "bench_adapt", 1, body)
