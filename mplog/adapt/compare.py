@@ -29,6 +29,7 @@ import numpy as np
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
 from mplog.errors import ConfigError, PlanningError
 from mplog.primitives.library import Library
+from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask
 from mplog.world import World
@@ -104,20 +105,29 @@ def draw_fault(family: str, rng: np.random.Generator) -> Faults:
     raise ConfigError(f"unknown fault family {family!r}: choose from {', '.join(FAMILIES)}")
 
 
-def draw_scenarios(n: int, seed: int, families: Sequence[str] = FAMILIES) -> list[Scenario]:
-    """``n`` scenarios per family, the same for a seed on any machine (no planner is asked)."""
+def draw_scenarios(n: int, seed: int, families: Sequence[str] = FAMILIES, robot: Robot | None = None) -> list[Scenario]:
+    """``n`` scenarios per family, the same for a seed on any machine: a draw is kept when the robot's disk can
+    go from the start to the goal on the world's grid (``Costmap`` regions; no planner is asked)."""
+    from mplog.planning.costmap import Costmap
+
     if n < 1:
         raise ConfigError(f"--n must be at least 1, got {n}")
+    radius = (robot or Robot.load("jackal")).footprint_radius
     rng = np.random.default_rng(seed)
-    scenarios = []
+    scenarios: list[Scenario] = []
     for family in families:
-        for _ in range(n):
+        kept = 0
+        while kept < n:
             door_y, width = float(rng.uniform(-1.5, 1.5)), float(rng.uniform(0.9, 1.1))
             start = (float(rng.uniform(-3.2, -1.2)), float(rng.uniform(-2.2, 2.2)), float(rng.uniform(-np.pi, np.pi)))
             goal = (float(rng.uniform(1.2, 3.2)), float(rng.uniform(-2.2, 2.2)))
             faults = draw_fault(family, rng)
             world = doorway_world(door_y, width)
+            regions = Costmap.from_world(world, radius).region_at(np.array([start[:2], goal]))
+            if regions[0] == 0 or regions[0] != regions[1]:
+                continue
             scenarios.append(Scenario(len(scenarios), family, world, start, goal, faults, (door_y, width)))
+            kept += 1
     return scenarios
 
 
