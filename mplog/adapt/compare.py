@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import Any
 
@@ -170,7 +170,8 @@ def compare_arms(
     jobs: int = 1,
     on_done: Callable[[list[Outcome]], None] | None = None,
 ) -> list[Outcome]:
-    """Every arm on every scenario: one job per (arm, family) sequence, so the kept arm's order is the draw's."""
+    """Every arm on every scenario: one job per (arm, family) sequence, so the kept arm's order is the draw's;
+    ``on_done`` gets the outcomes so far after every sequence. The result is in scenario and arm order."""
     unknown = [a for a in arms if a not in ARMS]
     if unknown:
         raise ConfigError(f"unknown arm {unknown[0]!r}: choose from {', '.join(ARMS)}")
@@ -185,11 +186,12 @@ def compare_arms(
                 on_done(outcomes)
         return outcomes
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for result in pool.map(_run_sequence, work):
-            outcomes += result
+        for future in as_completed([pool.submit(_run_sequence, item) for item in work]):
+            outcomes += future.result()
             if on_done is not None:
                 on_done(outcomes)
-    return outcomes
+    order = {arm: i for i, arm in enumerate(arms)}
+    return sorted(outcomes, key=lambda o: (o.scenario, order[o.arm]))
 
 
 @dataclass(frozen=True)

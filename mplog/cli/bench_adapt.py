@@ -40,22 +40,18 @@ def bench_adapt(
     arm_list = [a.strip() for a in arms.split(",") if a.strip()]
     scenarios = draw_scenarios(n, seed, [f.strip() for f in families.split(",") if f.strip()])
     sequences = len({s.family for s in scenarios}) * len(arm_list)
+
+    def write(outcomes: list) -> None:  # after every finished sequence, so a long run shows what it has
+        if output is not None:
+            body = {"n": n, "seed": seed, "arms": arm_list, "runs": [asdict(o) for o in outcomes]}
+            write_document(output, "bench_adapt", 1, {**body, "summary": [asdict(r) for r in summarize(outcomes)]})
+
     with task("bench adapt (arm x family sequences)", total=sequences) as advance:
-        outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=lambda _: advance(1))
-    rows = summarize(outcomes)
+        outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=lambda done: (write(done), advance(1)))
     typer.echo(f"library: {library or 'designed'}; {n} doorway scenarios per family, seed {seed}; ground truth")
     typer.echo("family         arm        success  Wilson 95%     vs no-adapt: wins losses  McNemar p  collisions")
-    for r in rows:
+    for r in summarize(outcomes):
         typer.echo(
             f"{r.family:13s}  {r.arm:9s}  {r.successes:3d}/{r.runs:<3d}  {r.interval[0]:.2f}-{r.interval[1]:.2f}"
             f"      {r.wins:4d} {r.losses:6d}  {r.p_value:9.3f}  {r.collisions:10d}"
         )
-    if output is not None:
-        body = {
-            "n": n,
-            "seed": seed,
-            "arms": arm_list,
-            "summary": [asdict(r) for r in rows],
-            "runs": [asdict(o) for o in outcomes],
-        }
-        write_document(output, "bench_adapt", 1, body)
