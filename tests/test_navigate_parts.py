@@ -149,3 +149,25 @@ def test_a_degraded_robot_in_a_narrow_corridor_records_where_it_got_stuck() -> N
     assert len(failures) == sum(p["clearing"] for p in plans) + sum(s["collided"] for s in run.details["steps"])
     for f in failures:
         assert -1.2 < f["xy"][0] < 2.2 and abs(f["xy"][1]) < 0.48, f  # along the corridor
+
+
+def test_predicted_clusters_stand_in_for_commands_never_driven() -> None:
+    """Right wheels capped at 4 rad/s: after a few inconsistent primitives the drive model predicts the undriven
+    ones; each prediction carries its root's commands, and the root had not been driven when it was predicted.
+    (How good the predictions are is ``test_drive_model``'s.)"""
+    library = observed_library()
+    task = NavigationTask(World.load("open"), library.robot, (2.5, 1.0), faults=Faults(right_speed_cap=4.0))
+    run = run_adaptive(task, library, NavigatorSettings(predict=True))
+    predicted = run.details["adaptation"]["predicted"]
+    assert run.success and predicted
+    steps = run.details["steps"]
+    first = next(i for i, s in enumerate(steps) if s.get("predicted"))
+    driven_before = {s["cluster_id"] for s in steps[: first + 1]}
+    for cid in predicted:
+        c = library.cluster(cid) if any(x.id == cid for x in library) else None
+        if c is None:  # forgotten again within its family's cap
+            continue
+        root = library.cluster(c.parent)
+        assert c.exemplar.source == "predicted" and c.parent not in driven_before
+        np.testing.assert_array_equal(c.exemplar.commands, root.exemplar.commands)
+        assert not np.allclose(c.exemplar.path, root.exemplar.path)

@@ -8,6 +8,7 @@ rule and ground-truth localization) with its own copy of the library:
 - ``adapt``: the default navigator (replan from the observed pose after every primitive, voting on);
 - ``no-adapt``: the same loop without voting (``NavigatorSettings(adapt=False)``);
 - ``paper``: the paper's execution (``NavigatorSettings(execution="paper")``);
+- ``predict``: ``adapt`` with predicted clusters from an online drive model (``NavigatorSettings(predict=True)``);
 - ``kept``: ``adapt`` with one library carried through the family's scenarios in order (one robot whose
   library is saved after every run, as ``mplog navigate --save-library`` does).
 
@@ -39,6 +40,7 @@ ARMS: dict[str, NavigatorSettings] = {
     "no-adapt": NavigatorSettings(adapt=False),
     "paper": NavigatorSettings(execution="paper"),
     "kept": NavigatorSettings(),
+    "predict": NavigatorSettings(predict=True),
 }
 KEPT = "kept"
 REFERENCE = "no-adapt"

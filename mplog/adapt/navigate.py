@@ -44,9 +44,10 @@ from typing import Any
 import numpy as np
 
 from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, ccdmp, end_pose_error
+from mplog.adapt.drive_model import fit_drive_model
 from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
-from mplog.adapt.voting import Case, VotingSettings, vote
+from mplog.adapt.voting import Case, VotingSettings, add_prediction, vote
 from mplog.errors import ConfigError, PlanningError
 from mplog.geometry import FloatArray, se2_compose
 from mplog.planning.astar import MotionPlanner, PlannerSettings
@@ -55,6 +56,7 @@ from mplog.planning.penalty import DEFAULT_RADIUS, DEFAULT_STRENGTH, PenaltyGrid
 from mplog.planning.plan import Plan, PlanStep
 from mplog.planning.primitive_set import PrimitiveSet
 from mplog.primitives.library import Library
+from mplog.primitives.primitive import MotionPrimitive
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
@@ -69,6 +71,13 @@ stay under one primitive's second; a count, unlike a clock, gives the same run o
 
 FIRST_PLAN_EXPANSIONS = PlannerSettings().max_expansions
 """Expansions the first plan of a run may take (the robot is at rest): the planner's own default."""
+
+PREDICT_AFTER = 2
+"""Inconsistent primitives of a run before the drive model is fitted (one could be a bump)."""
+PREDICT_MIN_DRIVEN = 6
+"""Executed primitives the drive model needs (it has five parameters)."""
+PREDICT_WINDOW = 30
+"""The drive model is fitted to this many of the run's latest executed primitives."""
 
 EXECUTIONS = ("replan", "paper")
 """How a plan is driven (``NavigatorSettings.execution``)."""
@@ -100,6 +109,11 @@ class NavigatorSettings:
     adapt: bool = True
     """Vote and adapt the library; False keeps it as it is and only replans from the observed pose (the same
     loop without the paper's adaptation, for comparison)."""
+    predict: bool = False
+    """Beyond the paper: once ``PREDICT_AFTER`` primitives of a run were inconsistent (and at least
+    ``PREDICT_MIN_DRIVEN`` were driven), fit a drive model to the
+    executed primitives and put a predicted cluster in place of every enabled one whose commands were never driven
+    in the run and whose predicted motion is inconsistent with its exemplar (``mplog.adapt.drive_model``)."""
     execution: str = "replan"
     """``replan``: plan again from the observed pose after every primitive. ``paper``: the paper's execution,
     drive the plan primitive by primitive and plan again only when a primitive was inconsistent (CCDMP), touched
@@ -130,6 +144,10 @@ class _Run:
     steps: list[dict[str, Any]] = field(default_factory=list)
     plans: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
+    driven: list[tuple[MotionPrimitive, MotionPrimitive]] = field(default_factory=list)
+    """(exemplar executed, observation) of every voted primitive."""
+    predicted: list[int] = field(default_factory=list)
+    """Clusters put in place by the drive model, and the roots they replaced."""
 
 
 def run_adaptive(
@@ -304,9 +322,12 @@ def _drive(
         if len(poses) == step.commands.shape[0]:
             observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
             if settings.adapt:
+                state.driven.append((exemplar, observed))
                 outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
                 record.update(outcome.to_dict())
                 error = outcome.error
+                if settings.predict and outcome.case is not Case.CONSISTENT:
+                    record["predicted"] = _predict(library, state, settings, cluster_id)
             else:
                 error = end_pose_error(exemplar.end_pose, observed.end_pose)
                 record["error"] = error
@@ -323,6 +344,33 @@ def _drive(
         index += 1
         if settings.execution == "replan" or not consistent or collided:
             plan = None
+
+
+def _predict(library: Library, state: _Run, settings: NavigatorSettings, current: int) -> list[int]:
+    """Predicted clusters for the families never driven in this run (see ``NavigatorSettings.predict``);
+    ``current`` is the cluster just voted on."""
+    inconsistent = [s for s in state.steps if s.get("case") not in (None, Case.CONSISTENT.value)]
+    if len(inconsistent) + 1 < PREDICT_AFTER or len(state.driven) < PREDICT_MIN_DRIVEN:
+        return []
+    executed = [s["cluster_id"] for s in state.steps] + [current, *state.predicted]
+    driven = {library.cluster(cid).root for cid in executed if _has(library, cid)}
+    never = [c for c in library.clusters if c.enabled and c.parent is None and c.id not in driven]
+    if not never:
+        return []
+    model = fit_drive_model(library.robot, state.driven[-PREDICT_WINDOW:])
+    added = []
+    for cluster in never:
+        path = model.predict(library.robot, cluster.exemplar)
+        if ccdmp(cluster.exemplar.end_pose, path[-1], settings.consistency):
+            continue
+        mp = MotionPrimitive(cluster.exemplar.commands, cluster.exemplar.dt, path, source="predicted")
+        added.append(add_prediction(library, cluster.id, mp, settings.voting))
+    state.predicted += added
+    return added
+
+
+def _has(library: Library, cluster_id: int) -> bool:
+    return any(c.id == cluster_id for c in library.clusters)
 
 
 def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
@@ -483,6 +531,7 @@ def _adaptation_summary(
         "replan_time_max": max(planning, default=0.0),
         "replan_time_median": float(np.median(planning)) if planning else 0.0,
         "failures": len(state.failures),
+        "predicted": list(state.predicted),
     }
 
 

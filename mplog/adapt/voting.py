@@ -181,6 +181,19 @@ def vote(
     )
 
 
+def add_prediction(library: Library, root: int, predicted: MotionPrimitive, voting: VotingSettings) -> int:
+    """A predicted cluster in place of ``root``, whose commands were never driven (``mplog.adapt.drive_model``):
+    born like a candidate (one upvote) but promoted at once, the root disabled. Driving it then votes on it like
+    any cluster: consistent confirms it, and a motion that matches the root instead brings the root back
+    (case 4). Returns its id."""
+    cid = library.add_candidate(predicted, parent=root)
+    library.cluster(cid).votes = voting.upvote
+    library.promote(cid)
+    library.set_enabled(root, False)
+    _bound_family(library, root, voting, keep=(cid,))
+    return cid
+
+
 def feature_distance(library: Library, a: MotionPrimitive, b: MotionPrimitive) -> float:
     """The clustering's feature distance between two MPs, with the library's feature scales."""
     scales = FeatureScales.from_dict(library.settings.get("scales") or {})
