@@ -158,7 +158,7 @@ def run_arm(scenario: Scenario, arm: str, library: Library) -> Outcome:
     )
 
 
-def _run_sequence(args: tuple[list[Scenario], str, dict[str, Any]]) -> list[Outcome]:
+def _run_items(args: tuple[list[Scenario], str, dict[str, Any]]) -> list[Outcome]:
     """An arm over scenarios in order; the kept arm carries its library from one to the next."""
     scenarios, arm, library_doc = args
     kept = Library.from_dict(library_doc)
@@ -172,26 +172,27 @@ def compare_arms(
     jobs: int = 1,
     on_done: Callable[[list[Outcome]], None] | None = None,
 ) -> list[Outcome]:
-    """Every arm on every scenario: one job per (arm, family) sequence, so the kept arm's order is the draw's;
-    ``on_done`` gets the outcomes so far after every sequence. The result is in scenario and arm order."""
+    """Every arm on every scenario. A job is one run, or for the kept arm one family's scenarios in order (the
+    draw's); ``on_done`` gets the outcomes so far after every job. The result is in scenario and arm order."""
     unknown = [a for a in arms if a not in ARMS]
     if unknown:
         raise ConfigError(f"unknown arm {unknown[0]!r}: choose from {', '.join(ARMS)}")
     doc = library.to_dict()
     families = list(dict.fromkeys(s.family for s in scenarios))
-    work = [([s for s in scenarios if s.family == f], arm, doc) for f in families for arm in arms]
+    work = [([s for s in scenarios if s.family == f], KEPT, doc) for f in families if KEPT in arms]
+    work += [([s], arm, doc) for s in scenarios for arm in arms if arm != KEPT]
     outcomes: list[Outcome] = []
     if jobs <= 1:
         for item in work:
-            outcomes += _run_sequence(item)
+            outcomes += _run_items(item)
             if on_done is not None:
                 on_done(outcomes)
-        return outcomes
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for future in as_completed([pool.submit(_run_sequence, item) for item in work]):
-            outcomes += future.result()
-            if on_done is not None:
-                on_done(outcomes)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for future in as_completed([pool.submit(_run_items, item) for item in work]):
+                outcomes += future.result()
+                if on_done is not None:
+                    on_done(outcomes)
     order = {arm: i for i, arm in enumerate(arms)}
     return sorted(outcomes, key=lambda o: (o.scenario, order[o.arm]))
 

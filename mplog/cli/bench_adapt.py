@@ -13,7 +13,9 @@ from mplog.cli.bench_navigate import LIBRARY, _library
 from mplog.cli.experiment import JOBS
 
 N = typer.Option(10, "--n", help="Scenarios per fault family (each driven by every arm).")
-ARMS = typer.Option("adapt,no-adapt,paper,kept", "--arms", help="Comma-separated arms: adapt, no-adapt, paper, kept.")
+ARMS = typer.Option(
+    "adapt,no-adapt,paper,kept,predict", "--arms", help="Comma-separated arms: adapt, no-adapt, paper, kept, predict."
+)
 FAMILIES = typer.Option("one side 2-3,compound", "--families", help="Comma-separated fault families.")
 OUTPUT = typer.Option(None, "--output", help="Also write every run's outcome and the summary as JSON.")
 
@@ -39,15 +41,19 @@ def bench_adapt(
     lib = _library(library, robot)
     arm_list = [a.strip() for a in arms.split(",") if a.strip()]
     scenarios = draw_scenarios(n, seed, [f.strip() for f in families.split(",") if f.strip()])
-    sequences = len({s.family for s in scenarios}) * len(arm_list)
+    runs = len(scenarios) * len(arm_list)
 
-    def write(outcomes: list) -> None:  # after every finished sequence, so a long run shows what it has
+    shown = [0]
+
+    def write(outcomes: list) -> None:  # after every finished job, so a long run shows what it has
+        advance(len(outcomes) - shown[0])
+        shown[0] = len(outcomes)
         if output is not None:
             body = {"n": n, "seed": seed, "arms": arm_list, "runs": [asdict(o) for o in outcomes]}
             write_document(output, "bench_adapt", 1, {**body, "summary": [asdict(r) for r in summarize(outcomes)]})
 
-    with task("bench adapt (arm x family sequences)", total=sequences) as advance:
-        outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=lambda done: (write(done), advance(1)))
+    with task("bench adapt (runs)", total=runs) as advance:
+        outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=write)
     typer.echo(f"library: {library or 'designed'}; {n} doorway scenarios per family, seed {seed}; ground truth")
     typer.echo("family         arm        success  Wilson 95%     vs no-adapt: wins losses  McNemar p  collisions")
     for r in summarize(outcomes):
