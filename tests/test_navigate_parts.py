@@ -140,13 +140,14 @@ def corridor_world(width: float) -> World:
 
 def test_a_degraded_robot_in_a_narrow_corridor_records_where_it_got_stuck() -> None:
     """Left wheels capped at 2 rad/s, every primitive veers left: in a corridor with 0.14 m to spare it ends up
-    too close to the wall to plan from, clears away, and the penalty grid holds those places, in the corridor."""
+    too close to the wall to plan from, clears away, and the penalty grid holds those places (and those where no
+    plan was found within the budget), in the corridor."""
     library = observed_library()
     task = NavigationTask(corridor_world(0.95), library.robot, (3.0, 0.0), (-2.5, 0.0, 0.0), Faults(left_speed_cap=2.0))
     run = run_adaptive(task, library, NavigatorSettings(adapt=False))
     failures, plans = run.details["failures"], run.details["plans"]
     assert failures and any(p["clearing"] for p in plans)
-    assert len(failures) == sum(p["clearing"] for p in plans) + sum(s["collided"] for s in run.details["steps"])
+    assert len(failures) == sum(p["greedy"] for p in plans) + sum(s["collided"] for s in run.details["steps"])
     for f in failures:
         assert -1.2 < f["xy"][0] < 2.2 and abs(f["xy"][1]) < 0.48, f  # along the corridor
 

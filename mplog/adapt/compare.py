@@ -222,8 +222,10 @@ def summarize(outcomes: Sequence[Outcome], reference: str = REFERENCE) -> list[A
     for family in dict.fromkeys(o.family for o in outcomes):
         for arm in dict.fromkeys(o.arm for o in outcomes):
             mine = [o for o in outcomes if o.family == family and o.arm == arm]
+            if not mine:  # a partial result: this arm has no finished run in this family yet
+                continue
             k, n = sum(o.success for o in mine), len(mine)
-            ci = binomtest(k, n).proportion_ci(method="wilson") if n else None
+            ci = binomtest(k, n).proportion_ci(method="wilson")
             pairs = [
                 (o.success, by[(family, reference, o.scenario)].success)
                 for o in mine
@@ -232,6 +234,6 @@ def summarize(outcomes: Sequence[Outcome], reference: str = REFERENCE) -> list[A
             wins = sum(a and not b for a, b in pairs)
             losses = sum(b and not a for a, b in pairs)
             p = binomtest(wins, wins + losses).pvalue if wins + losses else 1.0
-            interval = (ci.low, ci.high) if ci is not None else (math.nan, math.nan)
+            interval = (ci.low, ci.high)
             rows.append(ArmSummary(family, arm, k, n, interval, wins, losses, float(p), sum(o.collided for o in mine)))
     return rows
