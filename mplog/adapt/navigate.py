@@ -4,9 +4,11 @@ Until the goal is reached or time runs out: plan from the pose the robot believe
 library's enabled primitives, with the beta penalty grid), execute the plan's first primitive by replaying
 its commands, observe the motion it really made, vote (``mplog.adapt.voting``: upvote, or downvote and
 add or upvote a candidate; promote, disable), record failures in the penalty grid, and plan again from
-the observed pose. The simulation holds still while the planner works: replanning takes milliseconds
-against a primitive's second (``mplog bench navigate``), so a real robot would plan the next primitive
-while driving the current one.
+the observed pose (``execution="replan"``, the default). With ``execution="paper"`` the robot drives the
+plan on, primitive by primitive, and plans again only when a primitive was inconsistent with its cluster
+(CCDMP), touched an obstacle, or the plan ended, as the paper executes its plans. The simulation holds
+still while the planner works: replanning takes milliseconds against a primitive's second (``mplog bench
+navigate``), so a real robot would plan the next primitive while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
 that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
@@ -16,7 +18,14 @@ but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localiza
 plan that lands at its edge still succeeds; where that search runs out of its budget (``REPLAN_EXPANSIONS``,
 near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
 that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal. Budgets are
-counted in expansions, not seconds, so a run is the same on a busy or a slow machine.
+counted in expansions, not seconds, so a run is the same on a busy or a slow machine. A robot that drifted
+nearer to an obstacle than the planner can start from takes a clearing step instead (never nearer to any
+obstacle; away from it first while the footprint's disk overlaps it).
+
+Failures, laid in the penalty grid where they happened: a primitive that touched an obstacle (where the
+chassis first touched), a greedy step (where the robot stood: no plan from there within the budget, or too
+close to an obstacle to plan from, the spots where a degraded robot gets stuck at a door or in a corridor),
+and a primitive that missed its end by more than ``failure_xy`` (where it started).
 
 The library is updated in place (votes, members, candidates, flags, a history entry): save it to keep
 what was learned.
@@ -34,10 +43,11 @@ from typing import Any
 
 import numpy as np
 
-from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, ccdmp, end_pose_error
+from mplog.adapt.drive_model import fit_drive_model
 from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
-from mplog.adapt.voting import Case, VotingSettings, vote
+from mplog.adapt.voting import Case, VotingSettings, add_prediction, vote
 from mplog.errors import ConfigError, PlanningError
 from mplog.geometry import FloatArray, se2_compose
 from mplog.planning.astar import MotionPlanner, PlannerSettings
@@ -46,6 +56,7 @@ from mplog.planning.penalty import DEFAULT_RADIUS, DEFAULT_STRENGTH, PenaltyGrid
 from mplog.planning.plan import Plan, PlanStep
 from mplog.planning.primitive_set import PrimitiveSet
 from mplog.primitives.library import Library
+from mplog.primitives.primitive import MotionPrimitive
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
@@ -60,6 +71,16 @@ stay under one primitive's second; a count, unlike a clock, gives the same run o
 
 FIRST_PLAN_EXPANSIONS = PlannerSettings().max_expansions
 """Expansions the first plan of a run may take (the robot is at rest): the planner's own default."""
+
+PREDICT_AFTER = 2
+"""Inconsistent primitives of a run before the drive model is fitted (one could be a bump)."""
+PREDICT_MIN_DRIVEN = 6
+"""Executed primitives the drive model needs (it has five parameters)."""
+PREDICT_WINDOW = 30
+"""The drive model is fitted to this many of the run's latest executed primitives."""
+
+EXECUTIONS = ("replan", "paper")
+"""How a plan is driven (``NavigatorSettings.execution``)."""
 
 NO_CLOCK = 1e9
 """Seconds: the navigator's searches are bounded by expansions only."""
@@ -79,7 +100,8 @@ class NavigatorSettings:
     failure_xy: float = 1.0
     """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid. Set well
     above what a capped wheel does to a one-second primitive (a 1 m/s primitive capped at 0.49 m/s misses by
-    0.5 m): voting handles a robot that moves differently, the penalty grid places where moving failed."""
+    0.5 m): voting handles a robot that moves differently, the penalty grid places where moving failed, which in
+    the simulation are contacts and the spots a robot cannot plan out of (both recorded without this test)."""
     penalty_strength: float = DEFAULT_STRENGTH
     penalty_radius: float = DEFAULT_RADIUS
     resolution: float = 0.05
@@ -87,8 +109,19 @@ class NavigatorSettings:
     adapt: bool = True
     """Vote and adapt the library; False keeps it as it is and only replans from the observed pose (the same
     loop without the paper's adaptation, for comparison)."""
+    predict: bool = False
+    """Beyond the paper: once ``PREDICT_AFTER`` primitives of a run were inconsistent (and at least
+    ``PREDICT_MIN_DRIVEN`` were driven), fit a drive model to the
+    executed primitives and put a predicted cluster in place of every enabled one whose commands were never driven
+    in the run and whose predicted motion is inconsistent with its exemplar (``mplog.adapt.drive_model``)."""
+    execution: str = "replan"
+    """``replan``: plan again from the observed pose after every primitive. ``paper``: the paper's execution,
+    drive the plan primitive by primitive and plan again only when a primitive was inconsistent (CCDMP), touched
+    an obstacle, or the plan ended."""
 
     def __post_init__(self) -> None:
+        if self.execution not in EXECUTIONS:
+            raise ConfigError(f"navigator execution must be one of {', '.join(EXECUTIONS)}, got {self.execution!r}")
         for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -111,6 +144,10 @@ class _Run:
     steps: list[dict[str, Any]] = field(default_factory=list)
     plans: list[dict[str, Any]] = field(default_factory=list)
     failures: list[dict[str, Any]] = field(default_factory=list)
+    driven: list[tuple[MotionPrimitive, MotionPrimitive]] = field(default_factory=list)
+    """(exemplar executed, observation) of every voted primitive."""
+    predicted: list[int] = field(default_factory=list)
+    """Clusters put in place by the drive model, and the roots they replaced."""
 
 
 def run_adaptive(
@@ -208,33 +245,43 @@ def _drive(
         run_log.localization(sim.time, pose)
     planners: list[MotionPlanner] = []
     planned_with: tuple[int, ...] | None = None
+    plan: Plan | None = None
+    index = 0
     while True:
         distance = float(np.hypot(*(pose[:2] - goal)))
         if distance <= settings.stop_tolerance:
             return "goal reached", sim.time
         if sim.time >= task.time_limit - 1e-9:
             return "time limit", None
-        enabled = library.enabled_exemplars()
-        if not enabled:
-            return "no enabled primitives left", None
-        ids = tuple(cid for cid, _ in enabled)
-        replan_start = time.perf_counter()
-        if ids != planned_with:
-            primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
-            loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
-            planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
-            planned_with = ids
-        try:
-            plan = _plan(planners, pose, goal, penalty, first=not state.plans)
-        except PlanningError as exc:
-            if not state.plans:
-                raise  # before anything was driven or learned: the request itself cannot be planned
-            _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
-            return f"no plan: {exc}", None
-        _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
-        if not plan.steps:
-            return "goal reached", sim.time
-        step = plan.steps[0]
+        if plan is None or index >= len(plan.steps):
+            enabled = library.enabled_exemplars()
+            if not enabled:
+                return "no enabled primitives left", None
+            ids = tuple(cid for cid, _ in enabled)
+            replan_start = time.perf_counter()
+            if ids != planned_with:
+                primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
+                loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
+                planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
+                planned_with = ids
+            try:
+                plan = _plan(planners, pose, goal, penalty, first=not state.plans)
+            except PlanningError as exc:
+                if not state.plans:
+                    raise  # before anything was driven or learned: the request itself cannot be planned
+                _event(run_log, sim.time, {"kind": "no plan", "reason": str(exc)})
+                return f"no plan: {exc}", None
+            _record_plan(state, run_log, sim.time, plan, time.perf_counter() - replan_start)
+            if plan.settings.get("greedy"):
+                # Too close to an obstacle to plan from (stuck), or no plan within the budget from here: the
+                # heuristic's dead end (a wall between the robot and the goal). Either way the search and the
+                # greedy step should look elsewhere first.
+                reason = "stuck" if plan.settings.get("clearing") else "no plan"
+                _add_failure(state, penalty, settings, sim.time, pose[:2], reason, plan.steps[0].cluster_id)
+            index = 0
+            if not plan.steps:
+                return "goal reached", sim.time
+        step = plan.steps[index]
         cluster_id = step.cluster_id
         exemplar = library.cluster(cluster_id).exemplar
         start, t0 = pose, sim.time
@@ -271,15 +318,20 @@ def _drive(
             "samples": len(poses),
             "collided": collided,
         }
+        consistent = False
         if len(poses) == step.commands.shape[0]:
             observed = observed_primitive(step.commands, step.dt, start, np.array(poses))
             if settings.adapt:
+                state.driven.append((exemplar, observed))
                 outcome = vote(library, cluster_id, observed, settings.consistency, settings.voting)
                 record.update(outcome.to_dict())
                 error = outcome.error
+                if settings.predict and outcome.case is not Case.CONSISTENT:
+                    record["predicted"] = _predict(library, state, settings, cluster_id)
             else:
                 error = end_pose_error(exemplar.end_pose, observed.end_pose)
                 record["error"] = error
+            consistent = ccdmp(exemplar.end_pose, observed.end_pose, settings.consistency)
             _record_failure(state, penalty, settings, sim, t0, record, error[0])
         elif collided:
             _record_failure(state, penalty, settings, sim, t0, record, 0.0)
@@ -289,6 +341,36 @@ def _drive(
             run_log.flush()
         if stopped:
             return stopped, sim.time if stopped == "goal reached" else None
+        index += 1
+        if settings.execution == "replan" or not consistent or collided:
+            plan = None
+
+
+def _predict(library: Library, state: _Run, settings: NavigatorSettings, current: int) -> list[int]:
+    """Predicted clusters for the families never driven in this run (see ``NavigatorSettings.predict``);
+    ``current`` is the cluster just voted on."""
+    inconsistent = [s for s in state.steps if s.get("case") not in (None, Case.CONSISTENT.value)]
+    if len(inconsistent) + 1 < PREDICT_AFTER or len(state.driven) < PREDICT_MIN_DRIVEN:
+        return []
+    executed = [s["cluster_id"] for s in state.steps] + [current, *state.predicted]
+    driven = {library.cluster(cid).root for cid in executed if _has(library, cid)}
+    never = [c for c in library.clusters if c.enabled and c.parent is None and c.id not in driven]
+    if not never:
+        return []
+    model = fit_drive_model(library.robot, state.driven[-PREDICT_WINDOW:])
+    added = []
+    for cluster in never:
+        path = model.predict(library.robot, cluster.exemplar)
+        if ccdmp(cluster.exemplar.end_pose, path[-1], settings.consistency):
+            continue
+        mp = MotionPrimitive(cluster.exemplar.commands, cluster.exemplar.dt, path, source="predicted")
+        added.append(add_prediction(library, cluster.id, mp, settings.voting))
+    state.predicted += added
+    return added
+
+
+def _has(library: Library, cluster_id: int) -> bool:
+    return any(c.id == cluster_id for c in library.clusters)
 
 
 def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
@@ -319,12 +401,22 @@ def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, pen
 
 
 def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan | None:
-    """A one-step plan: the collision-free primitive whose end is nearest the goal (penalty added), or None."""
+    """A one-step plan: the collision-free primitive whose end is nearest the goal (penalty added), or None.
+
+    Collision-free is the planner's rule from a start (``MotionPlanner.successors``). A robot that drifted
+    closer to an obstacle than the planner can start from (``Costmap.start_clearance``) gets, as a recovery,
+    the primitives that never take it nearer than it is (``_clearing``); the settings of such a plan say
+    ``"clearing": True``.
+    """
     start = time.perf_counter()
     idx, ends = planner.successors(pose)
+    score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1])
+    clearing = idx.size == 0
+    if clearing:
+        idx, ends, score = _clearing(planner, pose, goal)
     if idx.size == 0:
         return None
-    score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1]) + penalty.value_at(ends[:, :2])
+    score = score + penalty.value_at(ends[:, :2])
     best = int(np.argmin(score))
     i, prims = int(idx[best]), planner.primitives
     mp = prims.primitives[i]
@@ -337,8 +429,29 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
         path=se2_compose(pose, mp.path),
         length=float(prims.lengths[i]),
     )
-    settings = {**planner.settings.to_dict(), "greedy": True}
+    settings = {**planner.settings.to_dict(), "greedy": True, "clearing": clearing}
     return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
+
+
+def _clearing(planner: MotionPlanner, pose: FloatArray, goal: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+    """Primitives that never take the robot nearer to an obstacle than it is at ``pose`` (exact distances at every
+    collision sample), their end poses and scores (lower is better): towards the goal while the footprint's disk
+    is clear of every obstacle, away from the nearest one while it overlaps one (the disk holds the footprint, so
+    the chassis need not touch). Nothing from inside an obstacle."""
+    costmap, prims = planner.costmap, planner.primitives
+    x, y, yaw = (float(v) for v in np.asarray(pose, dtype=float).reshape(3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    px, py = prims.points[..., 0], prims.points[..., 1]
+    points = np.stack([x + c * px - s * py, y + s * px + c * py], axis=-1)
+    here = float(costmap.obstacle_distance([x, y]))
+    nearest = costmap.obstacle_distance(points).min(axis=1)
+    idx = np.flatnonzero(nearest >= min(here, costmap.start_clearance)) if here > 0 else np.zeros(0, dtype=np.int64)
+    ends = se2_compose([x, y, yaw], prims.ends[idx])
+    if here >= costmap.robot_radius:
+        score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1])
+    else:
+        score = -costmap.obstacle_distance(ends[:, :2])
+    return idx, ends, score
 
 
 def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: float) -> None:
@@ -347,6 +460,7 @@ def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: f
         "replan_time": replan_time,
         "xy_tolerance": plan.settings.get("xy_tolerance"),
         "greedy": bool(plan.settings.get("greedy", False)),
+        "clearing": bool(plan.settings.get("clearing", False)),
         "steps": [s.cluster_id for s in plan.steps],
         "length": plan.length,
         "expected_duration": plan.duration,
@@ -379,8 +493,14 @@ def _record_failure(
         reason = "deviation"
     else:
         return
+    _add_failure(state, penalty, settings, sim.time, where, reason, record["cluster_id"])
+
+
+def _add_failure(
+    state: _Run, penalty: PenaltyGrid, settings: NavigatorSettings, t: float, where: Any, reason: str, cluster_id: int
+) -> None:
     penalty.add_failure(where, settings.penalty_strength, settings.penalty_radius)
-    state.failures.append({"t": sim.time, "reason": reason, "xy": where, "cluster_id": record["cluster_id"]})
+    state.failures.append({"t": t, "reason": reason, "xy": np.asarray(where, dtype=float), "cluster_id": cluster_id})
 
 
 def _event(run_log: Any, t: float, doc: dict[str, Any]) -> None:
@@ -411,6 +531,7 @@ def _adaptation_summary(
         "replan_time_max": max(planning, default=0.0),
         "replan_time_median": float(np.median(planning)) if planning else 0.0,
         "failures": len(state.failures),
+        "predicted": list(state.predicted),
     }
 
 
@@ -422,6 +543,7 @@ def navigator_settings(
     disable_at: int = VotingSettings.disable_at,
     vote_cap: int = VotingSettings.vote_cap,
     adapt: bool = True,
+    execution: str = "replan",
 ) -> NavigatorSettings:
     """Settings from the handful of numbers the command line exposes (both checks share their thresholds)."""
     return NavigatorSettings(
@@ -430,4 +552,5 @@ def navigator_settings(
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
         stop_tolerance=plan_tolerance,
         adapt=adapt,
+        execution=execution,
     )
