@@ -36,6 +36,7 @@ nav:
       - Synthesized logs: synth.md
       - Verification: verification.md
       - Adaptive navigation: navigation.md
+      - Adaptation that earns its place: adaptation.md
       - "Baselines: move_base + DWA": baselines.md
       - "Baselines: Nav2 MPPI": mppi.md
       - Reports: reports.md

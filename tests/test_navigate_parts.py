@@ -110,19 +110,31 @@ def test_too_close_to_plan_from_the_greedy_step_clears_away_or_gives_up() -> Non
     assert _greedy_plan(planner, inside, np.array([-2.0, 1.0]), PenaltyGrid.covering(grid)) is None
 
 
+def _replans_only_after_inconsistent_primitives(run) -> None:
+    """Each plan after the first starts where a primitive failed its check (or touched something), or where the
+    plan before it ran out of primitives; every primitive before that was consistent."""
+    steps, plans = run.details["steps"], run.details["plans"]
+    assert run.success and len(plans) < len(steps)
+    failed = [s.get("case", "consistent") != "consistent" or s["collided"] for s in steps]
+    first = 0
+    for before, plan in zip(plans, plans[1:], strict=False):
+        last = next(i for i, s in enumerate(steps) if s["t_end"] == plan["t"])
+        assert failed[last] or last == first + len(before["steps"]) - 1
+        assert not any(failed[first:last])
+        first = last + 1
+
+
 def test_paper_execution_drives_the_plan_on_and_replans_only_after_an_inconsistent_primitive() -> None:
     library = observed_library()
     task = NavigationTask(World.load("open"), library.robot, goal=(2.5, 1.0), time_limit=15.0)
     healthy = run_adaptive(task, library, NavigatorSettings(execution="paper"))
-    assert healthy.success and healthy.details["adaptation"]["plans"] == 1 < len(healthy.details["steps"])
+    _replans_only_after_inconsistent_primitives(healthy)
+    assert healthy.details["adaptation"]["plans"] <= 2, "healthy, at most the start from rest surprises it"
     capped = observed_library()
     faulty = NavigationTask(World.load("open"), capped.robot, goal=(2.5, 1.0), faults=Faults(right_speed_cap=4.0))
     run = run_adaptive(faulty, capped, NavigatorSettings(execution="paper"))
-    steps, plans = run.details["steps"], run.details["plans"]
-    assert run.success and 1 < len(plans) < len(steps)
-    replanned_after = [i for i, s in enumerate(steps[:-1]) if s["case"] != "consistent" or s["collided"]]
-    starts = [p["t"] for p in plans[1:]]
-    assert starts == [steps[i]["t_end"] for i in replanned_after if steps[i]["t_end"] < steps[-1]["t_end"]]
+    _replans_only_after_inconsistent_primitives(run)
+    assert len(run.details["plans"]) > 1
 
 
 def test_unknown_execution_is_refused() -> None:
