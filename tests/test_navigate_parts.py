@@ -3,6 +3,7 @@ and the paper's execution (drive the plan on, replan only after an inconsistent 
 
 from __future__ import annotations
 
+import itertools
 from types import SimpleNamespace
 
 import numpy as np
@@ -117,7 +118,7 @@ def _replans_only_after_inconsistent_primitives(run) -> None:
     assert run.success and len(plans) < len(steps)
     failed = [s.get("case", "consistent") != "consistent" or s["collided"] for s in steps]
     first = 0
-    for before, plan in zip(plans, plans[1:], strict=False):
+    for before, plan in itertools.pairwise(plans):
         last = next(i for i, s in enumerate(steps) if s["t_end"] == plan["t"])
         assert failed[last] or last == first + len(before["steps"]) - 1
         assert not any(failed[first:last])
