@@ -26,3 +26,7 @@ class ConfigError(InputError):
 
 class PlanningError(MplogError):
     """No plan exists for the request (start or goal blocked, goal unreachable, limits hit)."""
+
+
+class OutputError(MplogError):
+    """An output cannot be written (no permission, a folder in the way, a full disk)."""

@@ -28,6 +28,7 @@ from mplog.geometry import FloatArray, se2_relative
 from mplog.planning.plan import Plan
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.sim.record import SimRecord
+from mplog.provenance import short
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
 
@@ -151,6 +152,7 @@ def verify_plan(
         sim.record,
         Commands(t, v, w),
         end_reason="plan replayed",
+        inputs={"plan": {k: short(v) for k, v in plan.planned_on.items() if v is not None}},
         wall_time=time.perf_counter() - wall,
         details={
             "consistency": consistency.to_dict(),

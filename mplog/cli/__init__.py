@@ -53,13 +53,22 @@ def _root(
 
 
 def main() -> None:
-    """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback."""
+    """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback.
+
+    A file-system error that reaches here (a file the command could not read or write: no permission, a
+    folder in the way, a full disk) is the user's to fix too, so it gets the same one line."""
     try:
         app()
     except MplogError as exc:
-        message = " ".join(str(exc).split())
-        err_console.print(Text("mplog: error: ", style="bold red") + Text(message))
-        sys.exit(exc.exit_code)
+        _fail(str(exc), exc.exit_code)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(f"{where}{exc.strerror or exc}", 2)
     except KeyboardInterrupt:
         err_console.print("mplog: interrupted")
         sys.exit(130)
+
+
+def _fail(message: str, code: int) -> None:
+    err_console.print(Text("mplog: error: ", style="bold red") + Text(" ".join(message.split())))
+    sys.exit(code)

@@ -78,6 +78,7 @@ def navigate_command(
     disable_at: int = DISABLE_AT,
     vote_cap: int = VOTE_CAP,
     no_adapt: bool = NO_ADAPT,
+    fail_on_miss: bool = options.FAIL_ON_MISS,
     azimuth_step: float = AZIMUTH_STEP,
 ) -> None:
     """Navigate to --goal in the simulation under --fault ..., re-planning after every primitive (mp) or with DWA."""
@@ -133,6 +134,12 @@ def navigate_command(
             )
             localizer = _localizer(localization, pose_noise, azimuth_step, the_task)
             result = run_adaptive(the_task, lib, settings, localizer, log=log, on_progress=advance)
+    if library is not None:
+        from dataclasses import replace
+
+        from mplog.provenance import file_record
+
+        result = replace(result, inputs={**result.inputs, "library": file_record(library)})
     written = [result.save(output)]
     if log is not None:
         written.append(log)
@@ -154,6 +161,8 @@ def navigate_command(
             f"disabled {adaptation['clusters_disabled'] or 'none'}"
         )
     typer.echo(f"{result.describe()}{extra} -> " + ", ".join(str(w) for w in written))
+    if fail_on_miss and (result.collided or not result.success):
+        raise typer.Exit(1)
 
 
 def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, the_task):  # -> Localizer

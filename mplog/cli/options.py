@@ -22,6 +22,12 @@ FAULT = typer.Option(
 )
 FAULTS_FILE = typer.Option(None, "--faults", help="A TOML file of faults (NAME = VALUE lines); --fault overrides it.")
 
+FAIL_ON_MISS = typer.Option(
+    False,
+    "--fail-on-miss",
+    help="Exit with code 1 when the run ends outside the goal tolerance or collided (for scripts and CI).",
+)
+
 
 def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Faults:
     """The faults that ``--faults FILE`` and the repeated ``--fault NAME=VALUE`` describe together."""

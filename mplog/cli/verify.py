@@ -15,6 +15,14 @@ PLOT = typer.Option(
     None, "--plot", help="Also draw planned against executed path and expected against actual wheel speeds (PNG)."
 )
 LOG = typer.Option(None, "--log", help="Also write the run as a rosbag2 MCAP (commands, ground truth, wheels, plan).")
+WORLD = typer.Option(
+    None,
+    "--world",
+    help="World to replay in; default the one the plan was planned on (refused if it differs from that one).",
+)
+ROBOT = typer.Option(
+    None, "--robot", help="Robot to replay with; default the plan's own (refused if it differs from that one)."
+)
 XY_TOLERANCE = typer.Option(0.25, "--xy-tolerance", help="The goal counts as reached within this distance (m).")
 CONSISTENCY_XY = typer.Option(
     None, "--consistency-xy", help="CCDMP position threshold (m) a step's motion must keep; default the measured 0.09"
@@ -29,8 +37,8 @@ CONSISTENCY_YAW = typer.Option(
 @app.command("verify")
 def verify_command(
     plan: Path = PLAN,
-    world: str = options.WORLD,
-    robot: str = options.ROBOT,
+    world: str = WORLD,
+    robot: str = ROBOT,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
     output: Path = OUTPUT,
@@ -39,6 +47,7 @@ def verify_command(
     xy_tolerance: float = XY_TOLERANCE,
     consistency_xy: float = CONSISTENCY_XY,
     consistency_yaw: float = CONSISTENCY_YAW,
+    fail_on_miss: bool = options.FAIL_ON_MISS,
 ) -> None:
     """Replay a plan's commands open loop in the DART simulation (under --fault ...) and report each step."""
     from dataclasses import replace
@@ -48,9 +57,8 @@ def verify_command(
     from mplog.io.atomic import refuse_overwriting_inputs
     from mplog.planning.plan import Plan
     from mplog.progress import task
-    from mplog.robot import Robot
+    from mplog.provenance import replay_robot, replay_world
     from mplog.sim.run_result import NavigationTask
-    from mplog.world import World
 
     refuse_overwriting_inputs([plan, faults_file], [output, plot, log])
     the_plan = Plan.load(plan)
@@ -60,8 +68,8 @@ def verify_command(
     if consistency_yaw is not None:
         consistency = replace(consistency, yaw=consistency_yaw, candidate_yaw=consistency_yaw)
     the_task = NavigationTask(
-        world=World.load(world),
-        robot=Robot.load(robot),
+        world=replay_world(plan, the_plan.planned_on, world),
+        robot=replay_robot(plan, the_plan.planned_on, robot),
         goal=the_plan.goal[:2],
         start=tuple(the_plan.start),  # type: ignore[arg-type]
         faults=options.faults_from_options(faults_file, fault),
@@ -74,3 +82,5 @@ def verify_command(
     if log is not None:
         written.append(log)
     typer.echo(f"{verification.describe()} -> " + ", ".join(str(w) for w in written))
+    if fail_on_miss and (verification.run.collided or not verification.run.success):
+        raise typer.Exit(1)

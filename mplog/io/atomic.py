@@ -1,31 +1,72 @@
 """Atomic output: every file is written beside its target under a temporary name, then renamed.
 
-A run that fails half way leaves the previous output (or nothing) in place, never half a file.
+A run that fails half way leaves the previous output (or nothing) in place, never half a file. Any
+failure to write (no permission, a read-only or virtual file system such as /sys or /proc, a folder
+where a file should be, a full disk) becomes one ``OutputError`` naming the target, whichever command
+writes. Files get the mode an ordinary ``open`` would give them (0666 less the umask), not the
+temporary file's private 0600, so another user (a map_server, a web server) can read them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import functools
 import os
 import shutil
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
-from mplog.errors import InputError
+from mplog.errors import InputError, OutputError
+
+
+@functools.cache
+def file_mode() -> int:
+    """The mode ``open`` gives a new file under this process's umask."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+def output_error(target: Path, exc: OSError) -> OutputError:
+    """The one-line error for a failed write of ``target``."""
+    reason = exc.strerror or str(exc)
+    if exc.errno == errno.ENOSPC:
+        reason = "no space left on the device"
+    elif exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        reason = f"{reason.lower()} (choose a folder you can write to)"
+    return OutputError(f"cannot write {target}: {reason}")
+
+
+def _prepare_folder(folder: Path, target: Path) -> None:
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"cannot write {target}: {folder} is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise output_error(target, exc) from None
 
 
 @contextlib.contextmanager
 def atomic_path(target: str | Path) -> Iterator[Path]:
     """A temporary path to write to; renamed onto ``target`` when the block ends without error."""
     target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
-    os.close(fd)
+    if target.is_dir():
+        raise OutputError(f"cannot write {target}: it is a folder; name a file")
+    _prepare_folder(target.parent, target)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise output_error(target, exc) from None
     tmp_path = Path(tmp)
     try:
         yield tmp_path
+        os.chmod(tmp_path, file_mode())
         os.replace(tmp_path, target)
+    except OSError as exc:
+        raise output_error(target, exc) from None
     finally:
         tmp_path.unlink(missing_ok=True)
 
@@ -53,15 +94,23 @@ def staged_outputs(directory: str | Path, names: Iterable[str]) -> Iterator[Path
     never mixes two runs; on error the folder is left as it was.
     """
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=directory))
+    _prepare_folder(directory, directory)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=".staging.", dir=directory))
+    except OSError as exc:
+        raise output_error(directory, exc) from None
     try:
         yield stage
         produced = {p.name for p in stage.iterdir()}
         for name in sorted(produced):
+            if (directory / name).is_dir():
+                raise OutputError(f"cannot write {directory / name}: it is a folder; move it away")
+            os.chmod(stage / name, file_mode())
             os.replace(stage / name, directory / name)
         for name in set(names) - produced:
             (directory / name).unlink(missing_ok=True)
+    except OSError as exc:
+        raise output_error(directory, exc) from None
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

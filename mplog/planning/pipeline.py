@@ -21,6 +21,7 @@ from mplog.planning.penalty import PenaltyGrid
 from mplog.planning.plan import Plan
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive, load_primitives
+from mplog.provenance import file_record, map_record, robot_record, world_record
 from mplog.robot import Robot
 from mplog.world import World
 
@@ -102,6 +103,12 @@ def plan_from_files(
         "robot_radius": bot.footprint_radius,
         "penalty": None if penalty_file is None else str(penalty_file),
         "unknown": unknown,
+    }
+    provenance["planned_on"] = {
+        "world": world_record(World.load(world)) if world is not None else None,
+        "map": map_record(map_file, costmap.grid) if map_file is not None else None,
+        "robot": robot_record(bot),
+        "library": file_record(library),
     }
     plan = replace(plan, settings={**plan.settings, **provenance})
     return PlanResult(plan=plan, costmap=costmap, robot=bot, penalty=penalty)

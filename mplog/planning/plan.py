@@ -89,11 +89,18 @@ class Plan:
     planning_time: float
     """Seconds the search took."""
     settings: dict[str, Any] = field(default_factory=dict)
-    """How the plan was made: planner settings and where the library and map came from."""
+    """How the plan was made: planner settings and where the library and map came from; ``planned_on`` holds
+    the world or map, robot and library with content hashes (``mplog.provenance``)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", np.asarray(self.start, dtype=float).reshape(3))
         object.__setattr__(self, "steps", tuple(self.steps))
+
+    @property
+    def planned_on(self) -> dict[str, Any]:
+        """What the plan was made on: ``world`` (or ``map``), ``robot`` and ``library`` records; empty for plans
+        written before mplog recorded them."""
+        return dict(self.settings.get("planned_on") or {})
 
     @property
     def length(self) -> float:

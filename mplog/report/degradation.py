@@ -56,6 +56,8 @@ class DegradationConfig:
     """Bootstrap replicates for the uncertainties."""
     min_moving_seconds: float = 10.0
     """Below this much commanded motion the estimates are refused."""
+    straight_yaw_rate: float = 0.1
+    """rad/s; commanded motion with a smaller yaw rate counts as driving straight (``Degradation.straight_distance``)."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,9 @@ class SideResponse:
     """rad/s, the speed where it goes flat (None where it does not)."""
     seconds_past_cap: float
     """Seconds commanded past the fitted cap (by the margin); the evidence for ``saturated``."""
+    uncapped_to: float
+    """rad/s up to which the log rules out a cap: the side was commanded past this plus the saturation margin
+    for the saturation's minimum time, so a cap below it would have been found (and one above would not)."""
     effective_radius: Estimate
     """m, the radius the side rolls on."""
 
@@ -124,6 +129,10 @@ class Degradation:
     samples: int
     moving_seconds: float
     """Seconds of the log in which the robot was commanded to move."""
+    straight_distance: float
+    """m commanded with a yaw rate below ``straight_yaw_rate``: what the radius ratio and the speed gain rest on."""
+    turn_angle: float
+    """rad, the commanded yaw integrated (turns either way add): what the track scale rests on."""
     residual_rms: tuple[float, float]
     """RMS of the fit's residuals: forward speed (m/s), yaw rate (rad/s)."""
     nominal_radius: float
@@ -142,6 +151,8 @@ class Degradation:
             "lag": self.lag.to_dict(),
             "samples": self.samples,
             "moving_seconds": self.moving_seconds,
+            "straight_distance": self.straight_distance,
+            "turn_angle": self.turn_angle,
             "residual_rms": {"v": self.residual_rms[0], "w": self.residual_rms[1]},
             "nominal": {"wheel_radius": self.nominal_radius, "track_width": self.nominal_track},
         }
@@ -378,6 +389,13 @@ def _seconds_past(response: Response, side: int, cap: float, config: Degradation
     return float(past.sum() * response.sample_step)
 
 
+def _sustained(response: Response, side: int, seconds: float) -> float:
+    """rad/s, the speed ``side`` was commanded past for ``seconds`` in all (valid samples)."""
+    commanded = np.sort(np.abs(response.commanded_wheels()[response.valid, side]))[::-1]
+    k = int(np.ceil(seconds / response.sample_step)) - 1
+    return float(commanded[k]) if 0 <= k < commanded.size else 0.0
+
+
 def _as_fit(response: Response, robot: Robot, params: FloatArray, caps_free: tuple[bool, bool]) -> Fit:
     caps = _Problem(response, robot, caps_free, np.ones(len(response.t))).caps(params)
     return Fit(response, robot, (float(params[0]), float(params[1])), float(params[2]), tuple(caps), response.valid)
@@ -430,9 +448,12 @@ def _summarise(
                 saturated=caps_free[s],
                 cap=cap,
                 seconds_past_cap=_seconds_past(response, s, fit.caps[s], config) if caps_free[s] else 0.0,
+                uncapped_to=_sustained(response, s, config.min_saturated_seconds) / (1.0 + config.saturation_margin),
                 effective_radius=Estimate.from_samples(fit.radii[s], replicates[:, s]),
             )
         )
+    twist = response.commanded_twist(robot)[fit.used]
+    straight = np.abs(twist[:, 1]) < config.straight_yaw_rate
     residual = fit.predicted_twist()[fit.used] - np.stack([response.v_obs, response.w_obs], axis=-1)[fit.used]
     r, b = robot.wheel_radius, robot.track_width
     return Degradation(
@@ -444,6 +465,8 @@ def _summarise(
         lag=Estimate.from_samples(response.lag, replicates[:, -1]),
         samples=int(fit.used.sum()),
         moving_seconds=moving_seconds,
+        straight_distance=float(np.abs(twist[straight, 0]).sum() * response.sample_step),
+        turn_angle=float(np.abs(twist[:, 1]).sum() * response.sample_step),
         residual_rms=(float(np.sqrt(np.mean(residual[:, 0] ** 2))), float(np.sqrt(np.mean(residual[:, 1] ** 2)))),
         nominal_radius=r,
         nominal_track=b,

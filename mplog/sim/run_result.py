@@ -165,6 +165,8 @@ class RunResult:
     """Wall-clock seconds the run took."""
     details: dict[str, Any] = field(default_factory=dict)
     """Navigator-specific record (settings, plans, votes, events), JSON-ready."""
+    inputs: dict[str, Any] = field(default_factory=dict)
+    """What the run ran on: ``world`` and ``robot`` (and ``library`` or ``plan``) by name and content hash."""
 
     def __post_init__(self) -> None:
         start = np.asarray(self.start, dtype=float).reshape(-1)
@@ -183,10 +185,14 @@ class RunResult:
         cls, task: NavigationTask, planner: str, record: SimRecord, commands: Commands, **kw: Any
     ) -> RunResult:
         """The result of a task from the simulator's record of the whole run (``kw``: the other fields)."""
+        from mplog.provenance import robot_record, short, world_record
+
+        inputs = {"world": short(world_record(task.world)), "robot": short(robot_record(task.robot))}
         return cls(
             planner=planner,
             world=task.world.name,
             robot=task.robot.name,
+            inputs={**inputs, **kw.pop("inputs", {})},
             start=np.asarray(task.start),
             goal=task.goal,
             trajectory=record.to_trajectory(),
@@ -278,6 +284,7 @@ class RunResult:
             "collision_samples": self.collision_samples,
             "wall_time": self.wall_time,
             "details": self.details,
+            "inputs": self.inputs,
             "trajectory": _trajectory_dict(self.trajectory),
             "estimate": None if est is None else _trajectory_dict(est),
             "commands": {"t": self.commands.t, "v": self.commands.v, "w": self.commands.w},
@@ -309,6 +316,7 @@ class RunResult:
                 end_reason=str(d.get("summary", {}).get("end_reason", "")),
                 wall_time=math.nan if d.get("wall_time") is None else float(d["wall_time"]),
                 details=dict(d.get("details") or {}),
+                inputs=dict(d.get("inputs") or {}),
             )
         except MplogError as exc:
             raise InputError(f"{source}: {exc}") from None
