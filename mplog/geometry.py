@@ -7,11 +7,20 @@ whole trajectory.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 FloatArray = NDArray[np.float64]
+
+
+def _rotation() -> Any:
+    """scipy's ``Rotation``, imported on first use: scipy.spatial takes about 0.6 s to import, which every
+    command (and ``mplog --help``) would pay for otherwise."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation
 
 
 def wrap_angle(angle: ArrayLike) -> FloatArray:
@@ -71,7 +80,7 @@ def quaternion_to_yaw(q: ArrayLike) -> FloatArray:
 def se3_from_xyz_rpy(xyz: ArrayLike, rpy: ArrayLike) -> FloatArray:
     """A 4 x 4 transform from a translation and fixed-axis roll, pitch, yaw (URDF convention)."""
     t = np.eye(4)
-    t[:3, :3] = Rotation.from_euler("xyz", np.asarray(rpy, dtype=float)).as_matrix()
+    t[:3, :3] = _rotation().from_euler("xyz", np.asarray(rpy, dtype=float)).as_matrix()
     t[:3, 3] = np.asarray(xyz, dtype=float)
     return t
 
@@ -79,7 +88,7 @@ def se3_from_xyz_rpy(xyz: ArrayLike, rpy: ArrayLike) -> FloatArray:
 def se3_from_translation_quaternion(xyz: ArrayLike, q_xyzw: ArrayLike) -> FloatArray:
     """A 4 x 4 transform from a translation and a quaternion given as x, y, z, w."""
     t = np.eye(4)
-    t[:3, :3] = Rotation.from_quat(np.asarray(q_xyzw, dtype=float)).as_matrix()
+    t[:3, :3] = _rotation().from_quat(np.asarray(q_xyzw, dtype=float)).as_matrix()
     t[:3, 3] = np.asarray(xyz, dtype=float)
     return t
 
@@ -87,7 +96,7 @@ def se3_from_translation_quaternion(xyz: ArrayLike, q_xyzw: ArrayLike) -> FloatA
 def se3_to_translation_quaternion(t: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Translations ``(..., 3)`` and quaternions ``(..., 4)`` (x, y, z, w) of transforms ``(..., 4, 4)``."""
     t = np.asarray(t, dtype=float)
-    quat = Rotation.from_matrix(t[..., :3, :3].reshape(-1, 3, 3)).as_quat()
+    quat = _rotation().from_matrix(t[..., :3, :3].reshape(-1, 3, 3)).as_quat()
     return t[..., :3, 3], quat.reshape((*t.shape[:-2], 4))
 
 
@@ -130,7 +139,7 @@ def se3_interpolate(times: ArrayLike, transforms: ArrayLike, t: ArrayLike) -> Fl
     alpha = np.clip((flat - times[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
     segments, which = np.unique(i, return_inverse=True)
     r0 = transforms[segments, :3, :3]
-    turn = Rotation.from_matrix(np.swapaxes(r0, 1, 2) @ transforms[segments + 1, :3, :3]).as_rotvec()
+    turn = _rotation().from_matrix(np.swapaxes(r0, 1, 2) @ transforms[segments + 1, :3, :3]).as_rotvec()
     out = np.zeros((flat.shape[0], 4, 4))
     out[:, :3, :3] = r0[which] @ _rotvec_to_matrix(turn[which] * alpha[:, None])
     out[:, :3, 3] = transforms[i, :3, 3] + alpha[:, None] * (transforms[i + 1, :3, 3] - transforms[i, :3, 3])

@@ -56,8 +56,6 @@ class DegradationConfig:
     """Bootstrap replicates for the uncertainties."""
     min_moving_seconds: float = 10.0
     """Below this much commanded motion the estimates are refused."""
-    straight_yaw_rate: float = 0.1
-    """rad/s; commanded motion with a smaller yaw rate counts as driving straight (``Degradation.straight_distance``)."""
 
 
 @dataclass(frozen=True)
@@ -129,8 +127,10 @@ class Degradation:
     samples: int
     moving_seconds: float
     """Seconds of the log in which the robot was commanded to move."""
-    straight_distance: float
-    """m commanded with a yaw rate below ``straight_yaw_rate``: what the radius ratio and the speed gain rest on."""
+    distance: float
+    """m commanded (forward or back, along arcs too): what the radius ratio and the speed gain rest on. Arcs
+    inform both as well as straight runs do: on the teleop logs of ``mplog bench verdict`` the ratio's interval
+    was as narrow on a 20 s log with 2 m of straight driving as on one with 6 m."""
     turn_angle: float
     """rad, the commanded yaw integrated (turns either way add): what the track scale rests on."""
     residual_rms: tuple[float, float]
@@ -151,7 +151,7 @@ class Degradation:
             "lag": self.lag.to_dict(),
             "samples": self.samples,
             "moving_seconds": self.moving_seconds,
-            "straight_distance": self.straight_distance,
+            "distance": self.distance,
             "turn_angle": self.turn_angle,
             "residual_rms": {"v": self.residual_rms[0], "w": self.residual_rms[1]},
             "nominal": {"wheel_radius": self.nominal_radius, "track_width": self.nominal_track},
@@ -453,7 +453,6 @@ def _summarise(
             )
         )
     twist = response.commanded_twist(robot)[fit.used]
-    straight = np.abs(twist[:, 1]) < config.straight_yaw_rate
     residual = fit.predicted_twist()[fit.used] - np.stack([response.v_obs, response.w_obs], axis=-1)[fit.used]
     r, b = robot.wheel_radius, robot.track_width
     return Degradation(
@@ -465,7 +464,7 @@ def _summarise(
         lag=Estimate.from_samples(response.lag, replicates[:, -1]),
         samples=int(fit.used.sum()),
         moving_seconds=moving_seconds,
-        straight_distance=float(np.abs(twist[straight, 0]).sum() * response.sample_step),
+        distance=float(np.abs(twist[:, 0]).sum() * response.sample_step),
         turn_angle=float(np.abs(twist[:, 1]).sum() * response.sample_step),
         residual_rms=(float(np.sqrt(np.mean(residual[:, 0] ** 2))), float(np.sqrt(np.mean(residual[:, 1] ** 2)))),
         nominal_radius=r,

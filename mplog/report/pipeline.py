@@ -1,7 +1,8 @@
 """A degradation report from loaded logs: estimate, judge, draw, write.
 
 ``make_report`` is what ``mplog report`` (and ``mplog demo``) call once the logs are loaded; it writes
-``report.md``, ``report.json`` and the PNG figures into one folder and returns what it found.
+``report.md``, ``report.html`` (the same, self-contained), ``report.json`` and the PNG figures into one
+folder and returns what it found.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from mplog.report.document import (
     report_json,
     report_markdown,
 )
+from mplog.report.html import report_html
 from mplog.report.inputs import LogData, WheelSpeeds
 from mplog.report.truth import TruthValues
 from mplog.report.verdict import Thresholds, Verdict, judge
@@ -37,6 +39,7 @@ class ReportResult:
     estimates: Degradation
     reference_estimates: Degradation | None
     markdown: Path
+    html: Path
     json: Path
     figures: tuple[Path, ...]
 
@@ -95,10 +98,14 @@ def make_report(
         libraries=tuple(None if lib is None else (len(lib), lib.member_count) for lib in libraries),  # type: ignore[arg-type]
         command=command,
     )
-    markdown = write_text(output / "report.md", report_markdown(content))
+    markdown_text = report_markdown(content)
+    markdown = write_text(output / "report.md", markdown_text)
+    page = report_html(markdown_text, output, content.figures, verdict.status, f"Degradation report: {log.name}")
+    html = write_text(output / "report.html", page)
     doc = write_document(output / "report.json", "report", REPORT_FORMAT_VERSION, report_json(content))
     advance(1)
-    return ReportResult(verdict, estimates, ref_estimates, markdown, doc, tuple(output / name for name, _ in captions))
+    figure_paths = tuple(output / name for name, _ in captions)
+    return ReportResult(verdict, estimates, ref_estimates, markdown, html, doc, figure_paths)
 
 
 def library_of(log: LogData, robot: Robot, seed: int) -> Library | None:

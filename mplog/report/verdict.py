@@ -34,13 +34,16 @@ class Thresholds:
     cap_change: float = 0.10
     """A side that saturates in both logs is unchanged while its caps agree within this fraction; a cap is a
     fault below the motor limit (or, without a cap there, the reference's sustained speed) less this fraction."""
-    cleared_speed: float = 0.45
+    cleared_speed: float = 0.4
     """A side that does not saturate is called uncapped only once the log rules out caps up to this fraction of
     the motor limit (and up to the reference's sustained speed less ``cap_change``, where there is one)."""
-    min_straight_distance: float = 15.0
-    """m driven straight below which the radius ratio and the speed gain are not judged."""
-    min_turn_angle: float = 4 * math.pi
-    """rad turned (either way) below which the track scale is not judged: two full turns."""
+    min_distance: float = 5.0
+    """m driven below which the radius ratio and the speed gain are not judged."""
+    min_turn_angle: float = 2 * math.pi
+    """rad turned (either way) below which the track scale is not judged: one full turn."""
+    plausible_radius: float = 0.3
+    """An effective wheel radius further than this fraction from the nominal means the drive model does not fit
+    the log (it explained something else, such as a cap it could not place, as a wheel size): nothing is judged."""
 
 
 @dataclass(frozen=True)
@@ -99,12 +102,21 @@ def judge(
     findings: list[Finding] = []
     unknowns: list[Unknown] = []
     fine: list[str] = []
+    misfit = _misfit(log, th)
+    if misfit is not None:
+        unknowns.append(Unknown("model", "", misfit))
+        return _verdict(findings, unknowns, fine, robot, reference)
     _sides(log, robot, reference, th, findings, unknowns, fine)
     _radius_ratio(log, reference, th, findings, unknowns, fine)
     if reference is not None:
         _track_scale(log, reference, th, findings, unknowns, fine)
     _speed_gain(log, reference, th, findings, unknowns, fine)
+    return _verdict(findings, unknowns, fine, robot, reference)
 
+
+def _verdict(
+    findings: list[Finding], unknowns: list[Unknown], fine: list[str], robot: Robot, reference: Degradation | None
+) -> Verdict:
     degraded = bool(findings)
     head = "Degraded" if degraded else "Inconclusive" if unknowns else "No degradation found"
     against = "against the healthy reference" if reference is not None else "against the nominal robot description"
@@ -112,6 +124,19 @@ def judge(
     sentence = f"{head} ({against}): " + "; ".join(parts) + "."
     baseline = "reference log" if reference is not None else f"nominal robot description ({robot.name})"
     return Verdict(degraded, sentence, tuple(findings), baseline, tuple(unknowns))
+
+
+def _misfit(log: Degradation, th: Thresholds) -> str | None:
+    """Why the fitted drive model cannot be trusted on this log, if it cannot."""
+    for name in SIDES:
+        k = log.side(name).effective_radius.value
+        if abs(k / log.nominal_radius - 1.0) > th.plausible_radius:
+            return (
+                f"cannot judge anything: the drive model does not fit this log (the {name} wheels' effective radius "
+                f"came out {k:.3f} m against the nominal {log.nominal_radius:g} m, beyond the plausible "
+                f"±{100 * th.plausible_radius:g}%); a longer log, or one with steadier driving, may fit"
+            )
+    return None
 
 
 # --- how sure: the change's interval against the tolerance ---------------------------------------
@@ -142,9 +167,9 @@ def _straddles(low: float, high: float, tolerance: float) -> str:
     return f"its change {100 * low:+.1f}% to {100 * high:+.1f}% straddles the ±{100 * tolerance:g}% tolerance"
 
 
-def _lacks_straight(log: Degradation, th: Thresholds) -> str | None:
-    if log.straight_distance < th.min_straight_distance:
-        return f"only {log.straight_distance:.0f} m driven straight (needs {th.min_straight_distance:g} m)"
+def _lacks_distance(log: Degradation, th: Thresholds) -> str | None:
+    if log.distance < th.min_distance:
+        return f"only {log.distance:.1f} m driven (needs {th.min_distance:g} m)"
     return None
 
 
@@ -161,7 +186,7 @@ def _radius_ratio(
 ) -> None:
     ratio = log.radius_ratio.value
     base = reference.radius_ratio.value if reference is not None else 1.0
-    lacking = _lacks_straight(log, th)
+    lacking = _lacks_distance(log, th)
     if lacking:
         unknowns.append(Unknown("radius_ratio", "", f"cannot tell whether the wheel radii are equal: {lacking}"))
         return
@@ -235,7 +260,7 @@ def _speed_gain(
 ) -> None:
     gain = log.speed_gain.value
     base = reference.speed_gain.value if reference is not None else 1.0
-    lacking = _lacks_straight(log, th)
+    lacking = _lacks_distance(log, th)
     if lacking:
         unknowns.append(Unknown("speed_gain", "", f"cannot tell whether it drives as fast as commanded: {lacking}"))
         return

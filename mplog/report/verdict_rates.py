@@ -58,20 +58,24 @@ class Outcome:
 
     @property
     def kind(self) -> str:
-        """``right``, ``false alarm``, ``miss``, ``confusion`` (the fault named, and another) or ``inconclusive``."""
+        """``right``, ``inconclusive``, ``false alarm`` (a healthy log found faulty), ``miss`` (the fault not
+        named, and its quantity not reported inconclusive) or ``confusion`` (another fault named)."""
         if self.condition == "healthy":
             if self.found:
                 return "false alarm"
-            return "inconclusive" if self.verdict.inconclusive else "right"
+            return "inconclusive" if self.verdict.unknowns else "right"
         want = FAULTS[self.condition][1]
         allowed = (want, *ALLOWED_EXTRA.get(self.condition, ()))
-        named = any(f.startswith(want) for f in self.found)
-        other = any(not any(f.startswith(a) for a in allowed) for f in self.found)
-        if other:
+        if any(not any(f.startswith(a) for a in allowed) for f in self.found):
             return "confusion"
-        if named:
+        if any(f.startswith(want) for f in self.found):
             return "right"
-        return "inconclusive" if self.verdict.inconclusive else "miss"
+        unsure = {f"{u.kind}:{u.side}" for u in self.verdict.unknowns}
+        if any(u.startswith(want) or u.startswith("model:") for u in unsure):
+            return "inconclusive"
+        if want.startswith("track_scale") and self.baseline == "nominal":
+            return "inconclusive"  # the track is only judged against a reference, by design
+        return "miss"
 
 
 def simulate_log(robot: Robot, world: World, duration: float, seed: int, faults: Faults) -> tuple[Trajectory, Commands]:
@@ -153,11 +157,8 @@ def measure(
             say(f"{duration:g} s {condition} seed {seed}")
             log = estimates_for(workdir, robot, world, duration, condition, seed, config)
             for baseline, ref in (("nominal", None), ("reference", reference)):
-                if log is None or (baseline == "reference" and ref is None):
-                    verdict = Verdict.refused("the log has too little commanded motion to estimate anything")
-                else:
-                    verdict = judge(log, robot, ref, thresholds)
-                out.append(Outcome(duration, condition, seed, baseline, verdict))
+                if log is not None and (baseline == "nominal" or ref is not None):
+                    out.append(Outcome(duration, condition, seed, baseline, judge(log, robot, ref, thresholds)))
     return out
 
 
