@@ -342,7 +342,7 @@ class _Extraction:
             for role, c in (("scans", self.scan_choice), ("commands", self.cmd_choice), ("poses", self.pose_choice))
         }
         summary: dict[str, Any] = {
-            "bag": str(self.bag.path),
+            "bag": str(Path(self.bag.path).resolve()),
             "storage": self.bag.storage,
             "bag_duration": self.bag.duration,
             "topics": topics,
@@ -481,7 +481,7 @@ def write_outputs(result: ExtractResult, output: str | Path, library: Library | 
 def _primitive_metadata(result: ExtractResult) -> dict[str, Any]:
     s = result.summary
     return {
-        "bag": str(result.bag),
+        "bag": str(Path(result.bag).resolve()),
         "commands_topic": s["topics"]["commands"],
         "localization": s["localization"],
         "duration": s.get("primitives", {}).get("duration"),

@@ -49,7 +49,9 @@ def _heartbeat(description: str, total: float | None, unit: str) -> Iterator[Cal
 
     def line(now: float) -> str:
         done = state["done"]
-        where = f"{done:g}{unit}" if total is None else f"{done:g}/{total:g}{unit} ({100 * done / max(total, 1e-12):.0f}%)"
+        where = (
+            f"{done:g}{unit}" if total is None else f"{done:g}/{total:g}{unit} ({100 * done / max(total, 1e-12):.0f}%)"
+        )
         return f"{description}: {where}, {now - start:.0f} s elapsed"
 
     def advance(amount: float = 1, **fields: str) -> None:

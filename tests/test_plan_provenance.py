@@ -33,11 +33,13 @@ def test_the_plan_records_world_robot_and_library_with_hashes(planned):
 
 
 def test_verify_replays_in_the_planned_world_and_the_run_says_so(mplog, planned):
-    code, out, err = mplog("verify", planned / "plan.json", "-o", planned / "run.json")
+    code, _, err = mplog("verify", planned / "plan.json", "-o", planned / "run.json")
     assert code == 0, err
     run = json.loads((planned / "run.json").read_text())
     assert run["world"] == "open" and run["inputs"]["world"]["name"] == "open"
-    assert run["inputs"]["plan"]["library"]["sha256"] == Plan.load(planned / "plan.json").planned_on["library"]["sha256"]
+    assert (
+        run["inputs"]["plan"]["library"]["sha256"] == Plan.load(planned / "plan.json").planned_on["library"]["sha256"]
+    )
     assert "description" not in run["inputs"]["world"]
 
 
@@ -57,7 +59,7 @@ def test_a_changed_world_file_of_the_same_name_is_refused(mplog, planned, tmp_pa
     moved = tmp_path / "open.toml"
     moved.write_text(text)
     assert mplog("verify", planned / "plan.json", "--world", moved, "-o", tmp_path / "a.json")[0] == 0
-    moved.write_text(text + '\n[[cylinder]]\ncenter = [1.0, 1.0]\nradius = 0.2\nheight = 1.0\n')
+    moved.write_text(text + "\n[[cylinder]]\ncenter = [1.0, 1.0]\nradius = 0.2\nheight = 1.0\n")
     code, _, err = mplog("verify", planned / "plan.json", "--world", moved, "-o", tmp_path / "b.json")
     assert code == 2 and "is not the world" in err
 
@@ -89,7 +91,7 @@ def test_fail_on_miss_exits_1_on_a_miss_and_0_on_success(mplog, planned):
 
 def test_navigate_fail_on_miss(mplog, planned):
     args = ["navigate", "--library", planned / "lib.json", "--world", "open", "--goal", "3", "0"]
-    code, out, err = mplog(*args, "--time-limit", "1", "-o", planned / "nav.json", "--fail-on-miss")
+    code, _, err = mplog(*args, "--time-limit", "1", "-o", planned / "nav.json", "--fail-on-miss")
     assert code == 1, err
     run = json.loads((planned / "nav.json").read_text())
     assert run["inputs"]["library"]["path"] == str((planned / "lib.json").resolve())

@@ -88,7 +88,10 @@ def test_cli_verify_and_its_errors(setting, tmp_path, monkeypatch, capsys) -> No
     for bad, message in (
         (["verify", str(tmp_path / "none.json"), "--output", str(out)], "no such file"),
         (["verify", str(plan_file), "--output", str(plan_file)], "never overwrites its inputs"),
-        (["verify", str(plan_file), "--world", "open", "--fault", "left_speed_cap=-1", "-o", str(out)], "greater than 0"),
+        (
+            ["verify", str(plan_file), "--world", "open", "--fault", "left_speed_cap=-1", "-o", str(out)],
+            "greater than 0",
+        ),
         (["verify", str(plan_file), "--output", str(out)], "does not record the world it was planned on; give --world"),
     ):
         monkeypatch.setattr(sys, "argv", ["mplog", *bad])

@@ -27,8 +27,8 @@ from mplog.adapt.consistency import ConsistencySettings, ccdmp, end_pose_error
 from mplog.geometry import FloatArray, se2_relative
 from mplog.planning.plan import Plan
 from mplog.primitives.primitive import MotionPrimitive
-from mplog.sim.record import SimRecord
 from mplog.provenance import short
+from mplog.sim.record import SimRecord
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
 

@@ -19,6 +19,7 @@ from mplog.cli import (
     bench_extract,  # noqa: F401
     bench_navigate,  # noqa: F401
     bench_report,  # noqa: F401
+    bench_verdict,  # noqa: F401
     calibrate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401

@@ -14,6 +14,7 @@ from mplog.primitives.cluster import METHODS, TWO_STAGE_ABOVE, ClusterSettings
 from mplog.primitives.features import FeatureScales
 from mplog.primitives.library import Library, source_record
 from mplog.primitives.primitive import MotionPrimitive, load_primitives
+from mplog.text import counted
 
 _DEFAULTS = ClusterSettings()
 
@@ -79,7 +80,13 @@ def cluster(
     from mplog.primitives.cluster import build_library, update_library
     from mplog.robot import Robot
 
-    output = output or primitives[0].parent / "library.json"
+    if output is None:
+        output = primitives[0].parent / "library.json"
+        if output.exists():
+            raise InputError(
+                f"{output} already exists (the library extract made beside {primitives[0].name}); name the new "
+                "library with -o, or give -o that same file to replace it"
+            )
     if update is not None and output.resolve() == update.resolve():
         raise InputError(f"--output {output} is the library given to --update; mplog never overwrites its inputs")
     prims, sources = _load_all(primitives)
@@ -89,7 +96,8 @@ def cluster(
         library.save(output)
         typer.echo(
             f"{len(prims)} new MPs: {report.joined} joined existing clusters (fit distance {report.fit_distance:.2f}), "
-            f"{report.in_new_clusters} formed {report.new_clusters} new clusters; {len(library)} clusters, "
+            f"{report.in_new_clusters} formed {counted(report.new_clusters, 'new cluster')}; "
+            f"{counted(len(library), 'cluster')}, "
             f"{_distances(library)} -> {output}"
         )
         return
@@ -109,6 +117,7 @@ def cluster(
     how = "exact affinity propagation" if made["method"] == "exact" else f"two-stage ({made['preclusters']} groups)"
     converged = f"converged in {made['iterations']} iterations" if made["converged"] else "DID NOT CONVERGE"
     typer.echo(
-        f"{len(prims)} MPs -> {len(library)} clusters ({how}, preference {made['preference']:.1f}, {converged}); "
+        f"{counted(len(prims), 'MP')} -> {counted(len(library), 'cluster')} ({how}, "
+        f"preference {made['preference']:.1f}, {converged}); "
         f"{_distances(library)} -> {output}"
     )

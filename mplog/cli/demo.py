@@ -12,6 +12,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.text import counted
 
 DEMO_OUTPUT = typer.Option(Path("mplog-demo"), "--output", "-o", help="Folder the demo writes everything into.")
 DEMO_GOAL = (3.0, 2.0)
@@ -55,7 +56,7 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
         f"2. extracted {log.output.name} into {folder}/: {s['trajectory']['poses']} poses over "
         f"{s['trajectory']['path_length']:.1f} m (trajectory.tum), map.pgm + map.yaml, "
         f"{len(extracted.primitives or [])} motion primitives (primitives.json) in "
-        f"{len(library) if library else 0} clusters (library.json), summary.json, results.mcap"
+        f"{counted(len(library) if library else 0, 'cluster')} (library.json), summary.json, results.mcap"
     )
 
     # 3. A plan made of the motions the robot really made, on the map it saw: mplog plan.

@@ -10,6 +10,7 @@ from rich.console import Console
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.text import counted
 
 
 @app.command()
@@ -111,7 +112,7 @@ def extract(
     s = result.summary
     prims = "no motion primitives" if result.primitives is None else f"{len(result.primitives)} motion primitives"
     if learned is not None:
-        prims += f" in {len(learned)} clusters"
+        prims += f" in {counted(len(learned), 'cluster')}"
     rate = s["scans"]["read"] / max(s["timings"]["total_extract"], 1e-9)
     typer.echo(
         f"{out}: {s['trajectory']['poses']} poses over {s['trajectory']['duration']:.1f} s "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -25,7 +26,8 @@ def info(
     if as_json:
         typer.echo(json.dumps(overview, indent=1))
         return
-    console = Console(highlight=False)
+    # Off a terminal rich would cut the table at 80 columns, and with it the topic names people copy.
+    console = Console(highlight=False, width=None if sys.stdout.isatty() else 1_000)
     table = Table(title=f"{bag} ({overview['storage']}, {overview['duration']:.2f} s)", title_justify="left")
     for column, justify in (("topic", "left"), ("type", "left"), ("count", "right"), ("Hz", "right")):
         table.add_column(column, justify=justify)  # type: ignore[arg-type]
@@ -38,6 +40,8 @@ def info(
     for role in ("scans", "commands", "ground_truth"):
         choice = uses[role]
         text = "none" if choice is None else f"{choice['topic']} ({choice['type']})"
+        if choice is None and role == "scans":
+            text += f": {uses['scans_missing']}"
         if choice and choice["alternatives"]:
             text += f"; also possible: {', '.join(choice['alternatives'])}"
         console.print(f"{role.replace('_', ' ')}: {text}")

@@ -13,7 +13,7 @@ from typing import Any
 
 from mplog.errors import BagError
 from mplog.io.bag import Bag, open_bag
-from mplog.io.messages import VELODYNE_SCAN, message_time
+from mplog.io.messages import SCAN_TYPES, VELODYNE_SCAN, message_time
 from mplog.io.pointcloud import VelodyneDecoder, decode_pointcloud2
 from mplog.io.topics import TopicChoice, choose_command_topic, choose_ground_truth_topic, choose_scan_topic
 
@@ -46,6 +46,22 @@ def _choice(choice: TopicChoice | None) -> dict[str, Any] | None:
     if choice is None:
         return None
     return {"topic": choice.topic.name, "type": choice.topic.msgtype, "alternatives": list(choice.others)}
+
+
+def _why_no_scans(bag: Bag) -> str:
+    """Why no topic of the bag can serve as extract's scans, in one sentence."""
+    wanted = " or ".join(SCAN_TYPES)
+    empty = [t.name for t in bag.topics_of_type(SCAN_TYPES) if t.count == 0]
+    if empty:
+        return f"{', '.join(empty)} {'has' if len(empty) == 1 else 'have'} no messages"
+    others = [
+        f"{t.name} ({t.msgtype})" for t in bag.topics.values() if "scan" in t.msgtype.lower() or "Point" in t.msgtype
+    ]
+    if others:
+        return (
+            f"{', '.join(sorted(others))} {'is' if len(others) == 1 else 'are'} not a 3D lidar; extract needs {wanted}"
+        )
+    return f"the bag has no {wanted} topic"
 
 
 def bag_overview(path: str | Path) -> dict[str, Any]:
@@ -83,6 +99,8 @@ def bag_overview(path: str | Path) -> dict[str, Any]:
                 "tf_static": "/tf_static" if "/tf_static" in bag.topics else None,
             },
         }
+        if scan is None:
+            overview["extract_would_use"]["scans_missing"] = _why_no_scans(bag)
         if scan is not None:
             decode = VelodyneDecoder().decode if scan.topic.msgtype == VELODYNE_SCAN else decode_pointcloud2
             for _, receive, msg in bag.messages([scan.topic.name]):

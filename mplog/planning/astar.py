@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import FloatArray, se2_compose, wrap_angle
+from mplog.grid import UNKNOWN
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import distance_field
 from mplog.planning.penalty import PenaltyGrid
@@ -391,6 +392,11 @@ class MotionPlanner:
                 f"y {ymin:.2f}..{ymax:.2f} m"
             )
         if not bool(cm.is_traversable(xy)):
+            if cm.unknown == "blocked" and int(cm.grid.value_at(xy)) == UNKNOWN:
+                raise PlanningError(
+                    f"{name} ({xy[0]:.2f}, {xy[1]:.2f}) is in unknown space (the map has no observation there, and "
+                    "unknown cells count as blocked); pass --unknown free to plan through unknown cells"
+                )
             clearance = float(cm.clearance_at(xy))
             what = "inside an obstacle" if clearance == 0 else "too close to an obstacle"
             raise PlanningError(

@@ -6,6 +6,7 @@ JSON and, on request, the PNG and the MCAP.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -103,6 +104,7 @@ def plan_from_files(
         "robot_radius": bot.footprint_radius,
         "penalty": None if penalty_file is None else str(penalty_file),
         "unknown": unknown,
+        "planned_at": time.time(),
     }
     provenance["planned_on"] = {
         "world": world_record(World.load(world)) if world is not None else None,
@@ -128,7 +130,8 @@ def write_plan_outputs(
         from mplog.timeseries import Trajectory
 
         plan = result.plan
-        trajectory = Trajectory(plan.times(), plan.poses())
+        # Stamped from when the plan was made, as a bag's clock would be, not from 1970.
+        trajectory = Trajectory(plan.times() + float(plan.settings.get("planned_at", time.time())), plan.poses())
         written.append(write_results_mcap(mcap, trajectory, np.zeros(0), np.zeros((0, 4, 4)), result.costmap.grid))
     return written
 

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from mplog.geometry import FloatArray, se2_transform_points
+from mplog.grid import UNKNOWN
 from mplog.io.atomic import atomic_path
 from mplog.planning.costmap import Costmap
 from mplog.planning.penalty import PenaltyGrid
@@ -32,7 +33,8 @@ def plot_plan(
     grid = costmap.grid
     fig, ax = plt.subplots(figsize=(8, 8.6), dpi=110)
     # Map: obstacles black, unknown mid grey, free white; where the centre may not go, light red.
-    shade = np.where(costmap.obstacle, 0, np.where(grid.data < 0, 1, np.where(costmap.traversable, 3, 2)))
+    # Unknown stays grey even where it counts as blocked (--unknown blocked): it is not a seen obstacle.
+    shade = np.where(grid.data == UNKNOWN, 1, np.where(costmap.obstacle, 0, np.where(costmap.traversable, 3, 2)))
     colours = ListedColormap(["#202020", "#9a9a9a", "#f4c7c3", "#ffffff"])
     ax.imshow(shade, origin="lower", extent=grid.extent, cmap=colours, vmin=0, vmax=3, interpolation="nearest")
     if penalty is not None and penalty.values.max() > 0:

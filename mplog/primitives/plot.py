@@ -15,6 +15,7 @@ import numpy as np
 from mplog.errors import InputError
 from mplog.io.atomic import atomic_path
 from mplog.primitives.library import Library
+from mplog.text import counted
 
 _STILL = 0.02
 """m/s of mean commanded speed below which an exemplar counts as a turn in place."""
@@ -86,7 +87,7 @@ def plot_library(library: Library, path: str | Path, title: str = "") -> Path:
     enabled = sum(c.enabled for c in clusters)
     ax.set_title(
         title
-        or f"{library.kind} library for {library.robot.name}: {len(clusters)} clusters ({enabled} enabled), "
+        or f"{library.kind} library for {library.robot.name}: {counted(len(clusters), 'cluster')} ({enabled} enabled), "
         f"{library.member_count} MPs\nexemplar paths from the origin, "
         f"{clusters[0].exemplar.duration:g} s each",
         fontsize=10,

@@ -7,6 +7,7 @@ on every axis; every figure has a legend.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -14,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from mplog.geometry import FloatArray
 from mplog.grid import OCCUPIED, UNKNOWN, OccupancyGrid
 from mplog.io.atomic import atomic_path
 from mplog.primitives.library import Library
@@ -171,7 +173,21 @@ def trajectory_figure(trajectory: Trajectory, grid: OccupancyGrid | None, path: 
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
+    if grid is None:
+        _frame(ax, xy)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=9)
+    # Beside the axes, never over the path (a straight drive leaves no empty corner for it).
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=9, borderaxespad=0.0)
     ax.set_title(f"{title}: trajectory on the map" if grid is not None else f"{title}: trajectory (no map)")
     return _save(fig, path)
+
+
+def _frame(ax: Any, xy: FloatArray, least: float = 0.5, pad: float = 0.08) -> None:
+    """Limits around ``xy`` whose shorter side is at least ``least`` times the longer: a straight drive does not
+    collapse into a strip under the equal aspect."""
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    span = max(float((hi - lo).max()), 1.0)
+    half = 0.5 * np.maximum(hi - lo, least * span) + pad * span
+    centre = 0.5 * (lo + hi)
+    ax.set_xlim(centre[0] - half[0], centre[0] + half[0])
+    ax.set_ylim(centre[1] - half[1], centre[1] + half[1])

@@ -205,7 +205,8 @@ def _radius_ratio(
     elif state == "same":
         fine.append(f"wheel radii equal within {_within(max(abs(low), abs(high)))}")
     else:
-        text = f"cannot tell whether the wheel radii are equal (ratio {ratio:.3f}): {_straddles(low, high, th.radius_ratio)}"
+        straddles = _straddles(low, high, th.radius_ratio)
+        text = f"cannot tell whether the wheel radii are equal (ratio {ratio:.3f}): {straddles}"
         unknowns.append(Unknown("radius_ratio", "", text))
 
 
@@ -312,7 +313,8 @@ def _sides(
         else:
             text = (
                 f"cannot tell whether the {name} side is limited: it saturates at {cap.value:.1f} rad/s "
-                f"({cap.low:.1f} to {cap.high:.1f}), against {bound:.1f} rad/s less the {100 * th.cap_change:g}% tolerance"
+                f"({cap.low:.1f} to {cap.high:.1f}), against {bound:.1f} rad/s less the "
+                f"{100 * th.cap_change:g}% tolerance"
             )
             unknowns.append(Unknown("speed_cap", name, text))
     if len(limited) == 2:

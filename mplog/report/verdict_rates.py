@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mplog.io.atomic import write_bytes
 from mplog.report.degradation import Degradation, DegradationConfig, estimate_degradation
 from mplog.report.verdict import Thresholds, Verdict, judge
 from mplog.robot import Robot
@@ -87,7 +88,7 @@ def simulate_log(robot: Robot, world: World, duration: float, seed: int, faults:
     teleop_seed, _ = np.random.SeedSequence(seed).spawn(2)
     driver = ScriptedTeleop(world, robot, seed=teleop_seed)
     sim = SkidSteerSim(robot, world, faults)
-    ticks = int(round(duration * CMD_RATE))
+    ticks = round(duration * CMD_RATE)
     cmd = np.zeros((ticks, 3))
     times, poses = [sim.record.t[-1:]], [sim.record.poses[-1:]]
     for k in range(ticks):
@@ -122,17 +123,19 @@ def estimates_for(
     """The log's estimates, cached in ``workdir`` (None where the log is too short to estimate at all)."""
     from mplog.errors import InputError
 
-    cache = workdir / f"{duration:g}s-{condition.replace(' ', '_')}-{seed}.pkl"
+    cache = workdir / f"{duration:g}s-{condition.replace(' ', '_')}-{seed}-b{config.bootstrap}.pkl"
     if cache.is_file():
-        return pickle.loads(cache.read_bytes())
+        try:
+            return pickle.loads(cache.read_bytes())
+        except (pickle.UnpicklingError, AttributeError, TypeError, EOFError):
+            pass  # written by another version of mplog: estimate again
     faults = Faults.parse(list(FAULTS[condition][0])) if condition in FAULTS else Faults()
     trajectory, commands = simulate_log(robot, world, duration, seed, faults)
     try:
         estimates: Degradation | None = estimate_degradation(trajectory, commands, robot, config, seed)[0]
     except InputError:
         estimates = None
-    cache.parent.mkdir(parents=True, exist_ok=True)
-    cache.write_bytes(pickle.dumps(estimates))
+    write_bytes(cache, pickle.dumps(estimates))
     return estimates
 
 
@@ -177,7 +180,9 @@ def rate_table(outcomes: list[Outcome]) -> list[str]:
             chosen = [
                 o
                 for o in outcomes
-                if o.duration == duration and o.baseline == baseline and (o.condition == "healthy") == (group == "healthy")
+                if o.duration == duration
+                and o.baseline == baseline
+                and (o.condition == "healthy") == (group == "healthy")
             ]
             counts = [sum(o.kind == k for o in chosen) for k in KINDS]
             cells = " | ".join(str(c) for c in counts)

@@ -70,6 +70,7 @@ class RunLog:
         self._bag = BagWriter(self.path, "mcap")
         self._buffer: list[tuple[int, int, str, object]] = []
         self._states: StateWindow | None = None
+        self._types: dict[str, str] = {}
         self._next_state = 0
 
     def __enter__(self) -> RunLog:
@@ -87,8 +88,11 @@ class RunLog:
         }
         if self.lidar:
             topics[POINTS] = "sensor_msgs/msg/PointCloud2"
-        for topic, msgtype in topics.items():
-            bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
+        # The latched topics now; the others at their first message, so a run that sends none (a replay
+        # has no localization or events) leaves no empty channel in the log.
+        self._types = topics
+        for topic in (TRUTH, TF_STATIC):
+            bag.add_topic(topic, topics[topic], latched=True)
         m, ns = bag.messages, bag_ns(0.0)
         bag.write(TRUTH, ns, m.string(dumps_document("truth", 1, self.truth)))
         bag.write(TF_STATIC, ns, m.tf_message([m.transform_stamped(ns, BASE_FRAME, LIDAR_FRAME, self.extrinsic)]))
@@ -160,6 +164,8 @@ class RunLog:
     def flush(self) -> None:
         """Write everything reported so far, in time order; later reports must not be earlier."""
         for ns, _, topic, message in sorted(self._buffer, key=lambda e: (e[0], e[1])):
+            if topic not in self._bag.topics:
+                self._bag.add_topic(topic, self._types[topic])
             self._bag.write(topic, ns, message)
         self._buffer.clear()
 
