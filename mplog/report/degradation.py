@@ -218,7 +218,7 @@ def estimate_degradation(
     moving_seconds = float(moving.sum() * response.sample_step)
     if moving_seconds < config.min_moving_seconds:
         raise InputError(
-            f"the log has {moving_seconds:.1f} s of commanded motion with poses; the estimates need at least "
+            f"the log has {moving_seconds:.2f} s of commanded motion with poses; the estimates need at least "
             f"{config.min_moving_seconds:g} s (a longer log, or one where the robot drives)"
         )
     response, _ = _lag_search(response, commands, robot, config, _linear_start(response, robot), (False, False))
