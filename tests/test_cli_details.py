@@ -58,8 +58,9 @@ def test_a_replay_log_has_no_empty_channels(mplog, library, tmp_path):
 
 
 def test_cluster_never_overwrites_the_library_beside_its_primitives_unasked(mplog, tmp_path):
-    from mplog.primitives.primitive import save_primitives
     from planning_helpers import arc
+
+    from mplog.primitives.primitive import save_primitives
 
     prims = tmp_path / "primitives.json"
     save_primitives(prims, [arc(0.5, 0.0), arc(0.5, 0.01), arc(0.5, -0.01)])
