@@ -78,11 +78,11 @@ def test_cluster_never_overwrites_the_library_beside_its_primitives_unasked(mplo
 def test_the_extract_folder_names_its_bag_absolutely(mplog, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert mplog("synth", "--duration", "16", "--azimuth-step", "2", "-o", "log.mcap")[0] == 0
-    code, out, err = mplog("extract", "log.mcap", "-o", "ex")
+    code, _, err = mplog("extract", "log.mcap", "-o", "ex")
     assert code == 0, err
     summary = json.loads((tmp_path / "ex" / "summary.json").read_text())
     assert summary["bag"] == str(tmp_path / "log.mcap")
     monkeypatch.chdir("/")
-    code, out, err = mplog("report", tmp_path / "ex", "-o", tmp_path / "rep", "--bootstrap", "10")
+    code, _, err = mplog("report", tmp_path / "ex", "-o", tmp_path / "rep", "--bootstrap", "10")
     assert code == 0, err
     assert (tmp_path / "rep" / "report.html").is_file()
