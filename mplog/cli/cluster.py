@@ -41,7 +41,11 @@ def cluster(
     ],
     output: Annotated[
         Path | None,
-        typer.Option("--output", "-o", help="Library to write (default: library.json beside the first primitives)."),
+        typer.Option(
+            "--output",
+            "-o",
+            help="Library to write (default: library.json beside the first primitives, unless one is there already).",
+        ),
     ] = None,
     update: Annotated[
         Path | None, typer.Option("--update", help="Add the primitives to this library instead of clustering anew.")
@@ -80,15 +84,16 @@ def cluster(
     from mplog.primitives.cluster import build_library, update_library
     from mplog.robot import Robot
 
-    if output is None:
-        output = primitives[0].parent / "library.json"
-        if output.exists():
-            raise InputError(
-                f"{output} already exists (the library extract made beside {primitives[0].name}); name the new "
-                "library with -o, or give -o that same file to replace it"
-            )
-    if update is not None and output.resolve() == update.resolve():
-        raise InputError(f"--output {output} is the library given to --update; mplog never overwrites its inputs")
+    default = primitives[0].parent / "library.json"
+    target = output or default
+    if update is not None and target.resolve() == update.resolve():
+        raise InputError(f"--output {target} is the library given to --update; mplog never overwrites its inputs")
+    if output is None and default.exists():
+        raise InputError(
+            f"{default} already exists (the library extract made beside {primitives[0].name}); name the new "
+            "library with -o, or give -o that same file to replace it"
+        )
+    output = target
     prims, sources = _load_all(primitives)
     if update is not None:
         library = Library.load(update)

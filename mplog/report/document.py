@@ -245,7 +245,9 @@ def _method_paragraph(c: ReportContent) -> str:
         f"track (wheel scrub). {e.samples} samples; intervals are 2.5 to 97.5 percentiles of {cfg.bootstrap} bootstrap "
         f"refits over {cfg.response.block_seconds:g} s windows. A side saturates when it was commanded past its "
         f"fitted cap (by {100 * cfg.saturation_margin:g}%) for at least {cfg.min_saturated_seconds:g} s; left "
-        f"{e.left.seconds_past_cap:.1f} s, right {e.right.seconds_past_cap:.1f} s."
+        f"{e.left.seconds_past_cap:.1f} s, right {e.right.seconds_past_cap:.1f} s. What the log gives the verdict to "
+        f"judge by: {e.distance:.1f} m driven, {e.turn_angle:.1f} rad turned, and a side that does not saturate "
+        f"is known uncapped up to {e.left.uncapped_to:.1f} rad/s (left) and {e.right.uncapped_to:.1f} rad/s (right)."
     )
 
 

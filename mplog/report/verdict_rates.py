@@ -7,9 +7,10 @@ healthy log's verdict is a false alarm when it names any fault; a faulty log's i
 name its fault, and a confusion when it names another one. Inconclusive verdicts are counted apart:
 they are the honest answer where the log cannot tell.
 
-The trajectory is the simulator's pose at 10 Hz (what a perfect localization gives, as ``--pose-topic``
-does): the rates measure the verdict, not KISS-ICP's noise, and the bags' lidar is skipped to keep the
-benchmark's CPU time down (about a minute per 200 s log, most of it the bootstrap).
+The trajectory is the simulator's pose at 10 Hz with white noise of 1 cm and 0.003 rad (about what
+KISS-ICP's 2.4 cm error in the lab allows; its errors are correlated over scans, white noise is not), so
+the bags' lidar and the lidar odometry are skipped to keep the benchmark's CPU time down (about 15 s of
+CPU per 200 s log, most of it the bootstrap).
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ ALLOWED_EXTRA = {"left tyres 0.93": ("speed_gain:",)}
 """A soft tyre also slows the robot: saying so is not a confusion."""
 POSE_RATE = 10.0
 """Hz, like a lidar odometry."""
+POSE_NOISE = (0.01, 0.003)
+"""m and rad of white noise on each pose."""
 REFERENCE_SEED = 999
 
 
@@ -80,12 +83,13 @@ class Outcome:
 
 
 def simulate_log(robot: Robot, world: World, duration: float, seed: int, faults: Faults) -> tuple[Trajectory, Commands]:
-    """The teleop drive ``mplog synth --seed seed`` records: its commands, and the true pose at ``POSE_RATE``."""
+    """The teleop drive ``mplog synth --seed seed`` records: its commands, and the pose at ``POSE_RATE`` with
+    ``POSE_NOISE``."""
     from mplog.sim.dart_robot import SkidSteerSim
     from mplog.sim.synth import CMD_RATE
     from mplog.sim.teleop import ScriptedTeleop
 
-    teleop_seed, _ = np.random.SeedSequence(seed).spawn(2)
+    teleop_seed, noise_seed = np.random.SeedSequence(seed).spawn(2)
     driver = ScriptedTeleop(world, robot, seed=teleop_seed)
     sim = SkidSteerSim(robot, world, faults)
     ticks = round(duration * CMD_RATE)
@@ -100,7 +104,11 @@ def simulate_log(robot: Robot, world: World, duration: float, seed: int, faults:
         poses.append(chunk.poses[1:])
     truth = Trajectory(np.concatenate(times), np.concatenate(poses))
     t = np.arange(0.0, truth.t[-1] + 1e-9, 1.0 / POSE_RATE)
-    return Trajectory(t, truth.interpolate(t)), Commands(cmd[:, 0], cmd[:, 1], cmd[:, 2])
+    poses = truth.interpolate(t)
+    rng = np.random.default_rng(noise_seed)
+    poses[:, :2] += rng.normal(0.0, POSE_NOISE[0], (len(t), 2))
+    poses[:, 2] += rng.normal(0.0, POSE_NOISE[1], len(t))
+    return Trajectory(t, poses), Commands(cmd[:, 0], cmd[:, 1], cmd[:, 2])
 
 
 def conditions(count: int) -> list[tuple[str, int]]:
