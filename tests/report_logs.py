@@ -25,6 +25,7 @@ FAULTS = {
     "healthy": (),
     "left_cap5": ("left_speed_cap=5",),
     "right_cap5": ("right_speed_cap=5",),
+    "right_cap3.5": ("right_speed_cap=3.5",),
     "both_cap5": ("left_speed_cap=5", "right_speed_cap=5"),
     "left_radius09": ("wheel_radius_scale_fl=0.9", "wheel_radius_scale_rl=0.9"),
     "payload10": ("payload_kg=10",),
