@@ -9,8 +9,8 @@ they are the honest answer where the log cannot tell.
 
 The trajectory is the simulator's pose at 10 Hz with white noise of 1 cm and 0.003 rad (about what
 KISS-ICP's 2.4 cm error in the lab allows; its errors are correlated over scans, white noise is not), so
-the bags' lidar and the lidar odometry are skipped to keep the benchmark's CPU time down (about 15 s of
-CPU per 200 s log, most of it the bootstrap).
+the bags' lidar and the lidar odometry are skipped to keep the benchmark's CPU time down (measured: 1 to
+2 s of CPU per 20 s log, 2 to 4 s per 60 s log, most of it the estimate's bootstrap).
 """
 
 from __future__ import annotations
