@@ -23,6 +23,7 @@ from mplog.cli import (
     bench_navigate,  # noqa: F401
     bench_planar,  # noqa: F401
     bench_report,  # noqa: F401
+    bench_verdict,  # noqa: F401
     calibrate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401
@@ -58,16 +59,25 @@ def _root(
 
 def main() -> None:
     """Entry point: user errors become one line on stderr and exit code 2; bugs keep their traceback.
-    Ctrl-C and SIGTERM end the run with every partial output removed (exit 130 and 143)."""
+    Ctrl-C and SIGTERM end the run with every partial output removed (exit 130 and 143).
+
+    A file-system error that reaches here (a file the command could not read or write: no permission, a
+    folder in the way, a full disk) is the user's to fix too, so it gets the same one line."""
     from mplog.io.atomic import Terminated, interrupts_as_exceptions
 
     interrupts_as_exceptions()
     try:
         app()
     except MplogError as exc:
-        message = " ".join(str(exc).split())
-        err_console.print(Text("mplog: error: ", style="bold red") + Text(message))
-        sys.exit(exc.exit_code)
+        _fail(str(exc), exc.exit_code)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(f"{where}{exc.strerror or exc}", 2)
     except KeyboardInterrupt as exc:
         err_console.print("mplog: terminated" if isinstance(exc, Terminated) else "mplog: interrupted")
         sys.exit(143 if isinstance(exc, Terminated) else 130)
+
+
+def _fail(message: str, code: int) -> None:
+    err_console.print(Text("mplog: error: ", style="bold red") + Text(" ".join(message.split())))
+    sys.exit(code)

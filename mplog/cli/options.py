@@ -76,6 +76,12 @@ FAULTS_FILE = typer.Option(
     "--fault overrides it.",
 )
 
+FAIL_ON_MISS = typer.Option(
+    False,
+    "--fail-on-miss",
+    help="Exit with code 1 when the run ends outside the goal tolerance or collided (for scripts and CI).",
+)
+
 
 def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Faults:
     """The faults that ``--faults FILE`` and the repeated ``--fault NAME=VALUE`` describe together."""

@@ -14,7 +14,7 @@ from typing import Any
 from mplog.errors import BagError
 from mplog.io.bag import Bag, open_bag
 from mplog.io.clock import choose_clocks
-from mplog.io.messages import message_time
+from mplog.io.messages import SCAN_TYPES, message_time
 from mplog.io.pointcloud import scan_decoder
 from mplog.io.topics import (
     TopicChoice,
@@ -58,6 +58,21 @@ def _choice(choice: TopicChoice | None) -> dict[str, Any] | None:
         "alternatives": list(choice.others),
         "reason": choice.reason,
     }
+
+
+def _why_no_scans(bag: Bag) -> str:
+    """Why no topic of the bag can serve as extract's scans, in one sentence."""
+    wanted = " or ".join(SCAN_TYPES)
+    empty = [t.name for t in bag.topics_of_type(SCAN_TYPES) if t.count == 0]
+    if empty:
+        return f"{', '.join(empty)} {'has' if len(empty) == 1 else 'have'} no messages"
+    others = [
+        f"{t.name} ({t.msgtype})" for t in bag.topics.values() if "scan" in t.msgtype.lower() or "Point" in t.msgtype
+    ]
+    if others:
+        verb = "is" if len(others) == 1 else "are"
+        return f"{', '.join(sorted(others))} {verb} not a scan type extract reads ({wanted})"
+    return f"the bag has no {wanted} topic"
 
 
 def bag_overview(
@@ -112,6 +127,8 @@ def bag_overview(
                 "clocks": {name: c.to_dict() for name, c in clocks.items()},
             },
         }
+        if scan is None:
+            overview["extract_would_use"]["scans_missing"] = _why_no_scans(bag)
         if scan is not None:
             decode = scan_decoder(scan.topic.msgtype)
             for _, receive, msg in bag.messages([scan.topic.name]):
