@@ -60,6 +60,6 @@ def test_long_topic_names_are_printed_whole_without_a_terminal(tmp_path, mplog):
     assert code == 0
     assert name in out, out
     assert (
-        "scans: none: the bag has no sensor_msgs/msg/PointCloud2 or velodyne_msgs/msg/VelodyneScan or sensor_msgs/msg/LaserScan topic"
-        in out
+        "scans: none: the bag has no sensor_msgs/msg/PointCloud2 or velodyne_msgs/msg/VelodyneScan "
+        "or sensor_msgs/msg/LaserScan topic" in out
     )
