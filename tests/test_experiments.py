@@ -21,19 +21,8 @@ from mplog import __version__
 from mplog.cli import app, main
 from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
 from mplog.experiments.runner import state_at
-from mplog.experiments.suite import (
-    CAP_RANGE,
-    CLEARANCE,
-    DISTANCES,
-    FAMILIES,
-    PAYLOAD_RANGE,
-    TORQUE_RANGE,
-    TYRE_RANGE,
-    _aborts,
-    _end_reasons,
-    draw_faults,
-    draw_scenarios,
-)
+from mplog.experiments.scenarios import CLEARANCE, FaultRanges, draw_faults
+from mplog.experiments.suite import DISTANCES, FAMILIES, _aborts, _end_reasons, draw_scenarios
 from mplog.experiments.table1 import PAPER
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
@@ -77,16 +66,22 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     assert doc["command"].startswith("mplog experiment table1 --output ") and "--condition left" in doc["command"]
     assert doc["library"]["cached"] and doc["library"]["clusters"] == len(library)
     rows = doc["rows"]
-    assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [("left", "dwa", [3, 2]), ("left", "mp", [3, 2])]
+    assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [("left", "dwa", [3, 2]), ("left", "ours", [3, 2])]
     for row in rows:
         assert row["faults"]["left_speed_cap"] == 5.0 and row["faults"]["right_speed_cap"] is None
         x, y, _ = row["end_point"]
         assert row["distance_to_goal"] == pytest.approx(math.hypot(x - 3.0, y - 2.0))
-        assert row["success"] == (row["distance_to_goal"] <= 0.25)
+        assert row["reached"] == (row["distance_to_goal"] <= 0.25)
+        assert row["success"] == (row["reached"] and row["collision_samples"] == 0)
+        assert row["stop_tolerance"] == 0.15 and row["time_limit"] == 8.0
         assert 0.0 < row["run_time"] <= 8.0 + 0.6 and row["path_length"] > 0.5  # mp stops for 0.5 s at the end
     assert "adaptation" in rows[1] and "recoveries" in rows[0]
-    assert rows[0]["at_ours_end"]["t"] == pytest.approx(min(rows[1]["run_time"], rows[0]["run_time"]))
+    at = rows[0]["at_ours_end"]
+    assert at["ours_ended_at"] == rows[1]["run_time"]
+    assert at["t"] == pytest.approx(min(rows[1]["run_time"], rows[0]["run_time"]))
+    assert doc["library"]["clustering"]["action"] == "cluster"  # the clustering's history entry
     md = (tmp_path / "a" / "table1.md").read_text()
+    assert f"| Left Constrained | (3, 2) | {rows[1]['run_time']:.2f} | " in md  # ours' end, not the DWA's
     assert f"Seed 0, mplog {__version__}" in md and doc["command"] in md
     paper = PAPER[("left", "dwa", (3.0, 2.0))]
     ours = rows[0]
@@ -113,11 +108,11 @@ def test_suite_end_to_end(tmp_path, cache, library) -> None:
     doc = json.loads((out / "suite.json").read_text())
     assert doc["format"] == "mplog.suite" and doc["n"] == 2
     assert [s["world"] for s in doc["scenarios"]] == ["lab", "open"]
-    assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [(0, "dwa"), (0, "mp"), (1, "dwa"), (1, "mp")]
+    assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [(0, "dwa"), (0, "ours"), (1, "dwa"), (1, "ours")]
     total = next(f for f in doc["families"] if f["family"] == "all")
-    assert total["mp"]["runs"] == 2 and total["mp"]["successes"] == sum(r["success"] for r in doc["runs"][1::2])
+    assert total["ours"]["runs"] == 2 and total["ours"]["successes"] == sum(r["success"] for r in doc["runs"][1::2])
     # The scenarios are the ones the library draws (the command drew them the same way).
-    drawn = draw_scenarios(2, 0, library)
+    drawn = draw_scenarios(2, 0, library.robot)
     assert json.loads(json.dumps([s.to_dict() for s in drawn])) == doc["scenarios"]
     md = (out / "suite.md").read_text()
     assert "| **all** | 2 |" in md and "suite.png" in md
@@ -127,6 +122,8 @@ def test_suite_end_to_end(tmp_path, cache, library) -> None:
 @pytest.mark.parametrize("family", FAMILIES)
 def test_fault_draws_stay_in_their_ranges(family) -> None:
     rng = np.random.default_rng(5)
+    r = FaultRanges()
+    CAP_RANGE, TYRE_RANGE, PAYLOAD_RANGE, TORQUE_RANGE = r.cap, r.tyre, r.payload, r.torque
     for _ in range(30):
         faults, words = draw_faults(family, rng)
         caps = [c for c in (faults.left_speed_cap, faults.right_speed_cap) if c is not None]
@@ -151,9 +148,9 @@ def test_fault_draws_stay_in_their_ranges(family) -> None:
 
 
 def test_scenarios_are_reachable_seeded_and_prefix_stable(library) -> None:
-    five = draw_scenarios(5, 3, library)
-    assert [s.to_dict() for s in draw_scenarios(3, 3, library)] == [s.to_dict() for s in five[:3]]
-    assert [s.to_dict() for s in draw_scenarios(5, 4, library)] != [s.to_dict() for s in five]
+    five = draw_scenarios(5, 3, library.robot)
+    assert [s.to_dict() for s in draw_scenarios(3, 3, library.robot)] == [s.to_dict() for s in five[:3]]
+    assert [s.to_dict() for s in draw_scenarios(5, 4, library.robot)] != [s.to_dict() for s in five]
     assert [s.family for s in five] == [FAMILIES[0], FAMILIES[0], FAMILIES[1], FAMILIES[1], FAMILIES[2]]
     for s in five:
         world = World.load(s.world)
@@ -243,7 +240,7 @@ def test_the_suite_explains_normal_navigations_aborts_by_kind():
         row(3, "dwa", velocity, (3.65, 0.0)),  # 0.35 m from the box at (4.3, 0)
         row(5, "dwa", velocity, (3.75, 0.3)),  # 0.25 m from it
         row(7, "dwa", plan, (0.0, 0.0), "global planner: no path from (0.00, 0.00) to the goal: every way out"),
-        row(7, "mp", "no plan: whatever", (0.0, 0.0)),
+        row(7, "ours", "no plan: whatever", (0.0, 0.0)),
         row(9, "dwa", "time limit", (0.0, 0.0)),
     ]
     aborts = _aborts(rows, 0.33)

@@ -10,7 +10,7 @@ import pytest
 from adapt_helpers import observed_library
 from typer.testing import CliRunner
 
-from mplog.adapt.localization import NoisyGroundTruth
+from mplog.localization import NoisyGroundTruth
 from mplog.adapt.navigate import run_adaptive
 from mplog.adapt.verify import STOP_TIME
 from mplog.cli import app, main
@@ -128,7 +128,7 @@ def test_cli_navigate_saves_result_library_and_plot(tmp_path, monkeypatch, capsy
 
 
 def test_kiss_icp_closes_the_loop_and_logs_its_scans(tmp_path) -> None:
-    from mplog.adapt.localization import LidarLocalizer
+    from mplog.localization import LidarLocalizer
     from mplog.io.bag import open_bag
     from mplog.sim.lidar import Vlp16
 

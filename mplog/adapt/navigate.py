@@ -9,7 +9,7 @@ against a primitive's second (``mplog bench navigate``), so a real robot would p
 while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
-that is within ``stop_tolerance`` and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
+that is within the task's ``stop_tolerance`` (the stop rule every navigator gets) and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
 (Stopping as well at the closest approach inside the task's tolerance saved up to 4 s of 20 in the bench
 but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
@@ -35,11 +35,11 @@ from typing import Any
 import numpy as np
 
 from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, end_pose_error
-from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.adapt.verify import STOP_TIME, observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, vote
 from mplog.errors import ConfigError, PlanningError
 from mplog.geometry import FloatArray, se2_compose
+from mplog.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.planning.penalty import DEFAULT_RADIUS, DEFAULT_STRENGTH, PenaltyGrid
@@ -74,8 +74,6 @@ class NavigatorSettings:
     planner: PlannerSettings = field(default_factory=_navigation_planner)
     consistency: ConsistencySettings = field(default_factory=ConsistencySettings)
     voting: VotingSettings = field(default_factory=VotingSettings)
-    stop_tolerance: float = DEFAULT_PLAN_TOLERANCE
-    """Metres: the robot stops as soon as it believes it is this close to the goal."""
     failure_xy: float = 1.0
     """Metres: a primitive that ends this far from where it promised is a failure for the penalty grid. Set well
     above what a capped wheel does to a one-second primitive (a 1 m/s primitive capped at 0.49 m/s misses by
@@ -89,7 +87,7 @@ class NavigatorSettings:
     loop without the paper's adaptation, for comparison)."""
 
     def __post_init__(self) -> None:
-        for name in ("stop_tolerance", "failure_xy", "penalty_radius", "resolution"):
+        for name in ("failure_xy", "penalty_radius", "resolution"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"navigator setting {name} must be a positive number, got {value}")
@@ -210,7 +208,7 @@ def _drive(
     planned_with: tuple[int, ...] | None = None
     while True:
         distance = float(np.hypot(*(pose[:2] - goal)))
-        if distance <= settings.stop_tolerance:
+        if distance <= task.stop_tolerance:
             return "goal reached", sim.time
         if sim.time >= task.time_limit - 1e-9:
             return "time limit", None
@@ -258,7 +256,7 @@ def _drive(
                 run_log.localization(sim.time, pose)
             if on_progress is not None:
                 on_progress(float(dt))
-            if float(np.hypot(*(pose[:2] - goal))) <= settings.stop_tolerance:
+            if float(np.hypot(*(pose[:2] - goal))) <= task.stop_tolerance:
                 stopped = "goal reached"
                 break
         record: dict[str, Any] = {
@@ -428,6 +426,5 @@ def navigator_settings(
         planner=_navigation_planner(plan_tolerance),
         consistency=ConsistencySettings(consistency_xy, consistency_yaw, consistency_xy, consistency_yaw),
         voting=VotingSettings(promote_at=promote_at, disable_at=disable_at, vote_cap=vote_cap),
-        stop_tolerance=plan_tolerance,
         adapt=adapt,
     )

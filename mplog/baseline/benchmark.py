@@ -11,7 +11,8 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-from mplog.baseline.navigator import Localization, default_calibration, run_dwa
+from mplog.baseline.calibration import default_calibration
+from mplog.baseline.navigator import Localization, run_dwa
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask, RunResult

@@ -199,6 +199,11 @@ def builtin_calibration(robot: Robot) -> TrackCalibration | None:
     return calibration if calibration.fits(robot) else None
 
 
+def default_calibration(robot: Robot) -> TrackCalibration:
+    """The shipped calibration of this exact robot, or a fresh one measured now on the healthy robot."""
+    return builtin_calibration(robot) or calibrate_track(robot)
+
+
 def _turn_sample(robot: Robot, record: SimRecord, v: float, w: float, start: float, sweep: float) -> TurnSample:
     """The rates of one turn from ``start`` to the moment its heading had changed by ``sweep``."""
     after = record.t >= start

@@ -13,10 +13,15 @@ The DWA forward-simulates the nominal unicycle and knows nothing of faults. Its 
 through a diff-drive layer calibrated once on the healthy robot (``mplog.baseline.calibration``): the
 robot's own controller turns twists into wheel speeds on the nominal track, so the baseline sends it
 ``track_scale`` times the yaw rate it wants, which yields exactly the wheel speeds of the effective track,
-as Jackal's diff_drive_controller with its wheel separation multiplier would. Feedback is wheel odometry
-on the same effective track (``--baseline-localization wheel-odometry``, the default), or the simulator's
-pose (``ground-truth``); the velocity the DWA starts its window from is odometry's in both cases, as
-move_base reads it from the odometry topic.
+as Jackal's diff_drive_controller with its wheel separation multiplier would. Feedback is any of the shared
+localizers (``mplog.localization``): wheel odometry on the same effective track (the default), the
+simulator's pose, or KISS-ICP on the simulated VLP-16 (as a real stack localizes with its lidar, AMCL or lidar
+odometry); the velocity the DWA starts its window from is wheel odometry's in every case, as move_base reads it
+from the odometry topic.
+
+Stopping: the DWA's ``xy_goal_tolerance`` is the task's ``stop_tolerance``, the same stop rule every navigator
+gets; success is judged afterwards on the true pose against the task's ``xy_tolerance``. Compute time: the
+simulation holds still while move_base computes a cycle, then runs one control period of the command.
 """
 
 from __future__ import annotations
@@ -30,30 +35,25 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
-from mplog.baseline.calibration import TrackCalibration, builtin_calibration, calibrate_track
+from mplog.baseline.calibration import TrackCalibration, default_calibration
 from mplog.baseline.dwa import DwaSettings
 from mplog.baseline.global_planner import GlobalPlanner
 from mplog.baseline.local_costmap import CostmapSettings, LocalCostmap
 from mplog.baseline.local_planner import LocalPlanner
 from mplog.baseline.move_base import MoveBase, MoveBaseSettings
-from mplog.baseline.odometry import WheelOdometry
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
+from mplog.localization import LOCALIZATIONS, GroundTruth, Localizer, WheelOdometryLocalizer, localizer_for
+from mplog.odometry.wheel import WheelOdometry
 from mplog.planning.costmap import Costmap
 from mplog.robot import Robot
 from mplog.sim.run_result import NavigationTask, RunResult
-from mplog.timeseries import Commands
+from mplog.timeseries import Commands, Trajectory
 
 if TYPE_CHECKING:
     from mplog.sim.run_log import RunLog
 
-Localization = Literal["wheel-odometry", "ground-truth"]
-LOCALIZATIONS = ("wheel-odometry", "ground-truth")
-
-
-def default_calibration(robot: Robot) -> TrackCalibration:
-    """The shipped calibration of this exact robot, or a fresh one measured now on the healthy robot."""
-    return builtin_calibration(robot) or calibrate_track(robot)
+Localization = Literal["wheel-odometry", "ground-truth", "kiss-icp"]
 
 
 def run_dwa(
@@ -61,7 +61,7 @@ def run_dwa(
     *,
     log: Path | None = None,
     on_progress: Callable[[float], None] | None = None,
-    localization: Localization = "wheel-odometry",
+    localization: Localization | Localizer = "wheel-odometry",
     calibration: TrackCalibration | None = None,
     dwa: DwaSettings | None = None,
     move_base: MoveBaseSettings | None = None,
@@ -69,19 +69,25 @@ def run_dwa(
 ) -> RunResult:
     """Drive ``task`` with normal navigation and return its result.
 
-    ``dwa`` defaults to dwa_local_planner's defaults with the robot's limits and the task's xy tolerance;
+    ``localization``: a localizer, or its name (``mplog.localization.LOCALIZATIONS``). ``dwa`` defaults to
+    dwa_local_planner's defaults with the robot's limits and the task's stop tolerance as ``xy_goal_tolerance``;
     ``calibration`` to ``default_calibration``. An unreachable goal raises ``PlanningError`` before the
     run starts; planning failures during the run are move_base's to handle.
     """
     from mplog.sim.dart_robot import SkidSteerSim
 
-    if localization not in LOCALIZATIONS:
+    if isinstance(localization, str) and localization not in LOCALIZATIONS:
         raise ConfigError(f"baseline localization '{localization}': use one of {', '.join(LOCALIZATIONS)}")
     wall_start = time.perf_counter()
     robot, goal = task.robot, np.asarray(task.goal, dtype=float)
     calibration = calibration or default_calibration(robot)
     scale = calibration.track_scale
-    dwa = dwa or DwaSettings.for_robot(robot, scale, xy_goal_tolerance=task.xy_tolerance)
+    localizer: Localizer
+    if localization == "wheel-odometry":  # the robot's odometry on this run's calibration
+        localizer = WheelOdometryLocalizer(robot, scale)
+    else:
+        localizer = localizer_for(localization, task) if isinstance(localization, str) else localization
+    dwa = dwa or DwaSettings.for_robot(robot, scale, xy_goal_tolerance=task.stop_tolerance)
     move_base = move_base or MoveBaseSettings()
     local_costmap = LocalCostmap(Costmap.from_world(task.world, robot.footprint_radius), robot.footprint, costmap)
     global_planner = GlobalPlanner(local_costmap, goal)
@@ -107,10 +113,11 @@ def run_dwa(
             run_log.event(t, doc)
 
     sim = SkidSteerSim(robot, task.world, task.faults, start=task.start)
-    odometry = WheelOdometry(robot, scale, task.start)
+    odometry = WheelOdometry(robot, scale, task.start)  # the twist move_base reads from the odometry topic
     navigator = MoveBase(move_base, LocalPlanner(dwa, local_costmap), make_plan, on_event)
     period = dwa.sim_period
     sent: list[tuple[float, float, float]] = []
+    believed: list[tuple[float, FloatArray]] = []
     cycle_times: list[float] = []
     end_reason = "time limit"
     run_log: RunLog | None = None
@@ -118,11 +125,19 @@ def run_dwa(
         if log is not None:
             from mplog.sim.run_log import RunLog
 
-            run_log = stack.enter_context(RunLog(log, task.truth("dwa", localization), robot.lidar_extrinsic))
+            lidar = localizer.name == "kiss-icp"
+            run_log = stack.enter_context(RunLog(log, task.truth("dwa", localizer.name), robot.lidar_extrinsic, lidar))
+            if lidar:
+                localizer.scan_sink = run_log.scan  # type: ignore[attr-defined]
+        pose = localizer.start(sim)
+        if sim.time > 0.0:  # the localizer let the robot stand still a moment (a first scan)
+            sent.append((0.0, 0.0, 0.0))
+            odometry.update(sim.record)
         # Stop when less than half a DART step is left: the simulator cannot step for less.
         while task.time_limit - sim.time > 0.5 * sim.time_step:
             t = clock[0] = sim.time
-            pose = odometry.pose if localization == "wheel-odometry" else np.array(sim.pose)
+            pose = localizer.pose(sim)
+            believed.append((t, pose))
             tick = time.perf_counter()
             cycle = navigator.cycle(t, pose, odometry.twist)
             cycle_times.append(time.perf_counter() - tick)
@@ -158,12 +173,16 @@ def run_dwa(
         "dwa",
         sim.record,
         Commands(t_sent, v_sent, w_sent),
-        localization=localization,
-        estimate=odometry.trajectory if localization == "wheel-odometry" else None,
+        localization=localizer.name,
+        estimate=None if isinstance(localizer, GroundTruth) or not believed else _trajectory(believed),
         end_reason=end_reason,
         wall_time=time.perf_counter() - wall_start,
         details=details,
     )
+
+
+def _trajectory(believed: list[tuple[float, FloatArray]]) -> Trajectory:
+    return Trajectory(np.array([t for t, _ in believed]), np.stack([p for _, p in believed]))
 
 
 def _with_headings(xy: FloatArray) -> FloatArray:

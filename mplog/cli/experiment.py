@@ -1,4 +1,5 @@
-"""``mplog experiment table1|suite``: the paper's Table I, and randomized scenarios beyond it."""
+"""``mplog experiment table1|suite|hard``: the paper's Table I, randomized scenarios beyond it, and the fair, hard
+benchmark of every arm."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from mplog.cli import options
 from mplog.cli.app import app
 
 experiment_app = typer.Typer(
-    help="Reproduce the paper's Table I and run randomized scenarios: normal navigation against ours, in DART.",
+    help="Reproduce the paper's Table I, run randomized scenarios and the hard benchmark: every method under the same "
+    "rules, in DART.",
     no_args_is_help=True,
 )
 app.add_typer(experiment_app, name="experiment")
@@ -34,8 +36,8 @@ AZIMUTH_STEP = typer.Option(1.0, "--azimuth-step", help="Degrees between the hea
 LOCALIZATION = typer.Option(
     "ground-truth",
     "--localization",
-    help="ground-truth: both methods get the simulator's pose; onboard: ours KISS-ICP, normal navigation wheel "
-    "odometry.",
+    help="The same for every method: ground-truth (the simulator's pose), onboard (KISS-ICP on the simulated VLP-16) "
+    "or wheel-odometry (the encoders).",
 )
 TABLE1_OUTPUT = typer.Option(Path("reports/table1"), "--output", "-o", help="Folder for table1.md, .json, figures.")
 CONDITION = typer.Option(
@@ -88,21 +90,23 @@ def table1_command(
     clusters: int = CLUSTERS,
     azimuth_step: float = AZIMUTH_STEP,
     localization: str = LOCALIZATION,
+    stop_tolerance: float = options.STOP_TOLERANCE,
+    xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
     cache: Path = CACHE,
 ) -> None:
     """The paper's Table I: both methods to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
     from mplog.experiments.healthy_log import HealthyLogSpec
-    from mplog.experiments.runner import check_localization
     from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
 
-    check_localization(localization)
     settings = Table1Settings(
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
         goals=_goals(goal) or GOALS,
         time_limit=time_limit,
         localization=localization,
+        stop_tolerance=stop_tolerance,
+        xy_tolerance=xy_tolerance,
         jobs=jobs,
     )
     result = run_table1(settings, output, cache or _default_cache(), _command(ctx))
@@ -123,21 +127,84 @@ def suite_command(
     clusters: int = CLUSTERS,
     azimuth_step: float = AZIMUTH_STEP,
     localization: str = LOCALIZATION,
+    stop_tolerance: float = options.STOP_TOLERANCE,
+    xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
     cache: Path = CACHE,
 ) -> None:
     """Random reachable goals in lab and open under random faults of five families; both methods each time."""
     from mplog.experiments.healthy_log import HealthyLogSpec
-    from mplog.experiments.runner import check_localization
     from mplog.experiments.suite import SuiteSettings, run_suite
 
-    check_localization(localization)
     settings = SuiteSettings(
         n=n,
         seed=seed,
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         localization=localization,
+        stop_tolerance=stop_tolerance,
+        xy_tolerance=xy_tolerance,
         jobs=jobs,
     )
     result = run_suite(settings, output, cache or _default_cache(), _command(ctx))
+    typer.echo(result.describe())
+
+
+HARD_OUTPUT = typer.Option(Path("reports/hard"), "--output", "-o", help="Folder for hard.md, hard.json, runs/, figures/.")
+HARD_N = typer.Option(28, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
+ARMS = typer.Option(
+    "ours,ours-no-adapt,dwa",
+    "--arms",
+    help="Comma-separated arms: ours, ours-no-adapt, ours-paper, ours-designed, ours-kept, dwa, mppi.",
+)
+WORLDS = typer.Option(
+    "warehouse,office,lab,open", "--worlds", help="Comma-separated worlds the scenarios take turns in."
+)
+FAMILIES = typer.Option(
+    "cap-one,cap-both,soft-tyre,payload,flat-battery,low-friction,compound",
+    "--families",
+    help="Comma-separated fault families: cap-one, cap-both, soft-tyre, payload, flat-battery, low-friction, compound.",
+)
+
+
+def _names(text: str) -> tuple[str, ...]:
+    return tuple(n.strip() for n in text.split(",") if n.strip())
+
+
+@experiment_app.command("hard")
+def hard_command(
+    ctx: typer.Context,
+    n: int = HARD_N,
+    seed: int = options.SEED,
+    arms: str = ARMS,
+    worlds: str = WORLDS,
+    families: str = FAMILIES,
+    output: Path = HARD_OUTPUT,
+    localization: str = LOCALIZATION,
+    stop_tolerance: float = options.STOP_TOLERANCE,
+    xy_tolerance: float = options.XY_TOLERANCE,
+    duration: float = DURATION,
+    clusters: int = CLUSTERS,
+    azimuth_step: float = AZIMUTH_STEP,
+    jobs: int = JOBS,
+    cache: Path = CACHE,
+) -> None:
+    """Every arm on the same hard scenarios (tight worlds, severe faults) under one set of rules, with statistics;
+    finished runs are kept, so an interrupted run resumes."""
+    from mplog.experiments.arms import parse_arms
+    from mplog.experiments.hard import HardSettings, run_hard
+    from mplog.experiments.healthy_log import HealthyLogSpec
+
+    settings = HardSettings(
+        n=n,
+        seed=seed,
+        arms=parse_arms(arms),
+        worlds=_names(worlds),
+        families=_names(families),
+        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
+        localization=localization,
+        stop_tolerance=stop_tolerance,
+        xy_tolerance=xy_tolerance,
+        jobs=jobs,
+    )
+    result = run_hard(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())

@@ -16,14 +16,13 @@ from mplog.cli.app import app
 
 PLANNERS = ("mp", "dwa")
 ROBOT = typer.Option(None, "--robot", help="Robot: a built-in name or a .toml; default the library's (else jackal).")
-LOCALIZATIONS = ("ground-truth", "kiss-icp")
+LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
 
 PLANNER = typer.Option("mp", "--planner", help="mp: adaptive motion primitives (needs --library); dwa: the baseline.")
 LIBRARY = typer.Option(None, "--library", help="Library the mp planner plans with and adapts (mplog.library).")
 START = typer.Option((0.0, 0.0, 0.0), "--start", help="Start X Y YAW (metres, radians); default the origin facing +x.")
 GOAL = typer.Option(..., "--goal", help="Goal X Y in metres.")
 TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds before the run is stopped.")
-XY_TOLERANCE = typer.Option(0.25, "--xy-tolerance", help="The goal counts as reached within this distance (m).")
 OUTPUT = typer.Option(Path("run.json"), "--output", "-o", help="Result file to write (mplog.run JSON).")
 LOG = typer.Option(None, "--log", help="Also write the run as a rosbag2 MCAP that mplog extract reads.")
 PLOT = typer.Option(None, "--plot", help="Also draw the driven path and the wheel speeds (PNG).")
@@ -31,13 +30,16 @@ SAVE_LIBRARY = typer.Option(None, "--save-library", help="mp: write the library 
 LOCALIZATION = typer.Option(
     "ground-truth",
     "--localization",
-    help="mp: where the robot's pose comes from: ground-truth (the simulator's) or kiss-icp (simulated VLP-16).",
+    help="mp: where the robot's pose comes from: ground-truth (the simulator's), wheel-odometry (encoders) or "
+    "kiss-icp (simulated VLP-16).",
 )
 POSE_NOISE = typer.Option(
     (0.0, 0.0), "--pose-noise", help="mp, ground-truth localization: Gaussian noise SIGMA_XY (m) SIGMA_YAW (rad)."
 )
 BASELINE_LOCALIZATION = typer.Option(
-    "wheel-odometry", "--baseline-localization", help="dwa: wheel-odometry (encoders, the default) or ground-truth."
+    "wheel-odometry",
+    "--baseline-localization",
+    help="dwa: wheel-odometry (encoders, the default), ground-truth or kiss-icp (simulated VLP-16, 1 degree).",
 )
 PLAN_TOLERANCE = typer.Option(0.15, "--plan-tolerance", help="mp: plans aim this close to the goal (m).")
 CONSISTENCY_XY = typer.Option(0.09, "--consistency-xy", help="mp: CCDMP/CCCMP position threshold (m).")
@@ -62,7 +64,8 @@ def navigate_command(
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
     time_limit: float = TIME_LIMIT,
-    xy_tolerance: float = XY_TOLERANCE,
+    xy_tolerance: float = options.XY_TOLERANCE,
+    stop_tolerance: float = options.STOP_TOLERANCE,
     seed: int = options.SEED,
     output: Path = OUTPUT,
     log: Path = LOG,
@@ -111,6 +114,7 @@ def navigate_command(
         faults=options.faults_from_options(faults_file, fault),
         time_limit=time_limit,
         xy_tolerance=xy_tolerance,
+        stop_tolerance=stop_tolerance,
         seed=seed,
     )
     with task(f"navigate ({planner}, simulated s)", total=time_limit, unit="s") as advance:
@@ -159,7 +163,7 @@ def navigate_command(
 def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, the_task):  # -> Localizer
     import numpy as np
 
-    from mplog.adapt import localization
+    from mplog import localization
     from mplog.errors import InputError
 
     if name not in LOCALIZATIONS:
@@ -174,5 +178,7 @@ def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, 
 
         return localization.LidarLocalizer(the_task.world, the_task.robot, rng, Vlp16(azimuth_step_deg=azimuth_step))
     if any(pose_noise):
+        if name != "ground-truth":
+            raise InputError("--pose-noise adds noise to the ground truth; it applies to --localization ground-truth")
         return localization.NoisyGroundTruth(pose_noise[0], pose_noise[1], rng)
-    return localization.GroundTruth()
+    return localization.localizer_for(name, the_task)

@@ -20,6 +20,15 @@ FAULT = typer.Option(
         "payload_kg, payload_offset ('x y z' m), torque_scale, friction. Applied over --faults."
     ),
 )
+STOP_TOLERANCE = typer.Option(
+    0.15,
+    "--stop-tolerance",
+    help="Every navigator stops when its own localization puts it this close to the goal (m); success is judged on "
+    "the true pose against --xy-tolerance.",
+)
+XY_TOLERANCE = typer.Option(
+    0.25, "--xy-tolerance", help="Success: the true end pose within this distance of the goal (m), and no collision."
+)
 FAULTS_FILE = typer.Option(None, "--faults", help="A TOML file of faults (NAME = VALUE lines); --fault overrides it.")
 
 

@@ -17,9 +17,9 @@ from mplog.sim.run_result import RunResult, WheelSpeeds
 from mplog.world import World
 
 EXPECTED, ACTUAL, CAP = "#2ca02c", "#1f5fbf", "#c00000"
-METHOD_COLOURS = {"dwa": "#e07000", "mp": "#1f5fbf"}
-METHOD_LABELS = {"dwa": "normal navigation (move_base + DWA)", "mp": "ours (adaptive MPs)"}
-SHORT_LABELS = {"dwa": "normal navigation", "mp": "ours"}
+METHOD_COLOURS = {"dwa": "#e07000", "ours": "#1f5fbf"}
+METHOD_LABELS = {"dwa": "normal navigation (move_base + DWA)", "ours": "ours (adaptive MPs)"}
+SHORT_LABELS = {"dwa": "normal navigation", "ours": "ours"}
 DPI = 80
 
 Case = tuple[Sequence[float], Mapping[str, RunResult]]
@@ -52,7 +52,7 @@ def plot_condition_wheels(path: str | Path, title: str, cases: Sequence[Case]) -
     plt = _pyplot()
     from matplotlib.lines import Line2D
 
-    rows = [(goal, method, runs[method]) for goal, runs in cases for method in ("dwa", "mp") if method in runs]
+    rows = [(goal, method, runs[method]) for goal, runs in cases for method in ("dwa", "ours") if method in runs]
     fig, axes = plt.subplots(len(rows), 2, figsize=(12, 2.1 * len(rows) + 1.2), squeeze=False, sharey=True)
     handles = [
         Line2D([], [], color=EXPECTED, lw=1.6, label="expected (what the controller commanded)"),
@@ -111,7 +111,7 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
         first = next(iter(runs.values()))
         sx, sy, _ = first.start
         gx, gy = goal
-        for method in ("dwa", "mp"):
+        for method in ("dwa", "ours"):
             run = runs[method]
             xy = run.trajectory.poses
             verdict = "reached" if run.success else "missed"
@@ -146,7 +146,7 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     width = 0.38
     rng = np.random.default_rng(0)  # jitter of the points only
     every = [tolerance, *(max(float(r["distance_to_goal"]), 1e-3) for r in rows)]
-    for k, method in enumerate(("dwa", "mp")):
+    for k, method in enumerate(("dwa", "ours")):
         offset = (k - 0.5) * width
         for j, family in enumerate(families):
             mine = [r for r in rows if r["family"] == family and r["method"] == method]
@@ -171,7 +171,7 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     ax_dist.set_ylabel("distance to goal at the end (m, log scale)")
     ax_dist.set_title("distance to goal of every run (black bar: median)", fontsize=11)
     ax_dist.grid(True, axis="y", color="#dddddd", lw=0.4, which="both")
-    handles = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "mp")]
+    handles = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "ours")]
     handles.append(Line2D([], [], color=CAP, ls="--", label=f"success tolerance {tolerance:g} m"))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 1))

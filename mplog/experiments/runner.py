@@ -1,12 +1,13 @@
-"""Run both navigators on the same tasks: normal navigation (``dwa``) and ours (``mp``), in one process or two.
+"""Run arms on the same tasks, in one process or several, and check that they ran under the same rules.
 
-Every run starts from its own fresh copy of the healthy library, so a run's result depends only on its
-task, the library and the localization, never on which runs came before or on which worker ran it: the
-process pool (``jobs``) changes the wall time, not the results.
+Every run starts from its own fresh copy of the libraries, so a run's result depends only on its task, the
+arm and the localization, never on which runs came before or on which worker ran it: the process pool
+(``jobs``) changes the wall time, not the results.
 
-Localization (``--localization``): ``ground-truth`` gives both navigators the simulator's pose, so the
-comparison is of the planners alone; ``onboard`` gives each what it would have on the robot: ours KISS-ICP on
-the simulated VLP-16 (the paper localized with lidar, BLAM), the baseline wheel odometry.
+Localization (``--localization``), the same for every arm: ``ground-truth`` gives each the simulator's pose,
+so the comparison is of the planners alone; ``onboard`` gives each KISS-ICP on the simulated VLP-16 (the
+paper localized with lidar, and a real move_base stack with AMCL or lidar odometry); ``wheel-odometry`` gives
+each the encoders.
 """
 
 from __future__ import annotations
@@ -15,111 +16,117 @@ import math
 import re
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from mplog.errors import ConfigError
-from mplog.primitives.library import Library
+from mplog.experiments.arms import ArmInput, run_arm
+from mplog.experiments.fairness import check_same_rules, rules_of
 from mplog.sim.run_result import NavigationTask, RunResult
 
-METHODS = ("dwa", "mp")
-"""Normal navigation (move_base with DWA, ``mplog.baseline``) and ours (adaptive MPs, ``mplog.adapt``)."""
-METHOD_NAMES = {"dwa": "normal navigation (move_base + DWA)", "mp": "ours (adaptive MPs)"}
-LOCALIZATIONS = ("ground-truth", "onboard")
-LIDAR_AZIMUTH_STEP = 1.0
-"""Degrees between the simulated VLP-16's firings when ours localizes on board (as in the healthy log)."""
+METHODS = ("dwa", "ours")
+"""The arms Table I and the suite compare: normal navigation and ours (``mplog.experiments.arms``)."""
+METHOD_NAMES = {"dwa": "normal navigation (move_base + DWA)", "ours": "ours (adaptive MPs)"}
+LOCALIZATIONS = {"ground-truth": "ground-truth", "onboard": "kiss-icp", "wheel-odometry": "wheel-odometry"}
+"""``--localization`` -> the localizer every arm gets (``mplog.localization``)."""
 
 
 @dataclass(frozen=True)
 class Trial:
-    """One task both methods drive; ``meta`` says what it stands for (condition, fault family, ...)."""
+    """One task every arm drives; ``meta`` says what it stands for (condition, fault family, ...)."""
 
     name: str
     task: NavigationTask
     meta: dict[str, Any]
+    warmups: tuple[NavigationTask, ...] = ()
+    """Earlier runs of the same robot, for an arm that keeps its library (``ours-kept``)."""
 
 
-def check_localization(localization: str) -> None:
+def check_localization(localization: str) -> str:
+    """The localizer name ``--localization`` stands for; a one-line error for anything else."""
     if localization not in LOCALIZATIONS:
         raise ConfigError(f"--localization must be one of {', '.join(LOCALIZATIONS)}, got '{localization}'")
+    return LOCALIZATIONS[localization]
 
 
-def run_method(method: str, task: NavigationTask, library: dict[str, Any], localization: str) -> RunResult:
-    """One run of ``method`` on ``task``; ``library`` is a library document (a fresh copy is adapted)."""
-    if method == "dwa":
-        from mplog.baseline import run_dwa
-
-        return run_dwa(task, localization="ground-truth" if localization == "ground-truth" else "wheel-odometry")
-    from mplog.adapt.localization import GroundTruth, LidarLocalizer
-    from mplog.adapt.navigate import run_adaptive
-    from mplog.odometry.lidar import OdometryConfig
-    from mplog.sim.lidar import Vlp16
-
-    localizer: Any = GroundTruth()
-    if localization == "onboard":
-        rng = np.random.default_rng(task.seed)
-        lidar = Vlp16(azimuth_step_deg=LIDAR_AZIMUTH_STEP)
-        localizer = LidarLocalizer(task.world, task.robot, rng, lidar, OdometryConfig(threads=1))  # repeatable
-    return run_adaptive(task, Library.from_dict(library), localizer=localizer)
+def describe_localization(localization: str) -> str:
+    return {
+        "ground-truth": "the simulator's pose for every method",
+        "onboard": "on board, KISS-ICP on the simulated VLP-16 for every method",
+        "wheel-odometry": "wheel odometry (the encoders) for every method",
+    }[localization]
 
 
 def run_trials(
     trials: Sequence[Trial],
-    library: Library,
-    localization: str = "ground-truth",
+    arms: Sequence[str],
+    inputs: ArmInput,
     jobs: int = 1,
-    on_run: Callable[[Trial, str, RunResult], None] | None = None,
+    on_run: Callable[[int, str, RunResult], None] | None = None,
+    skip: Callable[[int, str], bool] | None = None,
 ) -> list[dict[str, RunResult]]:
-    """Both methods on every trial, in trial order: ``[{"dwa": run, "mp": run}, ...]``.
+    """Every arm on every trial, in trial order: ``[{arm: run, ...}, ...]``; each trial's runs checked for the same
+    rules. ``inputs`` carries the localization and libraries (its task is replaced by each trial's).
 
-    ``jobs`` > 1 runs that many processes; ``on_run`` is called as each run finishes (for progress).
+    ``jobs`` > 1 runs that many processes; ``on_run(trial_index, arm, run)`` is called as each run finishes (to
+    write it, for progress); ``skip(trial_index, arm)`` leaves runs out (already done), and those are absent.
     """
-    check_localization(localization)
     if jobs < 1:
         raise ConfigError(f"--jobs must be at least 1, got {jobs}")
-    doc = library.to_dict()
-    work = [(i, method) for i in range(len(trials)) for method in METHODS]
+    work = [(i, a) for i in range(len(trials)) for a in arms if skip is None or not skip(i, a)]
     results: list[dict[str, RunResult]] = [{} for _ in trials]
 
-    def done(i: int, method: str, run: RunResult) -> None:
-        results[i][method] = run
+    def given(i: int) -> ArmInput:
+        return replace(inputs, task=trials[i].task, warmups=trials[i].warmups)
+
+    def done(i: int, arm: str, run: RunResult) -> None:
+        results[i][arm] = run
         if on_run is not None:
-            on_run(trials[i], method, run)
+            on_run(i, arm, run)
 
     if jobs == 1:
-        for i, method in work:
-            done(i, method, run_method(method, trials[i].task, doc, localization))
-        return results
-    import multiprocessing
+        for i, arm in work:
+            done(i, arm, run_arm(arm, given(i)))
+    else:
+        import multiprocessing
 
-    # Spawned workers: DART and KISS-ICP are not fork-safe once the parent has used them.
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(run_method, m, trials[i].task, doc, localization): (i, m) for i, m in work}
-        for future in as_completed(futures):
-            done(*futures[future], future.result())
-    return [{m: r[m] for m in METHODS} for r in results]
+        # Spawned workers: DART and KISS-ICP are not fork-safe once the parent has used them.
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(run_arm, a, given(i)): (i, a) for i, a in work}
+            for future in as_completed(futures):
+                done(*futures[future], future.result())
+    ordered = [{a: r[a] for a in arms if a in r} for r in results]
+    for trial, runs in zip(trials, ordered, strict=True):
+        check_same_rules({a: rules_of(r) for a, r in runs.items()}, trial.name)
+    return ordered
 
 
 def run_row(run: RunResult) -> dict[str, Any]:
     """A run's headline numbers and what its navigator did, JSON-ready (no trajectories)."""
     x, y, yaw = run.end_point
     row: dict[str, Any] = {
-        "method": run.planner,
+        "planner": run.planner,
         "localization": run.localization,
         "success": run.success,
+        "reached": run.reached,
         "distance_to_goal": run.distance_to_goal,
         "end_point": [x, y, yaw],
         "path_length": run.path_length,
         "run_time": run.run_time,
         "end_reason": run.end_reason,
         "collision_samples": run.collision_samples,
+        "contact_time": run.contact_time,
+        "stop_tolerance": run.stop_tolerance,
+        "time_limit": run.time_limit,
         "wall_time": run.wall_time,
     }
     if "adaptation" in run.details:
         keep = ("steps", "upvotes", "downvotes", "candidates_born", "candidates_promoted", "clusters_disabled")
         row["adaptation"] = {k: run.details["adaptation"][k] for k in keep}
+    if "warmups" in run.details:
+        row["warmups"] = run.details["warmups"]
     if "recoveries" in run.details:
         row["recoveries"] = list(run.details["recoveries"])
         row["local_planner_failures"] = run.details["local_planner_failures"]

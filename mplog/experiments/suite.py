@@ -4,15 +4,14 @@ Scenario ``i`` of seed ``S`` is drawn from its own generator (``default_rng([S, 
 first ten scenarios of ``--n 50``. Worlds alternate (even ``i`` lab, odd open) and the fault families take
 turns in pairs, so every family gets as many scenarios as the others, half in each world.
 
-- Start: a random pose (uniform heading) whose cell keeps ``CLEARANCE`` metres between the robot's disk
-  and the nearest obstacle. Goal: a random point with the same clearance, ``DISTANCES[world]`` metres from
-  the start in a straight line, that the healthy library can reach: the MP planner (the adaptive
-  navigator's first plan, to the task's tolerance) and an 8-connected grid A* that keeps the footprint's whole
-  disk clear (``grid_astar``) both find a path on the world's ground-truth costmap. Draws that fail are
-  redrawn. (The baseline's own global planner, navfn on costmap_2d costs, lets the centre come as close as the
-  inscribed radius; the draw keeps the stricter check, so the scenarios are the same as before it changed.)
+- Start: a random pose (uniform heading) and a goal ``DISTANCES[world]`` metres from it in a straight line,
+  drawn and checked without any method under test (``mplog.experiments.scenarios``): both keep ``CLEARANCE``
+  metres between the robot's disk and the nearest obstacle, and an 8-connected grid A* that keeps the whole disk
+  clear joins them on the world's ground-truth costmap, bounded by expansions, not by a clock. Draws that fail
+  are redrawn.
 - Time limit: ``BASE_TIME`` plus ``TIME_PER_METRE`` for every metre of that grid path's length
   (about 28 s for the paper's 3.6 m; the paper's and Table I's 20 s are too short for the 10 m of open).
+  Every method stops by the same rule (the task's stop tolerance) and on the same localization.
 - Faults, one family per scenario (``FAMILIES``): one side capped at 3 to 7 rad/s (the side drawn); both
   sides capped at one value in 3 to 7 rad/s; soft tyres on one side, both wheels of the side drawn at a
   radius scale of 0.85 to 0.95 (the paper's "missing air in the wheel of one side"); a payload of 5 to 15 kg
@@ -33,65 +32,44 @@ import re
 import time
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from mplog import __version__
-from mplog.errors import InputError, PlanningError
+from mplog.errors import InputError
+from mplog.experiments.arms import ArmInput
+from mplog.experiments.fairness import COMPUTE_TIME
 from mplog.experiments.figures import plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
-from mplog.experiments.runner import METHOD_NAMES, METHODS, Trial, reason_kind, run_row, run_trials
+from mplog.experiments.runner import (
+    METHOD_NAMES,
+    METHODS,
+    Trial,
+    check_localization,
+    describe_localization,
+    reason_kind,
+    run_row,
+    run_trials,
+)
+from mplog.experiments.scenarios import CLEARANCE, FaultRanges, Scenario, WorldCheck, draw_faults
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import write_document
-from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import grid_astar
-from mplog.primitives.library import Library
 from mplog.progress import task
-from mplog.sim.faults import Faults
-from mplog.sim.run_result import DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
+from mplog.robot import Robot
+from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
 from mplog.world import World
 
 SUITE_FORMAT_VERSION = 1
 WORLDS = ("lab", "open")
 FAMILIES = ("one side capped", "both capped", "soft tyres, one side", "payload", "flat battery")
-CAP_RANGE = (3.0, 7.0)
-"""rad/s of a capped side (the paper's 5 in the middle)."""
-TYRE_RANGE = (0.85, 0.95)
-PAYLOAD_RANGE = (5.0, 15.0)
-"""kg, carried at base_link."""
-TORQUE_RANGE = (0.5, 0.8)
+RANGES = FaultRanges()
 DISTANCES = {"lab": (2.0, 6.0), "open": (3.0, 10.0)}
 """Straight-line metres from start to goal, by world."""
-CLEARANCE = 0.3
-"""Metres between the robot's disk and the nearest obstacle at the start and the goal."""
 BASE_TIME, TIME_PER_METRE = 10.0, 5.0
-MAX_DRAWS = 1000
-CHECK_TIME_LIMIT = 2.0
-"""Seconds the reachability check's MP search may take."""
-
-
-@dataclass(frozen=True)
-class Scenario:
-    index: int
-    world: str
-    family: str
-    fault: str
-    """The drawn fault in words (which side, how much)."""
-    faults: Faults
-    start: tuple[float, float, float]
-    goal: tuple[float, float]
-    grid_path_length: float
-    """Metres of the grid planner's shortest path on the ground-truth costmap."""
-    time_limit: float
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["faults"] = self.faults.to_dict()
-        return d
 
 
 @dataclass(frozen=True)
@@ -100,87 +78,31 @@ class SuiteSettings:
     seed: int = 0
     spec: HealthyLogSpec = field(default_factory=HealthyLogSpec)
     localization: str = "ground-truth"
+    stop_tolerance: float = DEFAULT_STOP_TOLERANCE
+    xy_tolerance: float = DEFAULT_XY_TOLERANCE
     jobs: int = 1
 
     def __post_init__(self) -> None:
+        check_localization(self.localization)
         if self.n < 1:
             raise InputError(f"--n must be at least 1, got {self.n}")
         if self.seed < 0:
             raise InputError(f"--seed must be 0 or more, got {self.seed}")
 
 
-def draw_faults(family: str, rng: np.random.Generator) -> tuple[Faults, str]:
-    """A fault set of ``family`` and its description in words."""
-    if family == "one side capped":
-        side = str(rng.choice(["left", "right"]))
-        cap = round(float(rng.uniform(*CAP_RANGE)), 2)
-        return Faults(**{f"{side}_speed_cap": cap}), f"{side} side capped at {cap:.2f} rad/s"
-    if family == "both capped":
-        cap = round(float(rng.uniform(*CAP_RANGE)), 2)
-        return Faults(left_speed_cap=cap, right_speed_cap=cap), f"both sides capped at {cap:.2f} rad/s"
-    if family == "soft tyres, one side":
-        side = str(rng.choice(["left", "right"]))
-        scale = round(float(rng.uniform(*TYRE_RANGE)), 3)
-        wheels = ("fl", "rl") if side == "left" else ("fr", "rr")
-        return Faults(**{f"wheel_radius_scale_{w}": scale for w in wheels}), f"{side} tyres at {scale:.3f} radius"
-    if family == "payload":
-        kg = round(float(rng.uniform(*PAYLOAD_RANGE)), 1)
-        return Faults(payload_kg=kg), f"{kg:.1f} kg payload"
-    if family == "flat battery":
-        scale = round(float(rng.uniform(*TORQUE_RANGE)), 2)
-        return Faults(torque_scale=scale), f"torque limit x {scale:.2f}"
-    raise InputError(f"fault family '{family}': use one of {', '.join(FAMILIES)}")
-
-
-class _WorldCheck:
-    """A world's costmap and the healthy library's planner on it, to draw reachable starts and goals."""
-
-    def __init__(self, world: World, library: Library) -> None:
-        self.world = world
-        self.costmap = Costmap.from_world(world, library.robot.footprint_radius)
-        settings = PlannerSettings(xy_tolerance=DEFAULT_XY_TOLERANCE, time_limit=CHECK_TIME_LIMIT)
-        self.planner = MotionPlanner(library.enabled_exemplars(), self.costmap, settings)
-        self.min_clearance = library.robot.footprint_radius + CLEARANCE
-
-    def free_point(self, rng: np.random.Generator) -> np.ndarray:
-        xmin, xmax, ymin, ymax = self.world.bounds
-        for _ in range(MAX_DRAWS):
-            xy = rng.uniform([xmin, ymin], [xmax, ymax])
-            if float(self.costmap.clearance_at(xy)) >= self.min_clearance:
-                return xy
-        raise InputError(f"world {self.world.name}: found no free point in {MAX_DRAWS} draws")
-
-    def reachable(self, start: tuple[float, float, float], goal: tuple[float, float]) -> float | None:
-        """Metres of the grid path when both planners reach ``goal`` from ``start``, else None."""
-        try:
-            self.planner.plan(start, goal)
-            return grid_astar(self.costmap, start[:2], goal).length
-        except PlanningError:
-            return None
-
-
-def draw_scenario(index: int, seed: int, check: _WorldCheck) -> Scenario:
+def draw_scenario(index: int, seed: int, check: WorldCheck) -> Scenario:
     """Scenario ``index`` of ``seed`` in ``check``'s world (its family set by the index)."""
     rng = np.random.default_rng([seed, index])
     family = FAMILIES[(index // len(WORLDS)) % len(FAMILIES)]
-    faults, fault = draw_faults(family, rng)
-    lo, hi = DISTANCES.get(check.world.name, DISTANCES["open"])
-    for _ in range(MAX_DRAWS):
-        sx, sy = check.free_point(rng)
-        start = (round(float(sx), 2), round(float(sy), 2), round(float(rng.uniform(-math.pi, math.pi)), 3))
-        gx, gy = check.free_point(rng)
-        goal = (round(float(gx), 2), round(float(gy), 2))
-        if not lo <= math.hypot(goal[0] - start[0], goal[1] - start[1]) <= hi:
-            continue
-        length = check.reachable(start, goal)
-        if length is not None:
-            limit = float(math.ceil(BASE_TIME + TIME_PER_METRE * length))
-            return Scenario(index, check.world.name, family, fault, faults, start, goal, length, limit)
-    raise InputError(f"world {check.world.name}: no reachable start and goal in {MAX_DRAWS} draws")
+    faults, fault = draw_faults(family, rng, RANGES)
+    distances = DISTANCES.get(check.world.name, DISTANCES["open"])
+    start, goal, length = check.draw_route(rng, straight=distances)
+    limit = float(math.ceil(BASE_TIME + TIME_PER_METRE * length))
+    return Scenario(index, check.world.name, family, fault, faults, start, goal, length, limit)
 
 
-def draw_scenarios(n: int, seed: int, library: Library) -> list[Scenario]:
-    checks = {name: _WorldCheck(World.load(name), library) for name in WORLDS}
+def draw_scenarios(n: int, seed: int, robot: Robot) -> list[Scenario]:
+    checks = {name: WorldCheck(World.load(name), robot) for name in WORLDS}
     return [draw_scenario(i, seed, checks[WORLDS[i % len(WORLDS)]]) for i in range(n)]
 
 
@@ -196,9 +118,10 @@ class Suite:
     def describe(self) -> str:
         n = len(self.scenarios)
         reached = {m: sum(r[m].success for r in self.runs) for m in METHODS}
+        tol = self.settings.xy_tolerance
         return (
-            f"suite: {n} scenarios in {', '.join(WORLDS)}; within {DEFAULT_XY_TOLERANCE:g} m: normal navigation "
-            f"{reached['dwa']}/{n}, ours {reached['mp']}/{n}; {self.wall_time:.0f} s -> {self.written[0].parent}/"
+            f"suite: {n} scenarios in {', '.join(WORLDS)}; within {tol:g} m without collision: normal navigation "
+            f"{reached['dwa']}/{n}, ours {reached['ours']}/{n}; {self.wall_time:.0f} s -> {self.written[0].parent}/"
         )
 
 
@@ -208,7 +131,7 @@ def run_suite(settings: SuiteSettings, output: str | Path, cache: str | Path, co
     output = Path(output)
     healthy = healthy_library(settings.spec, cache)
     library, worlds = healthy.library, {name: World.load(name) for name in WORLDS}
-    scenarios = draw_scenarios(settings.n, settings.seed, library)
+    scenarios = draw_scenarios(settings.n, settings.seed, library.robot)
     trials = [
         Trial(
             f"{s.index:03d}",
@@ -219,14 +142,17 @@ def run_suite(settings: SuiteSettings, output: str | Path, cache: str | Path, co
                 start=s.start,
                 faults=s.faults,
                 time_limit=s.time_limit,
+                xy_tolerance=settings.xy_tolerance,
+                stop_tolerance=settings.stop_tolerance,
                 seed=settings.seed,
             ),
             {"scenario": s.index},
         )
         for s in scenarios
     ]
-    with task("suite: runs", total=2 * len(trials)) as advance:
-        runs = run_trials(trials, library, settings.localization, settings.jobs, on_run=lambda *_: advance())
+    inputs = ArmInput(trials[0].task, check_localization(settings.localization), library.to_dict())
+    with task("suite: runs", total=len(METHODS) * len(trials)) as advance:
+        runs = run_trials(trials, METHODS, inputs, settings.jobs, on_run=lambda *_: advance())
     written = _write(output, settings, healthy, scenarios, runs, command, started)
     return Suite(settings, healthy, scenarios, runs, time.perf_counter() - started, written)
 
@@ -241,17 +167,19 @@ def _write(
     started: float,
 ) -> list[Path]:
     rows = [
-        {"scenario": s.index, "world": s.world, "family": s.family, "fault": s.fault, **run_row(r[m])}
+        {"scenario": s.index, "world": s.world, "family": s.family, "fault": s.fault, "method": m, **run_row(r[m])}
         for s, r in zip(scenarios, runs, strict=True)
         for m in METHODS
     ]
-    figure = plot_suite(output / "suite.png", rows, FAMILIES, DEFAULT_XY_TOLERANCE)
+    figure = plot_suite(output / "suite.png", rows, FAMILIES, settings.xy_tolerance)
     body = {
         "command": command,
         "seed": settings.seed,
         "n": settings.n,
         "localization": settings.localization,
-        "xy_tolerance": DEFAULT_XY_TOLERANCE,
+        "xy_tolerance": settings.xy_tolerance,
+        "stop_tolerance": settings.stop_tolerance,
+        "compute_time": COMPUTE_TIME,
         "library": {
             "spec": healthy.spec.to_dict(),
             "primitives": healthy.library.member_count,
@@ -262,10 +190,10 @@ def _write(
         },
         "draws": {
             "families": list(FAMILIES),
-            "cap_range": CAP_RANGE,
-            "tyre_range": TYRE_RANGE,
-            "payload_range": PAYLOAD_RANGE,
-            "torque_range": TORQUE_RANGE,
+            "cap_range": RANGES.cap,
+            "tyre_range": RANGES.tyre,
+            "payload_range": RANGES.payload,
+            "torque_range": RANGES.torque,
             "distances": DISTANCES,
             "clearance": CLEARANCE,
             "time_limit": {"base": BASE_TIME, "per_metre": TIME_PER_METRE},
@@ -391,8 +319,8 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         f"Scenarios: even ones in `lab`, odd ones in `open`; a random start (any heading) and goal, each "
         f"{draws['clearance']:g} m clear of obstacles, {draws['distances']['lab'][0]:g} to "
         f"{draws['distances']['lab'][1]:g} m apart in lab and {draws['distances']['open'][0]:g} to "
-        f"{draws['distances']['open'][1]:g} m in open, reachable by the healthy library's MP planner and by an "
-        "8-connected grid A* on the ground-truth costmap that keeps the footprint's whole disk clear; time limit "
+        f"{draws['distances']['open'][1]:g} m in open, joined by an 8-connected grid A* on the ground-truth costmap "
+        "that keeps the footprint's whole disk clear (no method under test takes part in the draw); time limit "
         f"{draws['time_limit']['base']:g} s + {draws['time_limit']['per_metre']:g} s per metre of that grid path. "
         "Fault families take turns: one side "
         f"capped at {draws['cap_range'][0]:g} to {draws['cap_range'][1]:g} rad/s (side drawn); both sides capped at "
@@ -400,16 +328,14 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         f"{draws['tyre_range'][0]:g} to {draws['tyre_range'][1]:g}; a {draws['payload_range'][0]:g} to "
         f"{draws['payload_range'][1]:g} kg payload at base_link; a flat battery, torque limit scaled by "
         f"{draws['torque_range'][0]:g} to {draws['torque_range'][1]:g}. Localization: "
-        + (
-            "the simulator's pose for both methods."
-            if body["localization"] == "ground-truth"
-            else "ours KISS-ICP on the simulated VLP-16, normal navigation wheel odometry."
-        )
-        + f" Success: ending within {tol:g} m of the goal.",
+        + describe_localization(body["localization"])
+        + f". Both methods stop when their own localization puts them within {body['stop_tolerance']:g} m of the "
+        f"goal; {body['compute_time']}. Success: ending within {tol:g} m of the goal (true pose) without touching "
+        "an obstacle.",
         "",
         "| Fault family | scenarios | normal navigation: success | distance to goal median / 90% / max (m) "
-        "| ours: success | distance to goal median / 90% / max (m) |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| collided | ours: success | distance to goal median / 90% / max (m) | collided |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for entry in body["families"]:
         cells = []
@@ -419,7 +345,7 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
             dist = (
                 f"{m['distance_median']:.2f} / {m['distance_p90']:.2f} / {m['distance_max']:.2f}" if m["runs"] else "-"
             )
-            cells += [rate, dist]
+            cells += [rate, dist, str(m["collided"]) if m["runs"] else "-"]
         name = f"**{entry['family']}**" if entry["family"] == "all" else entry["family"]
         lines.append(f"| {name} | {entry['dwa']['runs']} | " + " | ".join(cells) + " |")
     lines += ["", *_end_reasons(body), "", "![success rate and distance to goal per fault family](suite.png)"]
@@ -434,7 +360,7 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         cells = []
         for method in METHODS:
             run = pair[method]
-            mark = "ok" if run.success else "**miss**"
+            mark = "ok" if run.success else "**collided**" if run.reached else "**miss**"
             reason = run.end_reason if len(run.end_reason) <= 50 else run.end_reason[:48].rstrip() + "..."
             cells.append(f"{mark} {run.distance_to_goal:.3f} m, {run.run_time:.1f} s ({reason})")
         lines.append(

@@ -10,6 +10,10 @@ against actual wheel speed per side over time for both methods, and both methods
 
 The paper recorded move_base "at the end time of our method"; every baseline run here runs to its own end
 (move_base's goal reached or abort, or the time limit), and its state at the moment ours ended is given too.
+
+Both methods follow the same rules (``mplog.experiments.fairness``): the same stop tolerance on their own
+localization, the same localization, time limit and world; success is the true end pose within the
+tolerance without a collision.
 """
 
 from __future__ import annotations
@@ -27,13 +31,23 @@ from mplog import __version__
 from mplog.errors import InputError
 from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
-from mplog.experiments.runner import METHODS, Trial, run_row, run_trials, state_at
+from mplog.experiments.arms import ArmInput
+from mplog.experiments.fairness import COMPUTE_TIME
+from mplog.experiments.runner import (
+    METHODS,
+    Trial,
+    check_localization,
+    describe_localization,
+    run_row,
+    run_trials,
+    state_at,
+)
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import write_document
 from mplog.progress import task
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
-from mplog.sim.run_result import NavigationTask, RunResult
+from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
 from mplog.world import World
 
 TABLE_FORMAT_VERSION = 1
@@ -53,20 +67,20 @@ GOALS: tuple[tuple[float, float], ...] = ((3.0, 2.0), (3.0, -2.0))
 PAPER: dict[tuple[str, str, tuple[float, float]], tuple[float, tuple[float, float], float, float, int]] = {
     ("normal", "dwa", (3.0, 2.0)): (3.35, (3.05, 2.22), 6.87, 0.22, 1),
     ("normal", "dwa", (3.0, -2.0)): (3.27, (2.52, -1.81), 6.67, 0.51, 1),
-    ("normal", "mp", (3.0, 2.0)): (3.91, (3.17, 2.03), 7.62, 0.27, 1),
-    ("normal", "mp", (3.0, -2.0)): (4.06, (3.25, -1.78), 7.62, 0.33, 1),
+    ("normal", "ours", (3.0, 2.0)): (3.91, (3.17, 2.03), 7.62, 0.27, 1),
+    ("normal", "ours", (3.0, -2.0)): (4.06, (3.25, -1.78), 7.62, 0.33, 1),
     ("right", "dwa", (3.0, 2.0)): (6.01, (5.25, -0.74), 15.06, 3.54, 0),
     ("right", "dwa", (3.0, -2.0)): (6.40, (3.70, -3.27), 15.10, 1.45, 0),
-    ("right", "mp", (3.0, 2.0)): (5.20, (3.65, 1.68), 15.01, 0.73, 1),
-    ("right", "mp", (3.0, -2.0)): (5.73, (3.29, -2.71), 15.01, 0.77, 1),
+    ("right", "ours", (3.0, 2.0)): (5.20, (3.65, 1.68), 15.01, 0.73, 1),
+    ("right", "ours", (3.0, -2.0)): (5.73, (3.29, -2.71), 15.01, 0.77, 1),
     ("left", "dwa", (3.0, 2.0)): (7.12, (5.10, 2.96), 17.05, 2.31, 0),
     ("left", "dwa", (3.0, -2.0)): (4.76, (4.19, 0.98), 12.04, 3.21, 0),
-    ("left", "mp", (3.0, 2.0)): (6.04, (2.55, 1.74), 17.00, 0.52, 1),
-    ("left", "mp", (3.0, -2.0)): (4.65, (3.15, -1.84), 12.01, 0.21, 1),
+    ("left", "ours", (3.0, 2.0)): (6.04, (2.55, 1.74), 17.00, 0.52, 1),
+    ("left", "ours", (3.0, -2.0)): (4.65, (3.15, -1.84), 12.01, 0.21, 1),
     ("overload", "dwa", (3.0, 2.0)): (3.86, (3.65, 0.42), 10.04, 1.71, 0),
     ("overload", "dwa", (3.0, -2.0)): (3.58, (3.55, -0.36), 8.06, 1.73, 0),
-    ("overload", "mp", (3.0, 2.0)): (3.74, (3.11, 1.77), 10.05, 0.25, 1),
-    ("overload", "mp", (3.0, -2.0)): (3.25, (2.66, -1.72), 8.00, 0.44, 1),
+    ("overload", "ours", (3.0, 2.0)): (3.74, (3.11, 1.77), 10.05, 0.25, 1),
+    ("overload", "ours", (3.0, -2.0)): (3.25, (2.66, -1.72), 8.00, 0.44, 1),
 }
 """The paper's Table I: (condition, method, goal) -> path length (m), end point, run time (s), distance to goal
 (m), result (the paper's 1/0; it marked runs ending up to 0.77 m away as successes)."""
@@ -79,9 +93,12 @@ class Table1Settings:
     goals: tuple[tuple[float, float], ...] = GOALS
     time_limit: float = TIME_LIMIT
     localization: str = "ground-truth"
+    stop_tolerance: float = DEFAULT_STOP_TOLERANCE
+    xy_tolerance: float = DEFAULT_XY_TOLERANCE
     jobs: int = 1
 
     def __post_init__(self) -> None:
+        check_localization(self.localization)
         unknown = [c for c in self.conditions if c not in CONDITIONS]
         if unknown or not self.conditions:
             raise InputError(f"condition {unknown or '(none)'}: use some of {', '.join(CONDITIONS)}")
@@ -107,7 +124,7 @@ class Table1:
         )
         return (
             f"Table I: {n} case{'' if n == 1 else 's'}; within {self.trials[0].task.xy_tolerance:g} m: normal "
-            f"navigation {reached['dwa']}/{n}, ours {reached['mp']}/{n}; {check}; "
+            f"navigation {reached['dwa']}/{n}, ours {reached['ours']}/{n}; {check}; "
             f"{self.wall_time:.0f} s -> {self.written[0].parent}/"
         )
 
@@ -115,9 +132,9 @@ class Table1:
 def _misses(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]]) -> list[str]:
     """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
     return [
-        f"{t.meta['label']} to {_goal(t.task.goal)} ({r['mp'].distance_to_goal:.3f} m)"
+        f"{t.meta['label']} to {_goal(t.task.goal)} ({r['ours'].distance_to_goal:.3f} m)"
         for t, r in zip(trials, runs, strict=True)
-        if t.meta["condition"] != "normal" and not r["mp"].success
+        if t.meta["condition"] != "normal" and not r["ours"].success
     ]
 
 
@@ -136,6 +153,8 @@ def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, 
                 goal=goal,
                 faults=CONDITIONS[condition][1],
                 time_limit=settings.time_limit,
+                xy_tolerance=settings.xy_tolerance,
+                stop_tolerance=settings.stop_tolerance,
                 seed=settings.spec.seed,
             ),
             {"condition": condition, "label": CONDITIONS[condition][0]},
@@ -143,8 +162,9 @@ def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, 
         for condition in settings.conditions
         for goal in settings.goals
     ]
-    with task("table1: runs", total=2 * len(trials)) as advance:
-        runs = run_trials(trials, healthy.library, settings.localization, settings.jobs, on_run=lambda *_: advance())
+    inputs = ArmInput(trials[0].task, check_localization(settings.localization), healthy.library.to_dict())
+    with task("table1: runs", total=len(METHODS) * len(trials)) as advance:
+        runs = run_trials(trials, METHODS, inputs, settings.jobs, on_run=lambda *_: advance())
     written = _write(output, settings, healthy, trials, runs, world, robot, command, start)
     return Table1(settings, healthy, trials, runs, time.perf_counter() - start, written)
 
@@ -180,8 +200,10 @@ def _write(
         "world": WORLD,
         "robot": robot.name,
         "time_limit": settings.time_limit,
-        "xy_tolerance": trials[0].task.xy_tolerance,
+        "xy_tolerance": settings.xy_tolerance,
+        "stop_tolerance": settings.stop_tolerance,
         "localization": settings.localization,
+        "compute_time": COMPUTE_TIME,
         "library": _library_doc(healthy),
         "rows": rows,
         "paper": [
@@ -206,14 +228,20 @@ def _write(
 
 def _row(trial: Trial, method: str, runs: dict[str, RunResult]) -> dict[str, Any]:
     run = runs[method]
-    row = {"condition": trial.meta["condition"], "faults": run.faults.to_dict(), "goal": list(run.goal), **run_row(run)}
+    row = {
+        "condition": trial.meta["condition"],
+        "faults": run.faults.to_dict(),
+        "goal": list(run.goal),
+        "method": method,
+        **run_row(run),
+    }
     if method == "dwa":
-        row["at_ours_end"] = state_at(run, runs["mp"].run_time)
+        row["at_ours_end"] = {"ours_ended_at": runs["ours"].run_time, **state_at(run, runs["ours"].run_time)}
     return row
 
 
 def _library_doc(healthy: HealthyLog) -> dict[str, Any]:
-    history = healthy.library.to_dict().get("history", [])
+    history = healthy.library.provenance.get("history", [])
     clustering = next((h for h in history if h.get("action") == "cluster"), {})
     return {
         "spec": healthy.spec.to_dict(),
@@ -244,17 +272,17 @@ def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol:
     paper_by = {
         m: [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], m, tuple(t.task.goal))))] for m in METHODS
     }
-    extra = np.array([r["dwa"].path_length - r["mp"].path_length for _, r in degraded])
-    behind = np.array([state_at(r["dwa"], r["mp"].run_time)["distance_to_goal"] for _, r in degraded])
+    extra = np.array([r["dwa"].path_length - r["ours"].path_length for _, r in degraded])
+    behind = np.array([state_at(r["dwa"], r["ours"].run_time)["distance_to_goal"] for _, r in degraded])
     stopped = [r["dwa"].distance_to_goal for _, r in degraded if r["dwa"].end_reason == "goal reached"]
     lines = [
         "Reading it: in the degraded conditions normal navigation ended within "
-        f"{tol:g} m in {hits['dwa']} of {n} runs and ours in {hits['mp']} of {n}"
+        f"{tol:g} m in {hits['dwa']} of {n} runs and ours in {hits['ours']} of {n}"
         + (
             f" (the paper's move_base: {sum(p[3] <= tol for p in paper_by['dwa'])} of {len(paper_by['dwa'])}, "
-            f"its own method {sum(p[3] <= tol for p in paper_by['mp'])} of {len(paper_by['mp'])} within "
-            f"{tol:g} m, {sum(p[4] for p in paper_by['mp'])} of {len(paper_by['mp'])} by its Result column)"
-            if paper_by["dwa"] and paper_by["mp"]
+            f"its own method {sum(p[3] <= tol for p in paper_by['ours'])} of {len(paper_by['ours'])} within "
+            f"{tol:g} m, {sum(p[4] for p in paper_by['ours'])} of {len(paper_by['ours'])} by its Result column)"
+            if paper_by["dwa"] and paper_by["ours"]
             else ""
         )
         + f". Normal navigation drove {extra.min():.2f} to {extra.max():.2f} m further than ours (median "
@@ -265,8 +293,9 @@ def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol:
     if stopped:
         where = "just inside" if max(stopped) <= tol else "in truth"
         lines[0] += (
-            f" Where it says the goal was reached it stopped as soon as its localization put it within {tol:g} m "
-            f"(move_base's xy_goal_tolerance); it ended {where} {min(stopped):.3f} to {max(stopped):.3f} m from it."
+            f" Where it says the goal was reached it stopped as soon as its localization put it within the stop "
+            f"tolerance (move_base's xy_goal_tolerance); it ended {where} {min(stopped):.3f} to {max(stopped):.3f} m "
+            "from it."
         )
     return lines
 
@@ -296,12 +325,10 @@ def _markdown(
         "(the paper: 138 in 40).",
         "",
         f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for both methods, "
-        f"success (Result 1) = ending within {tol:g} m of the goal. Localization: "
-        + (
-            "the simulator's pose for both methods, so only the planners differ."
-            if body["localization"] == "ground-truth"
-            else "on board: ours KISS-ICP on the simulated VLP-16, normal navigation wheel odometry."
-        )
+        f"both stop when their own localization puts them within {body['stop_tolerance']:g} m of the goal; "
+        f"{body['compute_time']}. Success (Result 1) = ending within {tol:g} m of the goal (true pose) without "
+        f"touching an obstacle. Localization: {describe_localization(body['localization'])}"
+        + (", so only the planners differ." if body["localization"] == "ground-truth" else ".")
         + " Each cell is **paper / mplog**; the paper's Result column marks runs that ended up to 0.77 m away as "
         "successes, here only those within the tolerance count.",
         "",
@@ -326,7 +353,11 @@ def _markdown(
                 else ("-",) * 5
             )
             name = "move_base (DWA)" if method == "dwa" else "ours"
-            reason = run.end_reason + (f", {run.collision_samples} collision samples" if run.collided else "")
+            reason = run.end_reason + (
+                f", touched an obstacle for {run.contact_time:.2f} s ({run.collision_samples} samples)"
+                if run.collided
+                else ""
+            )
             lines.append(
                 f"| {trial.meta['label']} | {name} | {_goal(run.goal)} | {p_len} / {_f(run.path_length)} | "
                 f"{p_end} / ({x:.2f}, {y:.2f}) | {p_time} / {_f(run.run_time)} | {p_dist} / "
@@ -353,10 +384,12 @@ def _markdown(
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for trial, pair in zip(trials, runs, strict=True):
-        at = state_at(pair["dwa"], pair["mp"].run_time)
+        ours_end = pair["ours"].run_time
+        at = state_at(pair["dwa"], ours_end)
         ex, ey, _ = at["end_point"]
+        then = f"({ex:.2f}, {ey:.2f})" + (f", its end at {at['t']:.2f} s" if at["t"] < ours_end else "")
         lines.append(
-            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {at['t']:.2f} | ({ex:.2f}, {ey:.2f}) | "
+            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {ours_end:.2f} | {then} | "
             f"{at['distance_to_goal']:.2f} | {at['path_length']:.2f} |"
         )
     lines += [
@@ -370,7 +403,7 @@ def _markdown(
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for trial, pair in zip(trials, runs, strict=True):
-        a = pair["mp"].details["adaptation"]
+        a = pair["ours"].details["adaptation"]
         lines.append(
             f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {a['steps']} | {a['upvotes']} | {a['downvotes']} | "
             f"{len(a['candidates_born'])} | {len(a['candidates_promoted'])} | {len(a['clusters_disabled'])} |"

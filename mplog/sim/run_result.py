@@ -37,7 +37,10 @@ from mplog.world import World
 
 RUN_FORMAT_VERSION = 1
 DEFAULT_XY_TOLERANCE = 0.25
-"""Metres: a run succeeds when it ends this close to the goal (move_base's ``xy_goal_tolerance``)."""
+"""Metres: a run succeeds when it really ends this close to the goal, without having touched an obstacle."""
+DEFAULT_STOP_TOLERANCE = 0.15
+"""Metres: every navigator stops when its own localization puts it this close to the goal (tighter than the
+success radius, so that a few centimetres of localization error do not turn a stop into a miss)."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,9 @@ class NavigationTask:
     time_limit: float = 20.0
     """Simulated seconds before the run is stopped."""
     xy_tolerance: float = DEFAULT_XY_TOLERANCE
+    """Metres from the goal the true end pose must be within for success."""
+    stop_tolerance: float = DEFAULT_STOP_TOLERANCE
+    """Metres: the navigator stops when its localization says it is this close (the same for every navigator)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -66,6 +72,8 @@ class NavigationTask:
             raise InputError(f"time limit must be a positive number of seconds, got {self.time_limit}")
         if not (math.isfinite(self.xy_tolerance) and self.xy_tolerance >= 0):
             raise InputError(f"xy tolerance must be zero or positive, got {self.xy_tolerance}")
+        if not (math.isfinite(self.stop_tolerance) and self.stop_tolerance > 0):
+            raise InputError(f"stop tolerance must be a positive number of metres, got {self.stop_tolerance}")
         if self.seed < 0:
             raise InputError(f"seed {self.seed} is negative; give a seed of 0 or more")
         object.__setattr__(self, "start", (sx, sy, syaw))
@@ -83,6 +91,7 @@ class NavigationTask:
             "goal": list(self.goal),
             "time_limit": self.time_limit,
             "xy_tolerance": self.xy_tolerance,
+            "stop_tolerance": self.stop_tolerance,
             "driver": f"navigate --planner {planner}",
             "localization": localization,
             "frames": {"world": "map", "base": "base_link", "lidar": "velodyne"},
@@ -152,6 +161,8 @@ class RunResult:
     time_limit: float = math.inf
     """Simulated seconds the navigator was given."""
     xy_tolerance: float = DEFAULT_XY_TOLERANCE
+    stop_tolerance: float = DEFAULT_STOP_TOLERANCE
+    """Metres: the believed distance to the goal at which the navigator was told to stop."""
     localization: str = "ground-truth"
     """Where the navigator's poses came from: ``ground-truth``, ``ground-truth+noise``, ``kiss-icp``,
     ``wheel-odometry``."""
@@ -196,6 +207,7 @@ class RunResult:
             seed=task.seed,
             time_limit=task.time_limit,
             xy_tolerance=task.xy_tolerance,
+            stop_tolerance=task.stop_tolerance,
             collision_samples=int(record.collision.sum()),
             **kw,
         )
@@ -224,33 +236,46 @@ class RunResult:
         return float(math.hypot(x - self.goal[0], y - self.goal[1]))
 
     @property
-    def success(self) -> bool:
-        """Whether the run ended within ``xy_tolerance`` of the goal."""
+    def reached(self) -> bool:
+        """Whether the robot really ended within ``xy_tolerance`` of the goal (touching obstacles or not)."""
         return self.distance_to_goal <= self.xy_tolerance
+
+    @property
+    def success(self) -> bool:
+        """Whether the run ended within ``xy_tolerance`` of the goal without ever touching an obstacle."""
+        return self.reached and not self.collided
 
     @property
     def collided(self) -> bool:
         return self.collision_samples > 0
 
+    @property
+    def contact_time(self) -> float:
+        """Simulated seconds the chassis touched an obstacle: the collided samples times the sample period."""
+        t = self.trajectory.t
+        return self.collision_samples * float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+
     def summary(self) -> dict[str, Any]:
         """The headline numbers, JSON-ready."""
         return {
             "success": self.success,
+            "reached": self.reached,
             "distance_to_goal": self.distance_to_goal,
             "end_point": self.end_point,
             "path_length": self.path_length,
             "run_time": self.run_time,
             "collided": self.collided,
+            "contact_time": self.contact_time,
             "end_reason": self.end_reason,
         }
 
     def describe(self) -> str:
         """One line for people."""
         x, y, _ = self.end_point
-        verdict = "reached" if self.success else "missed"
+        verdict = "reached" if self.success else "collided on the way to" if self.reached else "missed"
         hit = f", {self.collision_samples} collision samples" if self.collided else ""
         reason = self.end_reason or "ended"
-        if reason == "goal reached" and not self.success:
+        if reason == "goal reached" and not self.reached:
             reason = "stopped where its own localization put it at the goal"
         return (
             f"{self.planner}: {verdict} ({self.goal[0]:g}, {self.goal[1]:g}) within {self.xy_tolerance:g} m: ended at "
@@ -269,6 +294,7 @@ class RunResult:
             "start": self.start,
             "goal": list(self.goal),
             "xy_tolerance": self.xy_tolerance,
+            "stop_tolerance": self.stop_tolerance,
             "time_limit": self.time_limit if math.isfinite(self.time_limit) else None,
             "faults": self.faults.to_dict(),
             "faults_summary": self.faults.describe(),
@@ -303,6 +329,7 @@ class RunResult:
                 seed=int(d.get("seed", 0)),
                 time_limit=math.inf if limit is None else float(limit),
                 xy_tolerance=float(d.get("xy_tolerance", DEFAULT_XY_TOLERANCE)),
+                stop_tolerance=float(d.get("stop_tolerance", DEFAULT_STOP_TOLERANCE)),
                 localization=str(d.get("localization", "ground-truth")),
                 estimate=None if est is None else _trajectory(est),
                 collision_samples=int(d.get("collision_samples", 0)),

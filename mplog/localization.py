@@ -1,4 +1,6 @@
-"""Where the navigator believes the robot is: the simulator's pose, the same with noise, or lidar odometry.
+"""Where a navigator believes the robot is: the simulator's pose, the same with noise, wheel odometry or lidar
+odometry. Every navigator (ours, the DWA baseline) takes its poses from one of these, so two methods on the
+same localization see the same kind of error.
 
 A localizer is asked for the pose at the start of the run (``start``, which may let the simulator run a
 little, e.g. to take a first scan standing still) and after every command sample (``pose``). Each answer
@@ -19,14 +21,16 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from mplog.errors import InputError
+from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2, wrap_angle
 from mplog.odometry.trajectory import sensor_to_base
+from mplog.odometry.wheel import WheelOdometry
 from mplog.robot import Robot
 from mplog.sim.lidar import Vlp16
 from mplog.world import World
 
 if TYPE_CHECKING:
+    from mplog.sim.run_result import NavigationTask
     from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.dart_robot import SkidSteerSim
 
@@ -125,3 +129,54 @@ class LidarLocalizer:
             if registered is not None:
                 self._pose = se3_to_se2(self._anchor @ sensor_to_base(registered.pose, self.extrinsic))
         return self._pose.copy()
+
+
+class WheelOdometryLocalizer:
+    """The encoders integrated as the robot's diff_drive_controller does (``mplog.odometry.wheel``), on the track
+    calibrated once on the healthy robot: blind to soft tyres and slip, as a real robot's odometry is."""
+
+    name = "wheel-odometry"
+
+    def __init__(self, robot: Robot, track_scale: float) -> None:
+        self.robot = robot
+        self.track_scale = float(track_scale)
+        self.odometry: WheelOdometry | None = None
+        self._integrated_to = 0.0
+
+    def start(self, sim: SkidSteerSim) -> FloatArray:
+        self.odometry = WheelOdometry(self.robot, self.track_scale, np.array(sim.pose))
+        self._integrated_to = sim.time
+        return self.odometry.pose
+
+    def pose(self, sim: SkidSteerSim) -> FloatArray:
+        """Integrate the encoder samples recorded since the last call."""
+        assert self.odometry is not None, "start() first"
+        if sim.time > self._integrated_to:
+            self.odometry.update(sim.record.slice(self._integrated_to, sim.time))
+            self._integrated_to = sim.time
+        return self.odometry.pose
+
+
+LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
+"""What ``localizer_for`` builds: the simulator's pose, wheel odometry, KISS-ICP on the simulated VLP-16."""
+
+
+def localizer_for(name: str, task: NavigationTask, azimuth_step: float = 1.0) -> Localizer:
+    """A fresh localizer of kind ``name`` for one run of ``task`` (lidar noise seeded by the task's seed).
+
+    ``azimuth_step``: degrees between the simulated VLP-16's firings (the real sensor's 0.2 costs five times
+    the ray casting of 1.0). KISS-ICP runs on one registration thread, so a run repeats bit for bit.
+    """
+    if name == "ground-truth":
+        return GroundTruth()
+    if name == "wheel-odometry":
+        from mplog.baseline.calibration import default_calibration
+
+        return WheelOdometryLocalizer(task.robot, default_calibration(task.robot).track_scale)
+    if name == "kiss-icp":
+        from mplog.odometry.lidar import OdometryConfig
+
+        rng = np.random.default_rng(task.seed)
+        lidar = Vlp16(azimuth_step_deg=azimuth_step)
+        return LidarLocalizer(task.world, task.robot, rng, lidar, OdometryConfig(threads=1))
+    raise ConfigError(f"localization '{name}': use one of {', '.join(LOCALIZATIONS)}")

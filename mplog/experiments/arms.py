@@ -1,0 +1,154 @@
+"""The arms an experiment compares, by name: every method, and every part of ours switched on or off.
+
+An arm drives one ``NavigationTask`` on a fresh localizer of the experiment's kind and returns its
+``RunResult``. The experiment hands every arm of a scenario the same task and the same localization kind
+(``mplog.experiments.fairness`` checks the runs afterwards), so arms differ only in how they navigate.
+Adding a method is one entry in ``ARMS``; an entry whose code is not in this build says so through
+``missing`` and the command line refuses it with that message.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from mplog.errors import InputError
+from mplog.localization import localizer_for
+from mplog.primitives.library import Library
+from mplog.sim.run_result import NavigationTask, RunResult
+
+LIDAR_AZIMUTH_STEP = 1.0
+"""Degrees between the simulated VLP-16's firings when a method localizes with KISS-ICP (as the healthy log)."""
+
+
+@dataclass(frozen=True)
+class ArmInput:
+    """What one run of an arm needs: the task, the localization kind and the libraries (as documents)."""
+
+    task: NavigationTask
+    localization: str
+    """A name of ``mplog.localization.LOCALIZATIONS``; every arm of an experiment gets the same."""
+    healthy: dict[str, Any]
+    """The library learned from the healthy log (each run adapts a fresh copy)."""
+    designed: dict[str, Any] | None = None
+    """The kinematic library (``mplog library from-kinematics``), for ``ours-designed``."""
+    warmups: tuple[NavigationTask, ...] = ()
+    """For ``ours-kept``: earlier runs of the same robot (same world and faults) that the kept library goes through
+    before the measured run."""
+
+
+@dataclass(frozen=True)
+class Arm:
+    name: str
+    description: str
+    drive: Callable[[ArmInput], RunResult]
+    missing: Callable[[], str | None] = field(default=lambda: None)
+    """Why this build cannot run the arm (None when it can)."""
+
+
+def _localizer(given: ArmInput, task: NavigationTask | None = None) -> Any:
+    return localizer_for(given.localization, task or given.task, LIDAR_AZIMUTH_STEP)
+
+
+def _ours(settings: dict[str, Any], library: str = "healthy") -> Callable[[ArmInput], RunResult]:
+    def drive(given: ArmInput) -> RunResult:
+        from mplog.adapt.navigate import NavigatorSettings, run_adaptive
+
+        doc = given.designed if library == "designed" else given.healthy
+        if doc is None:
+            raise InputError("ours-designed needs the kinematic library")
+        return run_adaptive(given.task, Library.from_dict(doc), NavigatorSettings(**settings), _localizer(given))
+
+    return drive
+
+
+def _ours_kept(given: ArmInput) -> RunResult:
+    """The warm-up runs, then the measured one, all with one library (as ``mplog navigate --save-library`` keeps
+    it between runs); the warm-ups' outcomes go into the measured run's details."""
+    from mplog.adapt.navigate import run_adaptive
+    from mplog.errors import PlanningError
+
+    library = Library.from_dict(given.healthy)
+    warmups = []
+    for task in given.warmups:
+        try:
+            run = run_adaptive(task, library, localizer=_localizer(given, task))
+            warmups.append({"goal": list(task.goal), "success": run.success, "end_reason": run.end_reason})
+        except PlanningError as exc:
+            warmups.append({"goal": list(task.goal), "success": False, "end_reason": f"no first plan: {exc}"})
+    run = run_adaptive(given.task, library, localizer=_localizer(given))
+    return dataclasses.replace(run, details={**run.details, "warmups": warmups, "clusters_kept": len(library)})
+
+
+def _dwa(given: ArmInput) -> RunResult:
+    from mplog.baseline import run_dwa
+
+    return run_dwa(given.task, localization=_localizer(given))
+
+
+def _mppi(given: ArmInput) -> RunResult:
+    from mplog.baseline.mppi import run_mppi  # type: ignore[import-not-found]
+
+    return run_mppi(given.task, localization=_localizer(given))  # type: ignore[no-any-return]
+
+
+def _needs_paper_execution() -> str | None:
+    from mplog.adapt.navigate import NavigatorSettings
+
+    if "execution" in {f.name for f in dataclasses.fields(NavigatorSettings)}:
+        return None
+    return "arm ours-paper needs the paper's execution mode (NavigatorSettings.execution), which this build lacks"
+
+
+def _needs_mppi() -> str | None:
+    import importlib.util
+
+    if importlib.util.find_spec("mplog.baseline.mppi") is not None:
+        return None
+    return "arm mppi needs the MPPI baseline (mplog.baseline.mppi), which this build lacks"
+
+
+ARMS: dict[str, Arm] = {
+    arm.name: arm
+    for arm in (
+        Arm("ours", "adaptive MPs: replans after every primitive, votes and adapts the library", _ours({})),
+        Arm("ours-no-adapt", "the same loop without voting: replans from the observed pose", _ours({"adapt": False})),
+        Arm(
+            "ours-paper",
+            "the paper's execution: the plan primitive by primitive, replanning when one is inconsistent or the plan "
+            "ends; voting on",
+            _ours({"execution": "paper"}),
+            _needs_paper_execution,
+        ),
+        Arm("ours-designed", "adaptive, from the kinematic library instead of the learned one", _ours({}, "designed")),
+        Arm("ours-kept", "adaptive, one library kept through earlier runs of the same robot", _ours_kept),
+        Arm("dwa", "normal navigation: move_base with navfn and the DWA local planner", _dwa),
+        Arm("mppi", "MPPI local control on the same global plan", _mppi, _needs_mppi),
+    )
+}
+DEFAULT_ARMS = ("ours", "ours-no-adapt", "dwa")
+
+
+def parse_arms(text: str) -> tuple[str, ...]:
+    """``--arms a,b,c`` as names, each known and runnable in this build, without repeats; a one-line error else."""
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    if not names:
+        raise InputError(f"--arms: give one or more of {', '.join(ARMS)}")
+    for name in names:
+        if name not in ARMS:
+            raise InputError(f"--arms: unknown arm '{name}': use some of {', '.join(ARMS)}")
+        reason = ARMS[name].missing()
+        if reason is not None:
+            raise InputError(f"--arms: {reason}")
+    return names
+
+
+def run_arm(name: str, given: ArmInput) -> RunResult:
+    """One run of arm ``name`` (a module-level function, so a process pool can call it)."""
+    return ARMS[name].drive(given)
+
+
+def describe_arms(names: Sequence[str]) -> list[str]:
+    return [f"`{n}`: {ARMS[n].description}" for n in names]
