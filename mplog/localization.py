@@ -30,9 +30,9 @@ from mplog.sim.lidar import Vlp16
 from mplog.world import World
 
 if TYPE_CHECKING:
-    from mplog.sim.run_result import NavigationTask
     from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.dart_robot import SkidSteerSim
+    from mplog.sim.run_result import NavigationTask
 
 
 class Localizer(Protocol):

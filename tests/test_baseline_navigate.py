@@ -113,7 +113,7 @@ def test_an_unknown_robot_is_calibrated_on_the_spot(monkeypatch):
         measured.append(robot)
         return TrackCalibration(robot.name, 1.3, 1.3, 0.8)
 
-    monkeypatch.setattr("mplog.baseline.navigator.calibrate_track", fake_calibrate)
+    monkeypatch.setattr("mplog.baseline.calibration.calibrate_track", fake_calibrate)
     run = run_dwa(NavigationTask(LAB, heavier, (3.0, 2.0), time_limit=0.5))
     assert measured == [heavier] and run.details["calibration"]["source"] == "measured for this run"
 

@@ -13,9 +13,9 @@ from mplog.baseline.local_costmap import INSCRIBED, LETHAL
 from mplog.baseline.local_planner import LocalCommand
 from mplog.baseline.map_grid import MapGrid
 from mplog.baseline.move_base import RECOVERY_BEHAVIORS, MoveBase, MoveBaseSettings, RotateRecovery
-from mplog.odometry.wheel import WheelOdometry
 from mplog.errors import InputError, PlanningError
 from mplog.geometry import se2_to_se3
+from mplog.odometry.wheel import WheelOdometry
 from mplog.robot import Robot
 from mplog.sim.record import SimRecord
 

@@ -66,7 +66,10 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     assert doc["command"].startswith("mplog experiment table1 --output ") and "--condition left" in doc["command"]
     assert doc["library"]["cached"] and doc["library"]["clusters"] == len(library)
     rows = doc["rows"]
-    assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [("left", "dwa", [3, 2]), ("left", "ours", [3, 2])]
+    assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [
+        ("left", "dwa", [3, 2]),
+        ("left", "ours", [3, 2]),
+    ]
     for row in rows:
         assert row["faults"]["left_speed_cap"] == 5.0 and row["faults"]["right_speed_cap"] is None
         x, y, _ = row["end_point"]
@@ -95,7 +98,7 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     again = json.loads((tmp_path / "b" / "table1.json").read_text())
 
     def numbers(d):
-        return [{k: v for k, v in r.items() if k != "wall_time"} for r in d["rows"]]
+        return [{k: v for k, v in r.items() if k not in ("wall_time", "cpu_time")} for r in d["rows"]]
 
     assert numbers(again) == numbers(doc)
 

@@ -10,12 +10,12 @@ import pytest
 from adapt_helpers import observed_library
 from typer.testing import CliRunner
 
-from mplog.localization import NoisyGroundTruth
 from mplog.adapt.navigate import run_adaptive
 from mplog.adapt.verify import STOP_TIME
 from mplog.cli import app, main
 from mplog.errors import PlanningError
 from mplog.extraction import ExtractOptions, extract
+from mplog.localization import NoisyGroundTruth
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask, RunResult
@@ -128,8 +128,8 @@ def test_cli_navigate_saves_result_library_and_plot(tmp_path, monkeypatch, capsy
 
 
 def test_kiss_icp_closes_the_loop_and_logs_its_scans(tmp_path) -> None:
-    from mplog.localization import LidarLocalizer
     from mplog.io.bag import open_bag
+    from mplog.localization import LidarLocalizer
     from mplog.sim.lidar import Vlp16
 
     library = observed_library()

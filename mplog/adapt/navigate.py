@@ -9,7 +9,8 @@ against a primitive's second (``mplog bench navigate``), so a real robot would p
 while driving the current one.
 
 Stopping: after every command sample the robot checks its believed distance to the goal; it stops when
-that is within the task's ``stop_tolerance`` (the stop rule every navigator gets) and then holds a zero command for ``STOP_TIME`` seconds to come to rest.
+that is within the task's ``stop_tolerance`` (the stop rule every navigator gets) and then holds a zero
+command for ``STOP_TIME`` seconds to come to rest.
 (Stopping as well at the closest approach inside the task's tolerance saved up to 4 s of 20 in the bench
 but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a

@@ -46,7 +46,6 @@ from mplog.geometry import FloatArray
 from mplog.localization import LOCALIZATIONS, GroundTruth, Localizer, WheelOdometryLocalizer, localizer_for
 from mplog.odometry.wheel import WheelOdometry
 from mplog.planning.costmap import Costmap
-from mplog.robot import Robot
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 

@@ -149,7 +149,9 @@ def suite_command(
     typer.echo(result.describe())
 
 
-HARD_OUTPUT = typer.Option(Path("reports/hard"), "--output", "-o", help="Folder for hard.md, hard.json, runs/, figures/.")
+HARD_OUTPUT = typer.Option(
+    Path("reports/hard"), "--output", "-o", help="Folder for hard.md, hard.json, runs/, figures/."
+)
 HARD_N = typer.Option(28, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
 ARMS = typer.Option(
     "ours,ours-no-adapt,dwa",

@@ -10,6 +10,7 @@ Adding a method is one entry in ``ARMS``; an entry whose code is not in this bui
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -146,8 +147,11 @@ def parse_arms(text: str) -> tuple[str, ...]:
 
 
 def run_arm(name: str, given: ArmInput) -> RunResult:
-    """One run of arm ``name`` (a module-level function, so a process pool can call it)."""
-    return ARMS[name].drive(given)
+    """One run of arm ``name`` (a module-level function, so a process pool can call it), with the CPU seconds it
+    took in ``details["cpu_time"]`` (a fairer measure than wall time on a loaded machine)."""
+    cpu = time.process_time()
+    run = ARMS[name].drive(given)
+    return dataclasses.replace(run, details={**run.details, "cpu_time": time.process_time() - cpu})
 
 
 def describe_arms(names: Sequence[str]) -> list[str]:

@@ -111,9 +111,9 @@ class HardSettings:
         unknown = [f for f in self.families if f not in FAMILIES]
         if unknown or not self.families:
             raise InputError(f"--families: unknown family {unknown or '(none)'}: use some of {', '.join(FAMILIES)}")
-        if not (math.isfinite(self.stop_tolerance) and 0 < self.stop_tolerance):
+        if not (math.isfinite(self.stop_tolerance) and self.stop_tolerance > 0):
             raise InputError(f"--stop-tolerance must be a positive number of metres, got {self.stop_tolerance}")
-        if not (math.isfinite(self.xy_tolerance) and 0 < self.xy_tolerance):
+        if not (math.isfinite(self.xy_tolerance) and self.xy_tolerance > 0):
             raise InputError(f"--xy-tolerance must be a positive number of metres, got {self.xy_tolerance}")
 
     def rules(self) -> dict[str, Any]:
@@ -245,7 +245,9 @@ def run_hard(settings: HardSettings, output: str | Path, cache: str | Path, comm
             "closest_approach": closest_approach(run, costmaps[s.world], robot),
             "rules": rules_of(run),
         }
-        path = write_document(runs_dir / f"{i:03d}-{arm}.json", "hard-run", RUN_ROW_VERSION, {"key": keys[(i, arm)], "row": row})
+        path = write_document(
+            runs_dir / f"{i:03d}-{arm}.json", "hard-run", RUN_ROW_VERSION, {"key": keys[(i, arm)], "row": row}
+        )
         rows[(i, arm)] = read_document(path, "hard-run", RUN_ROW_VERSION)["row"]  # as a resumed run reads it
         advance()
 

@@ -71,7 +71,9 @@ def statistics(
             common = sorted(set(outcome[a]) & set(outcome[b]))
             test = mcnemar([outcome[a][i] for i in common], [outcome[b][i] for i in common])
             paired[family][f"{a} vs {b}"] = test.to_dict()
-    by_world = {w: {arm: _cell([r for r in rows if r["world"] == w and r["arm"] == arm]) for arm in arms} for w in worlds}
+    by_world = {
+        w: {arm: _cell([r for r in rows if r["world"] == w and r["arm"] == arm]) for arm in arms} for w in worlds
+    }
     return {"by_family": by_family, "by_world": by_world, "paired": paired}
 
 
@@ -252,7 +254,9 @@ def ablation_figure(path: Path, stats: dict[str, Any], arms: Sequence[str], fami
                 continue
             x = j + (k - 0.5 * (len(arms) - 1)) * width
             ax.bar(x, 100 * s["rate"], width, color=ARM_COLOURS.get(arm, "grey"), label=arm if j == 0 else None)
-            ax.errorbar(x, 100 * s["rate"], [[100 * (s["rate"] - s["low"])], [100 * (s["high"] - s["rate"])]], color="k")
+            ax.errorbar(
+                x, 100 * s["rate"], [[100 * (s["rate"] - s["low"])], [100 * (s["high"] - s["rate"])]], color="k"
+            )
     ax.set_xticks(range(len(groups)), [g.replace(", ", ",\n") for g in groups], fontsize=9)
     ax.set_ylim(0, 105)
     ax.set_ylabel("success (%), Wilson 95% interval")

@@ -121,6 +121,7 @@ def run_row(run: RunResult) -> dict[str, Any]:
         "stop_tolerance": run.stop_tolerance,
         "time_limit": run.time_limit,
         "wall_time": run.wall_time,
+        "cpu_time": run.details.get("cpu_time", math.nan),
     }
     if "adaptation" in run.details:
         keep = ("steps", "upvotes", "downvotes", "candidates_born", "candidates_promoted", "clusters_disabled")

@@ -29,10 +29,10 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import InputError
-from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
-from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.arms import ArmInput
 from mplog.experiments.fairness import COMPUTE_TIME
+from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
+from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.runner import (
     METHODS,
     Trial,
@@ -291,10 +291,9 @@ def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol:
         "back on its closed-loop feedback.",
     ]
     if stopped:
-        where = "just inside" if max(stopped) <= tol else "in truth"
         lines[0] += (
             f" Where it says the goal was reached it stopped as soon as its localization put it within the stop "
-            f"tolerance (move_base's xy_goal_tolerance); it ended {where} {min(stopped):.3f} to {max(stopped):.3f} m "
+            f"tolerance (move_base's xy_goal_tolerance); it truly ended {min(stopped):.3f} to {max(stopped):.3f} m "
             "from it."
         )
     return lines
