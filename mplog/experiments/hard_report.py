@@ -219,12 +219,14 @@ def family_figure(
     fig, (ax_rate, ax_time) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1.4, 1.0]})
     width = 0.8 / max(len(arms), 1)
     for k, arm in enumerate(arms):
+        label: str | None = arm
         for j, world in enumerate(worlds):
             rate = success_rate([bool(r["success"]) for r in mine if r["arm"] == arm and r["world"] == world])
             if not rate.runs:
                 continue
             x = j + (k - 0.5 * (len(arms) - 1)) * width
-            ax_rate.bar(x, 100 * rate.rate, width, color=ARM_COLOURS.get(arm, "grey"), label=arm if j == 0 else None)
+            ax_rate.bar(x, 100 * rate.rate, width, color=ARM_COLOURS.get(arm, "grey"), label=label)
+            label = None
             ax_rate.errorbar(
                 x, 100 * rate.rate, [[100 * (rate.rate - rate.low)], [100 * (rate.high - rate.rate)]], color="black"
             )
