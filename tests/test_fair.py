@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 import sys
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -245,7 +246,7 @@ def test_the_warehouse_aisles_and_the_office_doorways_are_as_described() -> None
     shelves = sorted(
         {(b.center[1] - 0.5 * b.size[1], b.center[1] + 0.5 * b.size[1]) for b in warehouse.boxes if b.size[2] == 2.0}
     )
-    gaps = [round(nxt[0] - cur[1], 3) for cur, nxt in zip(shelves, shelves[1:])]
+    gaps = [round(nxt[0] - cur[1], 3) for cur, nxt in pairwise(shelves)]
     assert len(shelves) == 6 and all(1.0 <= g <= 1.4 for g in gaps) and {1.0, 1.4} <= set(gaps)
     office = World.load("office")
     check = WorldCheck(office, ROBOT)
@@ -253,7 +254,7 @@ def test_the_warehouse_aisles_and_the_office_doorways_are_as_described() -> None
         wall = sorted(
             (b.center[0] - 0.5 * b.size[0], b.center[0] + 0.5 * b.size[0]) for b in office.boxes if b.center[1] == y
         )
-        doors = [(a[1], b[0]) for a, b in zip(wall, wall[1:])]
+        doors = [(a[1], b[0]) for a, b in pairwise(wall)]
         assert len(doors) == 5 and all(hi - lo == pytest.approx(0.9) for lo, hi in doors)
         for lo, hi in doors:
             assert bool(check.costmap.is_traversable([0.5 * (lo + hi), y]))
