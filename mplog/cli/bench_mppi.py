@@ -32,10 +32,10 @@ def bench_mppi(
     from mplog.adapt.benchmark import FAULT_SETS, GOALS
     from mplog.baseline.benchmark import benchmark_baseline
     from mplog.baseline.mppi import run_mppi
-    from mplog.baseline.mppi.navigator import LOCALIZATIONS
     from mplog.baseline.mppi.settings import MppiSettings
     from mplog.baseline.navigator import default_calibration
     from mplog.errors import InputError
+    from mplog.localization import LOCALIZATIONS
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World

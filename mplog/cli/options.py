@@ -81,6 +81,15 @@ FAIL_ON_MISS = typer.Option(
     "--fail-on-miss",
     help="Exit with code 1 when the run ends outside the goal tolerance or collided (for scripts and CI).",
 )
+STOP_TOLERANCE = typer.Option(
+    0.15,
+    "--stop-tolerance",
+    help="Every navigator stops when its own localization puts it this close to the goal (m); success is judged on "
+    "the true pose against --xy-tolerance.",
+)
+XY_TOLERANCE = typer.Option(
+    0.25, "--xy-tolerance", help="Success: the true end pose within this distance of the goal (m), and no collision."
+)
 
 
 def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Faults:

@@ -6,7 +6,7 @@ robot: MPPI knows nothing of the faults. Its twist reaches the wheels through th
 the DWA baseline's (``track_scale`` times the yaw rate it wants, from the robot's track calibration), and
 the velocity it starts from is wheel odometry's, as the controller server reads the odometry topic.
 
-Where the pose comes from is a pose source (``mplog.adapt.localization.Localizer``: ``start(sim)`` and
+Where the pose comes from is a pose source (``mplog.localization.Localizer``: ``start(sim)`` and
 ``pose(sim)``): the simulator's (``ground-truth``), wheel odometry's (``wheel-odometry``), KISS-ICP on the
 simulated VLP-16 (``kiss-icp``), or any such object. The simulation holds still while the stack computes,
 as it does for every navigator here, so the controller's compute time never costs the robot; it is
@@ -24,7 +24,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from mplog.adapt.localization import GroundTruth, LidarLocalizer, Localizer
 from mplog.baseline.calibration import TrackCalibration
 from mplog.baseline.global_planner import GlobalPlanner
 from mplog.baseline.local_costmap import LocalCostmap
@@ -33,53 +32,19 @@ from mplog.baseline.mppi.optimizer import Optimizer
 from mplog.baseline.mppi.settings import MppiSettings
 from mplog.baseline.mppi.window import RollingWindow
 from mplog.baseline.navigator import default_calibration, with_headings
-from mplog.baseline.odometry import WheelOdometry
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
+from mplog.localization import LidarLocalizer, Localizer, localizer_for
+from mplog.odometry.wheel import WheelOdometry
 from mplog.planning.costmap import Costmap
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
 if TYPE_CHECKING:
-    from mplog.sim.dart_robot import SkidSteerSim
     from mplog.sim.run_log import RunLog
 
-LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
 GOAL_APPROACH = 0.5
 """Metres of plan behind the goal whose direction gives the goal its heading (the goal has none of its own)."""
-
-
-class WheelOdometryPose:
-    """Wheel odometry as a pose source (the run integrates it after every step)."""
-
-    name = "wheel-odometry"
-
-    def __init__(self, odometry: WheelOdometry) -> None:
-        self.odometry = odometry
-
-    def start(self, sim: SkidSteerSim) -> FloatArray:
-        return self.odometry.pose
-
-    def pose(self, sim: SkidSteerSim) -> FloatArray:
-        return self.odometry.pose
-
-
-def pose_source(localization: str | Localizer, task: NavigationTask, odometry: WheelOdometry) -> Localizer:
-    """The pose source a localization name stands for (an object passes through)."""
-    if not isinstance(localization, str):
-        return localization
-    if localization == "ground-truth":
-        return GroundTruth()
-    if localization == "wheel-odometry":
-        return WheelOdometryPose(odometry)
-    if localization == "kiss-icp":
-        from mplog.odometry.lidar import OdometryConfig
-
-        # One registration thread: KISS-ICP then repeats bit for bit, so the same seed gives the same run.
-        return LidarLocalizer(
-            task.world, task.robot, np.random.default_rng(task.seed), odometry=OdometryConfig(threads=1)
-        )
-    raise ConfigError(f"MPPI localization '{localization}': use one of {', '.join(LOCALIZATIONS)}")
 
 
 def run_mppi(
@@ -118,7 +83,7 @@ def run_mppi(
 
     sim = SkidSteerSim(robot, task.world, task.faults, start=task.start)
     odometry = WheelOdometry(robot, scale, task.start)
-    source = pose_source(localization, task, odometry)
+    source = localizer_for(localization, task) if isinstance(localization, str) else localization
     window = RollingWindow(costmap)
     optimizer = Optimizer(settings, window, np.random.default_rng(task.seed))
     clock = [0.0]
