@@ -65,7 +65,7 @@ def test_the_same_seed_gives_the_same_run_and_a_log_extract_can_read(tmp_path):
 
 
 def test_bad_requests_are_one_line_errors(monkeypatch, capsys):
-    with pytest.raises(ConfigError, match="localization .amcl.: use one of"):
+    with pytest.raises(ConfigError, match="localization 'amcl': use one of"):
         run_mppi(_task((3.0, 2.0)), localization="amcl")
     with pytest.raises(PlanningError, match="inside an obstacle"):
         run_mppi(_task((4.3, 0.0)))
