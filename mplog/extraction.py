@@ -22,7 +22,7 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import BagError, InputError
-from mplog.geometry import FloatArray, se2_to_se3, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
+from mplog.geometry import FloatArray, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
 from mplog.io.atomic import staged_outputs
 from mplog.io.bag import Bag, open_bag, resolve_bag_path
@@ -44,7 +44,15 @@ from mplog.odometry.extrinsic import static_extrinsic
 from mplog.odometry.ground import estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
-from mplog.odometry.trajectory import base_to_sensor, planar, sensor_in_map, sensor_to_base, smooth
+from mplog.odometry.trajectory import (
+    base_to_sensor,
+    pitch_of,
+    planar,
+    sensor_in_map,
+    sensor_to_base,
+    smooth,
+    with_attitude,
+)
 from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.extract import ExtractConfig, ExtractStats, extract_primitives
 from mplog.primitives.library import Library, source_record
@@ -94,6 +102,9 @@ class ExtractResult:
     bag: Path
     trajectory: Trajectory
     """The planar base trajectory in the map frame (base_link at the first pose)."""
+    base_poses: FloatArray
+    """(N, 4, 4) base poses at the trajectory's times: its x, y and heading, with the height, roll and pitch
+    of the base following the ground (lidar odometry) or as given (a pose topic)."""
     sensor_t: FloatArray
     sensor_poses: FloatArray
     """(N, 4, 4) sensor poses in the map frame."""
@@ -218,12 +229,12 @@ class _Extraction:
         base_t_sensor = self.extrinsic if self.extrinsic is not None else np.eye(4)
         if given is None:
             assert passed is not None and passed.registered_t is not None and passed.registered_poses is not None
-            trajectory = planar(passed.registered_t, sensor_to_base(passed.registered_poses, base_t_sensor))
-            trajectory = smooth(trajectory, opts.smooth)
+            base = sensor_to_base(passed.registered_poses, base_t_sensor)
+            trajectory = smooth(planar(passed.registered_t, base), opts.smooth)
             sensor_t, sensor_poses = passed.registered_t, sensor_in_map(passed.registered_poses, base_t_sensor)
         else:
-            trajectory = given
-            sensor_t, sensor_poses = given.t, base_to_sensor(small.pose_series()[1], base_t_sensor)
+            trajectory, base = given, small.pose_series()[1]
+            sensor_t, sensor_poses = given.t, base_to_sensor(base, base_t_sensor)
             if passed is None:
                 self.notes.append("no lidar topic: no map is made; the trajectory is the given localization")
         mapper = passed.mapper if passed is not None else None
@@ -234,11 +245,22 @@ class _Extraction:
         primitives, mp_stats = None, None
         if commands is not None:
             self._check_overlap(commands, trajectory)
-            primitives, mp_stats = extract_primitives(trajectory, commands, opts.primitives, source=str(self.bag.path))
+            primitives, mp_stats = extract_primitives(
+                trajectory, commands, opts.primitives, source=str(self.bag.path), pitch=pitch_of(base)
+            )
         self.timer.add("primitives", start)
         summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
         return ExtractResult(
-            self.bag.path, trajectory, sensor_t, sensor_poses, grid, commands, primitives, summary, self.notes
+            self.bag.path,
+            trajectory,
+            with_attitude(trajectory, base),
+            sensor_t,
+            sensor_poses,
+            grid,
+            commands,
+            primitives,
+            summary,
+            self.notes,
         )
 
     def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
@@ -372,6 +394,8 @@ class _Extraction:
                     "implausible_times": s.implausible_times,
                 },
                 skipped_too_few_points=s.too_few_points,
+                ground_followed=s.ground_followed,
+                ground_seconds=round(s.ground_seconds, 6),
             )
             summary["odometry"] = {
                 "ground_clearance": opts.odometry.ground_clearance,
@@ -379,6 +403,7 @@ class _Extraction:
                 "max_range": opts.odometry.max_range,
                 "min_range": opts.odometry.min_range,
                 "deskew": opts.odometry.deskew,
+                "follow_ground": opts.odometry.follow_ground,
             }
         if grid is not None:
             summary["map"] = {
@@ -456,8 +481,9 @@ def write_outputs(result: ExtractResult, output: str | Path, library: Library | 
         write_tum(
             stage / "trajectory.tum",
             t.t,
-            se2_to_se3(t.poses),
-            comment=f"mplog {__version__}: planar base_link trajectory of {result.bag.name} (map = base_link at start)",
+            result.base_poses,
+            comment=f"mplog {__version__}: base_link trajectory of {result.bag.name} (map = base_link at start; "
+            "x, y, yaw smoothed, height, roll and pitch following the ground)",
         )
         write_tum(
             stage / "trajectory_sensor.tum",

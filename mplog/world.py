@@ -1,8 +1,9 @@
-"""The world a robot drives in: walls, boxes and cylinders standing on a flat floor.
+"""The world a robot drives in: walls, boxes and cylinders standing on a floor, with ramps and floor
+patches of their own friction (``mplog.terrain``).
 
 One description feeds the DART collision shapes, the lidar ray caster and the ground-truth
-occupancy grid, so the three can never disagree. Worlds are TOML files (``lab`` and ``open`` are
-built in); walls of a rectangular room are generated from its ``[room]`` table.
+occupancy grid, so the three can never disagree. Worlds are TOML files (``lab``, ``open`` and ``yard``
+are built in); walls of a rectangular room are generated from its ``[room]`` table.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
 from mplog.grid import FREE, OCCUPIED, OccupancyGrid
 from mplog.resources import resolve_description
+from mplog.terrain import MAX_RAMP_SLOPE_DEG, MAX_SLOPE_DEG, MAX_STEP, Patch, Ramp, rectangles_overlap
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -51,12 +53,14 @@ class World:
     cylinders: tuple[Cylinder, ...]
     bounds: tuple[float, float, float, float]
     """xmin, xmax, ymin, ymax of the floor that maps and plans cover."""
+    ramps: tuple[Ramp, ...] = ()
+    patches: tuple[Patch, ...] = ()
     description: str = ""
     source: str = field(default="", compare=False)
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> World:
-        """A built-in world by name (``lab``, ``open``) or one described by a TOML file."""
+        """A built-in world by name (``lab``, ``open``, ``yard``) or one described by a TOML file."""
         path = resolve_description(name_or_path, "worlds")
         try:
             doc = tomllib.loads(path.read_text())
@@ -80,6 +84,27 @@ class World:
                 Cylinder(center=_pair(c["center"]), radius=float(c["radius"]), height=float(c["height"]))
                 for c in doc.get("cylinder", [])
             ]
+            ramps = [
+                Ramp(
+                    center=_pair(r["center"]),
+                    length=float(r["length"]),
+                    width=float(r["width"]),
+                    slope_deg=float(r["slope_deg"]),
+                    yaw=float(r.get("yaw", 0.0)),
+                    top=float(r.get("top", 0.0)),
+                )
+                for r in doc.get("ramp", [])
+            ]
+            patches = [
+                Patch(
+                    center=_pair(p["center"]),
+                    size=_pair(p["size"]),
+                    friction=float(p["friction"]),
+                    yaw=float(p.get("yaw", 0.0)),
+                    name=str(p.get("name", "")),
+                )
+                for p in doc.get("patch", [])
+            ]
             room = doc.get("room")
             if room is not None:
                 walls, bounds = _room_walls(room)
@@ -91,6 +116,8 @@ class World:
                 boxes=tuple(boxes),
                 cylinders=tuple(cylinders),
                 bounds=bounds,  # type: ignore[arg-type]
+                ramps=tuple(ramps),
+                patches=tuple(patches),
                 description=str(doc.get("description", "")),
                 source=source,
             )
@@ -108,6 +135,15 @@ class World:
             "bounds": list(self.bounds),
             "box": [{"center": list(b.center), "size": list(b.size), "yaw": b.yaw} for b in self.boxes],
             "cylinder": [{"center": list(c.center), "radius": c.radius, "height": c.height} for c in self.cylinders],
+            "ramp": [
+                {"center": list(r.center), "length": r.length, "width": r.width, "slope_deg": r.slope_deg}
+                | {"yaw": r.yaw, "top": r.top}
+                for r in self.ramps
+            ],
+            "patch": [
+                {"center": list(p.center), "size": list(p.size), "friction": p.friction, "yaw": p.yaw, "name": p.name}
+                for p in self.patches
+            ],
         }
 
     def _validate(self, where: str) -> None:
@@ -120,21 +156,55 @@ class World:
         xmin, xmax, ymin, ymax = self.bounds
         if not (xmin < xmax and ymin < ymax):
             raise ConfigError(f"world {where}: bounds {self.bounds} are empty")
+        for r in self.ramps:
+            at = f"world {where}: ramp at {r.center}"
+            if not all(np.isfinite(x) for x in (r.length, r.width, r.slope_deg, r.yaw, r.top)):
+                raise ConfigError(f"{at} has a non-finite size, slope, yaw or top")
+            if r.length <= 0 or r.width <= 0 or r.top < 0:
+                raise ConfigError(f"{at} needs a positive length and width and a top of 0 or more")
+            if not 0 < r.slope_deg <= MAX_RAMP_SLOPE_DEG:
+                raise ConfigError(
+                    f"{at}: slope {r.slope_deg:g} degrees is outside (0, {MAX_RAMP_SLOPE_DEG:g}]; "
+                    "a ramp for a wheeled robot rises 3 to 15 degrees"
+                )
+        for p in self.patches:
+            at = f"world {where}: patch {p.name or ''} at {p.center}".replace("  ", " ")
+            if not (np.isfinite(p.friction) and p.friction >= 0):
+                raise ConfigError(f"{at}: friction {p.friction:g} must be zero or positive (ice is about 0.1)")
+            if not (min(p.size) > 0 and np.isfinite(p.yaw)):
+                raise ConfigError(f"{at} needs two positive sizes, got {p.size}")
+            for r in self.ramps:
+                if rectangles_overlap(p.corners(), r.corners()):
+                    raise ConfigError(f"{at} overlaps the ramp at {r.center}: patches lie on the flat floor")
 
-    def occupancy_grid(self, resolution: float = 0.05, margin: float = 0.0) -> OccupancyGrid:
-        """The ground-truth grid: a cell is occupied where any obstacle overlaps it (conservative)."""
+    def occupancy_grid(
+        self,
+        resolution: float = 0.05,
+        margin: float = 0.0,
+        max_slope_deg: float = MAX_SLOPE_DEG,
+        max_step: float = MAX_STEP,
+    ) -> OccupancyGrid:
+        """The ground-truth grid: a cell is occupied where any obstacle overlaps it (conservative); a ramp
+        counts as an obstacle where a robot that climbs ``max_slope_deg`` and steps ``max_step`` metres cannot
+        drive (see ``overlaps_square``)."""
         xmin, xmax, ymin, ymax = self.bounds
         cols = int(np.ceil((xmax - xmin + 2 * margin) / resolution))
         rows = int(np.ceil((ymax - ymin + 2 * margin) / resolution))
         grid = OccupancyGrid(np.zeros((rows, cols), dtype=np.int8), resolution, (xmin - margin, ymin - margin))
-        occupied = self.overlaps_square(grid.cell_centers(), 0.5 * resolution)
+        occupied = self.overlaps_square(grid.cell_centers(), 0.5 * resolution, max_slope_deg, max_step)
         data = np.where(occupied, OCCUPIED, FREE).astype(np.int8)
         return OccupancyGrid(data, resolution, grid.origin)
 
-    def overlaps_square(self, xy: ArrayLike, half: float) -> np.ndarray:
-        """Whether axis-aligned squares of half-width ``half`` centred at points (..., 2) touch an obstacle."""
+    def overlaps_square(
+        self, xy: ArrayLike, half: float, max_slope_deg: float = MAX_SLOPE_DEG, max_step: float = MAX_STEP
+    ) -> np.ndarray:
+        """Whether axis-aligned squares of half-width ``half`` centred at points (..., 2) touch an obstacle:
+        a box, a cylinder, a ramp steeper than ``max_slope_deg`` or a ramp's open side where it stands higher
+        than ``max_step`` (a drop-off)."""
         xy = np.asarray(xy, dtype=float)
         hit = np.zeros(xy.shape[:-1], dtype=bool)
+        for r in self.ramps:
+            hit |= r.touches_obstacle(xy, half, max_slope_deg, max_step)
         for b in self.boxes:
             c, s = np.cos(b.yaw), np.sin(b.yaw)
             dx, dy = xy[..., 0] - b.center[0], xy[..., 1] - b.center[1]
@@ -147,6 +217,23 @@ class World:
             dy = np.maximum(np.abs(xy[..., 1] - cyl.center[1]) - half, 0.0)
             hit |= dx * dx + dy * dy <= cyl.radius * cyl.radius
         return hit
+
+    def ground_height(self, xy: ArrayLike) -> FloatArray:
+        """Height of the ground (the floor, or a ramp's surface) at points (..., 2)."""
+        xy = np.asarray(xy, dtype=float)
+        height = np.zeros(xy.shape[:-1])
+        for r in self.ramps:
+            np.maximum(height, r.heights(xy), out=height)
+        return height
+
+    def friction_at(self, points_xy: ArrayLike) -> FloatArray:
+        """The friction coefficient (N,) of the floor patch covering each point (N, 2), NaN where none does (the
+        floor's own friction applies there); where patches overlap, the one listed last."""
+        xy = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        mu = np.full(xy.shape[0], np.nan)
+        for p in self.patches:
+            mu[p.covers(xy)] = p.friction
+        return mu
 
     def ray_cast(self, origins: ArrayLike, directions: ArrayLike, max_range: float) -> FloatArray:
         """Distance along each ray (N, 3 origins and unit directions) to the first surface, the floor
@@ -164,9 +251,16 @@ class World:
             hit = o[rays] + ranges[rays, None] * d[rays]
             if k <= n_boxes:
                 normal[rays] = _box_normal(hit, self.boxes[k - 1])
-            else:
+            elif k < self.first_ramp:
                 normal[rays] = _cylinder_normal(hit, self.cylinders[k - 1 - n_boxes])
+            else:
+                normal[rays] = self.ramps[k - self.first_ramp].normals_at(hit)
         return RayHits(ranges, normal, surface)
+
+    @property
+    def first_ramp(self) -> int:
+        """Surface id of the first ramp (``NOTHING``, ``FLOOR``, boxes, cylinders, then ramps)."""
+        return 1 + len(self.boxes) + len(self.cylinders)
 
     def _cast(
         self, origins: ArrayLike, directions: ArrayLike, max_range: float
@@ -185,6 +279,8 @@ class World:
                 _keep_nearer(best, surface, _ray_box(o, d, inv_dz, b), k)
             for k, cyl in enumerate(self.cylinders, start=1 + len(self.boxes)):
                 _keep_nearer(best, surface, _ray_cylinder(o, d, inv_dz, cyl), k)
+            for k, ramp in enumerate(self.ramps, start=self.first_ramp):
+                _keep_nearer(best, surface, ramp.ray_entry(o, d), k)
         missed = best > max_range
         best[missed] = np.inf
         surface[missed] = NOTHING
@@ -192,16 +288,16 @@ class World:
 
 
 NOTHING = -1
-"""Surface id of a ray that hit nothing within range; ``FLOOR`` is 0, box ``i`` is ``1 + i`` and cylinder
-``j`` is ``1 + len(boxes) + j``."""
+"""Surface id of a ray that hit nothing within range; ``FLOOR`` is 0, box ``i`` is ``1 + i``, cylinder
+``j`` is ``1 + len(boxes) + j`` and ramp ``k`` is ``World.first_ramp + k``."""
 FLOOR = 0
 
 
 @dataclass(frozen=True)
 class RayHits:
     """First hits of rays: ``range`` (N,) (``inf`` for none), unit ``normal`` (N, 3) of the surface hit
-    (zero for none; box faces and cylinder sides point outwards, the floor and tops up) and ``surface``
-    (N,) ids as ``NOTHING``, ``FLOOR``, boxes, then cylinders."""
+    (zero for none; box faces, cylinder sides and ramp faces point outwards, the floor and tops up) and
+    ``surface`` (N,) ids as ``NOTHING``, ``FLOOR``, boxes, cylinders, then ramps."""
 
     range: FloatArray
     normal: FloatArray

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mplog.errors import BagError
-from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2
+from mplog.geometry import FloatArray
 from mplog.io.pointcloud import Scan
-from mplog.odometry.ground import Ground
+from mplog.odometry.ground import Ground, Plane, level_in_base, level_plane, on_level_ground
 
 MAX_SCAN_SPAN = 1.0
 """Seconds; per-point times spanning longer than this are not a single sweep and are not trusted."""
@@ -38,17 +38,20 @@ class OdometryConfig:
     deskew: bool = True
     """Deskew scans that carry usable per-point times."""
     ground_clearance: float | None = 0.1
-    """Metres; returns lower than this above the floor are left out of registration (None keeps them).
+    """Metres; returns lower than this above the ground are left out of registration (None keeps them): above
+    the ground under the robot (in base_link) and above the level ground of the scan (on a ramp, the floor
+    around it).
 
     A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
     pull point-to-point ICP towards standing still: driving straight across the simulated lab, KISS-ICP
     (voxel 0.5 m) reported 37 % to 97 % of the distance with them, 100 % to 103 % without them (tests'
     ray-cast scans, five starts). Walls and objects constrain x, y and yaw."""
-    level: bool = True
-    """After each scan, put the base back on the floor plane (height, roll and pitch zeroed) before the
-    next scan starts from it: a ground robot drives on a level floor, and without this the tilt and
-    height KISS-ICP cannot pin down drift (by 4 degrees and 0.8 m over 200 s in the simulated lab) and
-    leak into x and y through the lever arm of the sensor's mount."""
+    follow_ground: bool = True
+    """After each scan, put the base on the ground (``mplog.odometry.ground``): turn and lift it so that the
+    level ground in the scan is level and at the start floor's height, keeping x, y and heading; the next
+    scan starts from there. KISS-ICP cannot pin down tilt and height with the floor left out (without this
+    they drift by 4 degrees and 0.8 m over 200 s in the simulated lab, and leak into x and y through the
+    lever arm of the sensor's mount); pressing the base flat instead would be wrong on a ramp."""
     threads: int = 0
     """KISS-ICP's registration threads; 0 uses every core (its default). 1 makes registration repeatable bit
     for bit: with more, its parallel sums come out in varying order and the poses differ in the last bits
@@ -72,6 +75,10 @@ class OdometryStats:
     too_few_points: int = 0
     register_seconds: float = 0.0
     """Time spent inside KISS-ICP's ``register_frame``."""
+    ground_followed: int = 0
+    """Scans whose level ground was found and the base put on it (``OdometryConfig.follow_ground``)."""
+    ground_seconds: float = 0.0
+    """Time spent finding the level ground and following it."""
     notes: list[str] = field(default_factory=list)
 
 
@@ -118,12 +125,6 @@ def _in_range(points: FloatArray, lo: float, hi: float) -> int:
     return int(np.count_nonzero((r2 > lo * lo) & (r2 < hi * hi)))
 
 
-def level(sensor_pose: FloatArray, base_t_sensor: FloatArray) -> FloatArray:
-    """The sensor pose with its base put back on the floor plane: base height, roll and pitch zeroed."""
-    base = se2_to_se3(se3_to_se2(base_t_sensor @ sensor_pose @ np.linalg.inv(base_t_sensor)))
-    return np.linalg.inv(base_t_sensor) @ base @ base_t_sensor
-
-
 def _rigid_scan_time(scan: Scan, reason: str) -> float:
     """The instant a scan registered without deskewing stands for: mid-sweep where its times span one."""
     if reason in ("off", "equal_times"):
@@ -147,13 +148,22 @@ class LidarOdometry:
     def register(self, scan: Scan, ground: Ground | None = None) -> RegisteredScan | None:
         """The sensor pose after ``scan``, or None if the scan has too few points to register.
 
-        With ``ground`` and a ``ground_clearance``, floor returns are left out (see ``OdometryConfig``).
+        With ``ground`` and a ``ground_clearance``, ground returns are left out, and with ``follow_ground`` the
+        base is put on the ground (see ``OdometryConfig``).
         """
         points, times, reason = scan.points, *normalised_times(scan, self.config.deskew)
-        if ground is not None and self.config.ground_clearance is not None and len(scan):
-            keep = ground.heights(points) > self.config.ground_clearance
-            points = points[keep]
-            times = None if times is None else times[keep]
+        level = None
+        if ground is not None and len(scan):
+            start = time.perf_counter()
+            in_base = ground.in_base(points)
+            level = self._level_ground(ground, in_base) if self.config.follow_ground else None
+            self.stats.ground_seconds += time.perf_counter() - start
+            if self.config.ground_clearance is not None:
+                keep = in_base[:, 2] - ground.floor_z > self.config.ground_clearance
+                if level is not None:
+                    keep &= level.heights(in_base) > self.config.ground_clearance
+                points = points[keep]
+                times = None if times is None else times[keep]
         if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
             self.stats.too_few_points += 1
             return None
@@ -169,14 +179,32 @@ class LidarOdometry:
         pose = np.array(self._kiss.last_pose, dtype=float)
         if not np.all(np.isfinite(pose)):
             raise BagError(f"lidar odometry diverged at the scan of {scan.stamp:.3f} s (non-finite pose)")
-        if self.config.level and ground is not None:
-            pose = level(pose, ground.base_t_sensor)
-            self._kiss.last_pose = pose
-            self._kiss.last_delta = np.linalg.inv(previous) @ pose
+        if level is not None and ground is not None:
+            pose = self._follow(ground, level, pose, previous)
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
         return RegisteredScan(t, pose, times is not None)
+
+    def _level_ground(self, ground: Ground, in_base: FloatArray) -> Plane | None:
+        """The level ground in a scan (points in base_link), looked for where the pose KISS-ICP predicts for the
+        scan puts the level floor."""
+        b = ground.base_t_sensor
+        predicted_sensor = np.asarray(self._kiss.last_pose, dtype=float) @ np.asarray(self._kiss.last_delta)
+        predicted = level_in_base(b @ predicted_sensor @ np.linalg.inv(b), ground.floor_z)
+        return level_plane(in_base, b[:2, 3], predicted)
+
+    def _follow(self, ground: Ground, level: Plane, pose: FloatArray, previous: FloatArray) -> FloatArray:
+        """The registered sensor pose with the base put on the level ground; KISS-ICP continues from it."""
+        start = time.perf_counter()
+        b = ground.base_t_sensor
+        base = on_level_ground(b @ pose @ np.linalg.inv(b), level, ground.floor_z)
+        pose = np.linalg.inv(b) @ base @ b
+        self._kiss.last_pose = pose
+        self._kiss.last_delta = np.linalg.inv(previous) @ pose
+        self.stats.ground_followed += 1
+        self.stats.ground_seconds += time.perf_counter() - start
+        return pose
 
     def deskewed(self, scan: Scan) -> FloatArray:
         """All of the last registered scan's points in the sensor frame at its pose time, for the map.

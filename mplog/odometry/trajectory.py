@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mplog.geometry import FloatArray, se3_to_se2, wrap_angle
+from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2, wrap_angle
 from mplog.timeseries import Trajectory
 
 
@@ -63,3 +63,20 @@ def smooth(trajectory: Trajectory, window: float) -> Trajectory:
     ok = weight.sum(axis=1) >= 4
     fitted[ok] = np.linalg.solve(normal[ok], rhs[ok])[:, 0, :]
     return Trajectory(trajectory.t, np.c_[fitted[:, :2], wrap_angle(fitted[:, 2])])
+
+
+def pitch_of(base_poses: FloatArray) -> FloatArray:
+    """REP-103 pitch (N,) of base poses (N, 4, 4), radians: positive nose down."""
+    return np.arcsin(np.clip(-np.asarray(base_poses, dtype=float)[:, 2, 0], -1.0, 1.0))
+
+
+def with_attitude(trajectory: Trajectory, base_poses: FloatArray) -> FloatArray:
+    """Poses (N, 4, 4) of the planar trajectory (x, y, heading, e.g. smoothed) lifted and tilted as the base
+    poses (N, 4, 4) at the same times are: their height, and their tilt relative to their own heading."""
+    base_poses = np.asarray(base_poses, dtype=float)
+    out = se2_to_se3(trajectory.poses)
+    heading = se2_to_se3(se3_to_se2(base_poses))[:, :3, :3]
+    tilt = np.swapaxes(heading, 1, 2) @ base_poses[:, :3, :3]
+    out[:, :3, :3] = out[:, :3, :3] @ tilt
+    out[:, 2, 3] = base_poses[:, 2, 3]
+    return out

@@ -20,7 +20,8 @@ says when a window really closes. The rule used here:
   (``no_poses``), or two consecutive poses inside it are more than ``max_pose_gap`` apart
   (``pose_gap``). Times going backwards never reach here: ``Trajectory`` and ``Commands`` refuse them.
 
-Each MP keeps the log it came from (``source``), its start time and its start pose in the map frame.
+Each MP keeps the log it came from (``source``), its start time, its start pose in the map frame and,
+given the base's pitch along the trajectory, its mean pitch (the time average over the window).
 """
 
 from __future__ import annotations
@@ -103,9 +104,14 @@ def _mean_commands(commands: Commands, edges: FloatArray) -> FloatArray:
 
 
 def extract_primitives(
-    trajectory: Trajectory, commands: Commands, config: ExtractConfig | None = None, source: str = ""
+    trajectory: Trajectory,
+    commands: Commands,
+    config: ExtractConfig | None = None,
+    source: str = "",
+    pitch: FloatArray | None = None,
 ) -> tuple[list[MotionPrimitive], ExtractStats]:
-    """The MPs of a log, in time order, and what was kept and dropped."""
+    """The MPs of a log, in time order, and what was kept and dropped; ``pitch`` (N,) is the base's pitch
+    (rad) at the trajectory's poses, None for level ground."""
     config = config or ExtractConfig()
     stats = ExtractStats()
     prims: list[MotionPrimitive] = []
@@ -126,6 +132,8 @@ def extract_primitives(
                 continue
             edges = t0 + step * np.arange(config.samples + 1)
             poses = trajectory.interpolate(edges)
+            fine = np.linspace(t0, t0 + config.duration, 4 * config.samples + 1)
+            mean_pitch = 0.0 if pitch is None else float(np.mean(np.interp(fine, trajectory.t, pitch)))
             prims.append(
                 MotionPrimitive(
                     commands=_mean_commands(commands, edges),
@@ -134,6 +142,7 @@ def extract_primitives(
                     source=source,
                     start_time=float(t0),
                     start_pose=(float(poses[0, 0]), float(poses[0, 1]), float(poses[0, 2])),
+                    pitch=mean_pitch,
                 )
             )
     return prims, stats

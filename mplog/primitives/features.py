@@ -1,6 +1,6 @@
 """Each motion primitive as one feature vector, scaled so that distances mean something physical.
 
-An MP of K samples becomes 6K numbers: per sample its command (v, w) and the pose it reached
+An MP of K samples becomes 6K + 1 numbers: per sample its command (v, w) and the pose it reached
 (x, y, and the heading as cos/sin, so headings near +-pi stay close). Each quantity is divided by
 its *scale*, the difference that should count as one unit, and the whole vector by sqrt(K). So the
 squared distance between two MPs is the mean over samples of the sum of their squared scaled
@@ -9,7 +9,10 @@ differences, and a distance of 1 means "on average, one scale unit apart at ever
 The default scales tie the units together through the paper's 1 s primitive and 1 m of travel:
 0.1 m/s held for 1 s moves the robot 0.1 m; 0.1 rad/s turns it 0.1 rad; a heading 0.1 rad off
 puts it 0.1 m to the side after the next metre. So 0.1 m/s, 0.1 rad/s, 0.1 m and 0.1 rad weigh
-the same. Change them with ``FeatureScales.with_overrides(["xy=0.05"])`` (``--scale xy=0.05``).
+the same. One more number is the MP's mean pitch over its scale (not averaged over samples): an MP
+driven up or down a ramp sits apart from the same command on level ground, so a slope's effect forms
+clusters of its own instead of blurring the level ones; level MPs (pitch 0) keep their distances. Change
+the scales with ``FeatureScales.with_overrides(["xy=0.05"])`` (``--scale xy=0.05``).
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ class FeatureScales:
     """Position reached (x and y), m."""
     yaw: float = 0.1
     """Heading reached, rad (on the cos/sin chord, which equals the angle for small angles)."""
+    pitch: float = 0.05
+    """Mean pitch over the MP, rad (about 3 degrees: a 10-degree ramp is 3.5 units from level ground)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -46,7 +51,7 @@ class FeatureScales:
                 raise ConfigError(f"feature scale {f.name} must be a positive number, got {value!r}")
 
     def with_overrides(self, assignments: Sequence[str]) -> FeatureScales:
-        """These scales with ``NAME=VALUE`` assignments (names v, w, xy, yaw) applied."""
+        """These scales with ``NAME=VALUE`` assignments (names v, w, xy, yaw, pitch) applied."""
         changes: dict[str, float] = {}
         names = [f.name for f in fields(self)]
         for item in assignments:
@@ -84,7 +89,7 @@ def common_samples(primitives: Sequence[MotionPrimitive]) -> int:
 
 
 def feature_matrix(primitives: Sequence[MotionPrimitive], scales: FeatureScales) -> FloatArray:
-    """The (N, 6K) scaled feature vectors of N MPs of K samples each."""
+    """The (N, 6K + 1) scaled feature vectors of N MPs of K samples each."""
     k = common_samples(primitives)
     commands = np.stack([mp.commands for mp in primitives])
     paths = np.stack([mp.path for mp in primitives])
@@ -99,4 +104,5 @@ def feature_matrix(primitives: Sequence[MotionPrimitive], scales: FeatureScales)
         ],
         axis=-1,
     )
-    return parts.reshape(len(primitives), 6 * k) / math.sqrt(k)
+    pitch = np.array([[mp.pitch / scales.pitch] for mp in primitives])
+    return np.hstack([parts.reshape(len(primitives), 6 * k) / math.sqrt(k), pitch])

@@ -3,7 +3,8 @@
 An MP holds K samples. Sample k is the command ``commands[k]`` (v in m/s, w in rad/s) held for
 ``dt[k]`` seconds, after which the robot stood at ``path[k]`` (x, y, yaw) relative to the pose
 where the MP started. So ``path[-1]`` is where the MP ends and ``dt.sum()`` how long it takes;
-replaying ``commands`` with ``dt`` is how a planner executes it.
+replaying ``commands`` with ``dt`` is how a planner executes it. ``pitch`` says whether it was driven on
+a slope, so that a ramp's effect on the motion is not mistaken for the robot's own.
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ class MotionPrimitive:
     """When the MP started, in the log's clock (seconds)."""
     start_pose: tuple[float, float, float] | None = None
     """Where the MP started, in the log's map frame."""
+    pitch: float = 0.0
+    """Mean pitch of base_link over the MP, radians, REP-103 (positive nose down: driving forwards up a ramp is
+    negative); 0 on level ground and for files written before MPs carried it."""
 
     def __post_init__(self) -> None:
         commands = np.asarray(self.commands, dtype=float).reshape(-1, 2)
@@ -48,7 +52,7 @@ class MotionPrimitive:
             )
         if np.any(dt <= 0) or not np.all(np.isfinite(dt)):
             raise InputError("motion primitive sample durations must be positive")
-        if not (np.all(np.isfinite(commands)) and np.all(np.isfinite(path))):
+        if not (np.all(np.isfinite(commands)) and np.all(np.isfinite(path)) and np.isfinite(self.pitch)):
             raise InputError("motion primitive holds NaN or infinite values")
         object.__setattr__(self, "commands", commands)
         object.__setattr__(self, "dt", dt)
@@ -79,6 +83,7 @@ class MotionPrimitive:
             "source": self.source,
             "start_time": self.start_time,
             "start_pose": None if self.start_pose is None else list(self.start_pose),
+            "pitch": self.pitch,
         }
 
     @classmethod
@@ -93,6 +98,7 @@ class MotionPrimitive:
                 source=str(d.get("source", "")),
                 start_time=float("nan") if start_time is None else float(start_time),
                 start_pose=None if start_pose is None else tuple(float(x) for x in start_pose),  # type: ignore[arg-type]
+                pitch=float(d.get("pitch", 0.0)),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise InputError(f"malformed motion primitive: {exc}") from None

@@ -17,12 +17,17 @@ the largest wheel speed achieved and whether the response saturates (observed sp
 command rises). Uncertainties are from a block bootstrap over one-second windows (motion primitives):
 neighbouring samples share a filter window and are not independent, whole windows are.
 
+Motion on slopes is left out: on a ramp gravity and the incline (the plane sees a climb shortened by
+its cosine) change the response, so a robot slowed by a slope would pass for a weak motor. Given the
+base's pitch along the trajectory (``mplog extract`` follows the ground), samples whose filter window
+sees more than ``max_pitch`` are not used, and the seconds left out are said (``sloped_seconds``).
+
 Nothing here reads the ground truth or the wheel encoders: a degraded robot's encoders may lie.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -55,7 +60,9 @@ class DegradationConfig:
     bootstrap: int = 200
     """Bootstrap replicates for the uncertainties."""
     min_moving_seconds: float = 10.0
-    """Below this much commanded motion the estimates are refused."""
+    """Below this much commanded motion (on level ground) the estimates are refused."""
+    max_pitch: float = np.radians(2.0)
+    """Radians; samples seeing a steeper pitch of the base are on a slope and are left out."""
 
 
 @dataclass(frozen=True)
@@ -128,6 +135,8 @@ class Degradation:
     """RMS of the fit's residuals: forward speed (m/s), yaw rate (rad/s)."""
     nominal_radius: float
     nominal_track: float
+    sloped_seconds: float = 0.0
+    """Seconds of commanded motion left out because the base was on a slope."""
 
     def side(self, name: str) -> SideResponse:
         return self.left if name == "left" else self.right
@@ -144,6 +153,7 @@ class Degradation:
             "moving_seconds": self.moving_seconds,
             "residual_rms": {"v": self.residual_rms[0], "w": self.residual_rms[1]},
             "nominal": {"wheel_radius": self.nominal_radius, "track_width": self.nominal_track},
+            "sloped_seconds": self.sloped_seconds,
         }
 
 
@@ -195,20 +205,28 @@ def estimate_degradation(
     config: DegradationConfig | None = None,
     seed: int = 0,
     presmoothed: float = 0.0,
+    pitch: FloatArray | None = None,
 ) -> tuple[Degradation, Fit]:
     """The degradation estimates of one log (its trajectory and its commands), and the fit behind them.
 
     ``presmoothed``: seconds of the local quadratic fit the trajectory has been through (``observe``).
+    ``pitch``: the base's pitch (rad) at the trajectory's poses, to leave out motion on slopes; None for level.
     """
     config = config or DegradationConfig()
     response = observe(trajectory, commands, robot, 0.0, config.response, presmoothed)
-    commanded = response.commanded_wheels()
-    moving = response.valid & (np.abs(commanded).max(axis=1) > 0.2)
+    moving = response.valid & (np.abs(response.commanded_wheels()).max(axis=1) > 0.2)
+    sloped_seconds = 0.0
+    if pitch is not None:
+        sloped = _on_slope(response, trajectory, pitch, config.max_pitch)
+        sloped_seconds = float((moving & sloped).sum() * response.sample_step)
+        response = replace(response, valid=response.valid & ~sloped)
+        moving &= ~sloped
     moving_seconds = float(moving.sum() * response.sample_step)
     if moving_seconds < config.min_moving_seconds:
+        slopes = f" ({sloped_seconds:.1f} s more on slopes are left out)" if sloped_seconds else ""
         raise InputError(
-            f"the log has {moving_seconds:.1f} s of commanded motion with poses; the estimates need at least "
-            f"{config.min_moving_seconds:g} s (a longer log, or one where the robot drives)"
+            f"the log has {moving_seconds:.1f} s of commanded motion with poses{slopes}; the estimates need at "
+            f"least {config.min_moving_seconds:g} s (a longer log, or one where the robot drives on level ground)"
         )
     response, _ = _lag_search(response, commands, robot, config, _linear_start(response, robot), (False, False))
     params, caps_free = _fit(response, robot, config)
@@ -217,7 +235,14 @@ def estimate_degradation(
     _, lag_costs = _lag_search(response, commands, robot, config, params, caps_free)
     fit = _as_fit(response, robot, params, caps_free)
     replicates = _bootstrap(response, robot, config, params, caps_free, lag_costs, seed)
-    return _summarise(fit, replicates, caps_free, config, moving_seconds), fit
+    return replace(_summarise(fit, replicates, caps_free, config, moving_seconds), sloped_seconds=sloped_seconds), fit
+
+
+def _on_slope(response: Response, trajectory: Trajectory, pitch: FloatArray, max_pitch: float) -> np.ndarray:
+    """Samples (N,) whose filter window sees the base pitched by more than ``max_pitch``."""
+    steep = (np.abs(np.interp(response.t, trajectory.t, np.asarray(pitch, dtype=float))) > max_pitch).astype(float)
+    reach = (len(response._coeffs) - 1) // 2
+    return np.convolve(steep, np.ones(2 * reach + 1), mode="same") > 0
 
 
 # --- the model ---------------------------------------------------------------------------------

@@ -141,6 +141,8 @@ def _inputs_paragraph(c: ReportContent) -> str:
         f"{log.trajectory.path_length():.1f} m driven; trajectory from {log.localization}, commands from the "
         f"velocity command topic."
     )
+    if e.sloped_seconds:
+        text += f" {e.sloped_seconds:.0f} s more of motion on slopes are left out of the estimates."
     log_lib, ref_lib = c.libraries
     if log_lib is not None:
         text += f" Its motion primitive library: {log_lib[0]} exemplars of {log_lib[1]} MPs."

@@ -52,6 +52,8 @@ class LogData:
     """How the trajectory was obtained (``kiss-icp``, ``given``, ...): said in the report."""
     smoothing: float = 0.0
     """Seconds of the local quadratic fit the trajectory has been through (``mplog extract --smooth``)."""
+    pitch: FloatArray | None = None
+    """The base's pitch (rad) at the trajectory's poses where known: motion on slopes is left out."""
     primitives: tuple[MotionPrimitive, ...] = ()
     library: Library | None = None
     """The log's MP library where one was made (``mplog cluster``); else the report clusters ``primitives``."""

@@ -34,6 +34,7 @@ from mplog.io.map_files import load_map
 from mplog.io.messages import command_of, message_time
 from mplog.io.topics import choose_command_topic
 from mplog.io.tum import read_tum
+from mplog.odometry.trajectory import pitch_of
 from mplog.primitives.cluster import ClusterSettings
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import load_primitives
@@ -126,6 +127,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         commands=commands,
         localization=localization,
         smoothing=float(summary.get("smooth_seconds") or 0.0),
+        pitch=pitch_of(transforms),
         primitives=primitives,
         library=library,
         grid=grid,

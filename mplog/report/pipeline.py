@@ -63,12 +63,12 @@ def make_report(
     thresholds = thresholds or Thresholds()
     advance = on_progress or (lambda amount: None)
 
-    estimates, fit = estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing)
+    estimates, fit = estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing, log.pitch)
     advance(1)
     ref_estimates, ref_fit = None, None
     if reference is not None:
         ref_estimates, ref_fit = estimate_degradation(
-            reference.trajectory, reference.commands, robot, config, seed, reference.smoothing
+            reference.trajectory, reference.commands, robot, config, seed, reference.smoothing, reference.pitch
         )
     advance(1)
     verdict = judge(estimates, robot, ref_estimates, thresholds)

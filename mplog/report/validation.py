@@ -111,7 +111,7 @@ def validate(
         return log
 
     def estimate(log: LogData) -> Degradation:
-        return estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing)[0]
+        return estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing, log.pitch)[0]
 
     reference = estimate(make("reference", (), seed))
     healthy = [(seed, reference)]

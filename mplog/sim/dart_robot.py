@@ -1,4 +1,4 @@
-"""The robot in DART: a four-wheel skid steer on a flat floor among the world's obstacles.
+"""The robot in DART: a four-wheel skid steer on the floor and ramps among the world's obstacles.
 
 The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
 the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
@@ -23,6 +23,7 @@ from mplog.robot import Robot
 from mplog.sim.controller import TwistController
 from mplog.sim.faults import WHEELS, Faults
 from mplog.sim.record import SimRecord
+from mplog.sim.terrain import add_terrain, standing_pose
 from mplog.timeseries import Commands
 from mplog.world import World
 
@@ -91,6 +92,8 @@ class SkidSteerSim:
                 shape = dart.dynamics.CylinderShape(c.radius, c.height)
                 _add_shape(obstacles, shape, (*c.center, 0.5 * c.height), 0.0, f.friction)
             self._obstacles = obstacles
+        if self.world is not None:
+            add_terrain(floor, self.world, f.friction)
         self._dart.addSkeleton(env)
 
         skel = dart.dynamics.Skeleton("robot")
@@ -152,7 +155,7 @@ class SkidSteerSim:
         z = r.chassis_height - r.wheel_radius + lowest + _SPAWN_GAP
         self._robot_skel.resetPositions()
         self._robot_skel.resetVelocities()
-        self._base_joint.setTransform(dart.math.Isometry3(se2_to_se3([x, y, yaw], z)))
+        self._base_joint.setTransform(dart.math.Isometry3(standing_pose(self.world, r, self.start, z)))
         self._controller.reset()
         for joint in self._joints:
             joint.setCommand(0, 0.0)

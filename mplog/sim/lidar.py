@@ -45,8 +45,9 @@ FIRING_CYCLE = 55.296e-6
 LASER_STAGGER = 2.304e-6
 """Seconds between two lasers of a sequence (VLP-16 datasheet)."""
 
-ALBEDO = {"floor": 0.25, "box": 0.45, "cylinder": 0.7}
-"""Diffuse reflectivity by surface kind (walls are boxes): a grey floor, cardboard-like boxes, light posts."""
+ALBEDO = {"floor": 0.25, "box": 0.45, "cylinder": 0.7, "ramp": 0.35}
+"""Diffuse reflectivity by surface kind (walls are boxes): a grey floor, cardboard-like boxes, light posts,
+plywood ramps."""
 
 POINT_FIELDS: tuple[tuple[str, str, int], ...] = (
     ("x", "f4", 0),
@@ -144,7 +145,7 @@ class Vlp16:
     def _albedo(world: World, surface: NDArray[np.int64]) -> FloatArray:
         first_cylinder = 1 + len(world.boxes)
         return np.select(
-            [surface == FLOOR, surface < first_cylinder],
-            [ALBEDO["floor"], ALBEDO["box"]],
-            default=ALBEDO["cylinder"],
+            [surface == FLOOR, surface < first_cylinder, surface < world.first_ramp],
+            [ALBEDO["floor"], ALBEDO["box"], ALBEDO["cylinder"]],
+            default=ALBEDO["ramp"],
         )
