@@ -140,7 +140,8 @@ class Ramp:
             return np.zeros(u.shape, dtype=bool)
         # The side stands higher than a step wherever the surface does: |u| below this.
         high = 0.5 * self.run - max_step / math.tan(self.slope)
-        return (np.abs(u) <= high + reach) & (np.abs(np.abs(v) - 0.5 * self.width) <= reach)
+        # (The side is a line: a nanometre keeps a line on a cell border in the cells of both sides.)
+        return (np.abs(u) <= high + reach) & (np.abs(np.abs(v) - 0.5 * self.width) <= reach + 1e-9)
 
 
 @dataclass(frozen=True)

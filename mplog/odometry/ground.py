@@ -5,13 +5,14 @@ return's height above the floor is the same whichever way the odometry thinks th
 floor at the start is the most common height (2 cm bins) among returns well below the sensor and away
 from the robot's own body, which on any floor a lidar sees is the floor itself.
 
-Ground following. The map's level is the floor the robot started on. In every scan ``level_plane``
-looks for that floor (or any ground at its height and attitude: a yard beside a ramp, a landing):
-starting from where the odometry's pose says the level floor should lie in base_link, it gathers the
+Ground following. The map's level is the floor the robot started on. After each scan is registered,
+``level_plane`` looks for that floor in it (or any ground at its height and attitude: the yard around a
+ramp): starting from where the registered pose says the level floor lies in base_link, it gathers the
 low returns near that plane (a gate that widens with range, for the tilt the pose may be off by), fits a
-plane to them by least squares and refits on the closer inliers. ``on_level_ground`` then turns and
+plane to them by least squares and refits twice on tighter gates around the fit, which leaves out the
+feet of ramps and a ramp's level top (its height is another). ``on_level_ground`` then turns and
 lifts the base so that this plane is level and at the floor's height, keeping the odometry's x, y and
-heading: on a ramp the base keeps the ramp's pitch and roll (seen against the level ground around it)
+heading (yaw): on a ramp the base keeps the ramp's pitch and roll (seen against the level ground around it)
 instead of being pressed flat. Where no such ground is in view (too few returns, all along a line),
 the odometry's pose is kept as it is.
 """
@@ -21,16 +22,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from mplog.geometry import FloatArray
 
 MIN_LEVEL_RETURNS = 200
 """Fewer inliers than this and a scan's level plane is not trusted."""
-LEVEL_GATE = (0.05, 0.02)
-"""Metres, and metres per metre of range: how far a return may lie from the predicted level plane to be
-taken for it (0.02 m/m is about a degree of tilt error)."""
-LEVEL_REFIT_GATE = (0.04, 0.004)
-"""The same for the second fit, around the first."""
+LEVEL_GATES = ((0.05, 0.01), (0.03, 0.003), (0.03, 0.003))
+"""Metres, and metres per metre of range: how far a return may lie from the plane to be taken for it, for
+the first fit (around the prediction: 0.01 m/m is about 0.6 degrees of tilt) and the refits around it."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ def level_plane(
     near = (reach > 1.0) & (reach < max_range)
     pts, reach = points_base[near], reach[near]
     plane = predicted
-    for base, per_metre in (LEVEL_GATE, LEVEL_REFIT_GATE):
+    for base, per_metre in LEVEL_GATES:
         inside = np.abs(plane.heights(pts)) < base + per_metre * reach
         if np.count_nonzero(inside) < MIN_LEVEL_RETURNS:
             return None
@@ -112,19 +112,14 @@ def _fit_plane(points: FloatArray) -> Plane | None:
 
 
 def on_level_ground(base_pose: FloatArray, plane: Plane, floor_z: float) -> FloatArray:
-    """``base_pose`` (4 x 4, map frame) turned and lifted so that ``plane`` (seen from the base) is level and
-    at the start floor's height; x, y kept, and the heading but for the second-order change of the tilt."""
-    rotation = base_pose[:3, :3]
-    seen = rotation @ plane.normal
-    axis = np.cross(seen, [0.0, 0.0, 1.0])
-    sin = float(np.linalg.norm(axis))
-    cos = float(seen[2])
-    if sin > 1e-12:
-        k = axis / sin
-        cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-        rotation = (np.eye(3) + sin * cross + (1.0 - cos) * cross @ cross) @ rotation
+    """``base_pose`` (4 x 4, map frame) tilted and lifted so that ``plane`` (seen from the base) is level and at
+    the start floor's height; x, y and the heading (yaw of the ZYX angles) kept."""
+    n = plane.normal  # the map's up, seen from the base: (-sin pitch, sin roll cos pitch, cos roll cos pitch)
+    pitch = float(np.arcsin(np.clip(-n[0], -1.0, 1.0)))
+    roll = float(np.arctan2(n[1], n[2]))
+    yaw = float(np.arctan2(base_pose[1, 0], base_pose[0, 0]))
     out = np.eye(4)
-    out[:3, :3] = rotation
+    out[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_matrix()
     out[:2, 3] = base_pose[:2, 3]
     out[2, 3] = floor_z - plane.offset
     return out

@@ -152,16 +152,15 @@ class LidarOdometry:
         base is put on the ground (see ``OdometryConfig``).
         """
         points, times, reason = scan.points, *normalised_times(scan, self.config.deskew)
-        level = None
+        in_base = None
         if ground is not None and len(scan):
-            start = time.perf_counter()
             in_base = ground.in_base(points)
-            level = self._level_ground(ground, in_base) if self.config.follow_ground else None
-            self.stats.ground_seconds += time.perf_counter() - start
             if self.config.ground_clearance is not None:
                 keep = in_base[:, 2] - ground.floor_z > self.config.ground_clearance
-                if level is not None:
-                    keep &= level.heights(in_base) > self.config.ground_clearance
+                if self.config.follow_ground:
+                    # Where the last scan's level ground lies now, by KISS-ICP's prediction of this scan's pose.
+                    predicted = np.asarray(self._kiss.last_pose, dtype=float) @ np.asarray(self._kiss.last_delta)
+                    keep &= self._level_seen(ground, predicted).heights(in_base) > self.config.ground_clearance
                 points = points[keep]
                 times = None if times is None else times[keep]
         if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
@@ -179,30 +178,39 @@ class LidarOdometry:
         pose = np.array(self._kiss.last_pose, dtype=float)
         if not np.all(np.isfinite(pose)):
             raise BagError(f"lidar odometry diverged at the scan of {scan.stamp:.3f} s (non-finite pose)")
-        if level is not None and ground is not None:
-            pose = self._follow(ground, level, pose, previous)
+        if self.config.follow_ground and ground is not None and in_base is not None:
+            pose = self._follow(ground, in_base, pose, previous)
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
         return RegisteredScan(t, pose, times is not None)
 
-    def _level_ground(self, ground: Ground, in_base: FloatArray) -> Plane | None:
-        """The level ground in a scan (points in base_link), looked for where the pose KISS-ICP predicts for the
-        scan puts the level floor."""
+    @staticmethod
+    def _level_seen(ground: Ground, sensor_pose: FloatArray) -> Plane:
+        """Where the map's level floor lies in base_link with the sensor at ``sensor_pose`` (odometry frame)."""
         b = ground.base_t_sensor
-        predicted_sensor = np.asarray(self._kiss.last_pose, dtype=float) @ np.asarray(self._kiss.last_delta)
-        predicted = level_in_base(b @ predicted_sensor @ np.linalg.inv(b), ground.floor_z)
-        return level_plane(in_base, b[:2, 3], predicted)
+        return level_in_base(b @ sensor_pose @ np.linalg.inv(b), ground.floor_z)
 
-    def _follow(self, ground: Ground, level: Plane, pose: FloatArray, previous: FloatArray) -> FloatArray:
-        """The registered sensor pose with the base put on the level ground; KISS-ICP continues from it."""
+    def _follow(self, ground: Ground, in_base: FloatArray, pose: FloatArray, previous: FloatArray) -> FloatArray:
+        """The registered sensor pose with the base put on the ground; KISS-ICP continues from it.
+
+        The base moves in its own plane (a ground robot does not move along its up axis), so KISS-ICP's motion
+        since ``previous`` is taken without that part (its height is what it pins down worst); then, if the
+        scan (points ``in_base``) shows the level ground, the base is tilted and lifted onto it.
+        """
         start = time.perf_counter()
-        b = ground.base_t_sensor
-        base = on_level_ground(b @ pose @ np.linalg.inv(b), level, ground.floor_z)
-        pose = np.linalg.inv(b) @ base @ b
+        b, b_inv = ground.base_t_sensor, np.linalg.inv(ground.base_t_sensor)
+        before = b @ previous @ b_inv
+        motion = np.linalg.inv(before) @ (b @ pose @ b_inv)
+        motion[2, 3] = 0.0
+        base = before @ motion
+        level = level_plane(in_base, b[:2, 3], level_in_base(base, ground.floor_z))
+        if level is not None:
+            base = on_level_ground(base, level, ground.floor_z)
+            self.stats.ground_followed += 1
+        pose = b_inv @ base @ b
         self._kiss.last_pose = pose
         self._kiss.last_delta = np.linalg.inv(previous) @ pose
-        self.stats.ground_followed += 1
         self.stats.ground_seconds += time.perf_counter() - start
         return pose
 

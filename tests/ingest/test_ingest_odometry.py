@@ -10,9 +10,9 @@ from mplog.geometry import se2_relative, se3_from_xyz_rpy, se3_to_se2, wrap_angl
 from mplog.io.pointcloud import Scan
 from mplog.odometry.accuracy import align_se2, trajectory_error
 from mplog.odometry.extrinsic import static_extrinsic
-from mplog.odometry.ground import estimate_ground
-from mplog.odometry.lidar import LidarOdometry, level, normalised_times
-from mplog.odometry.trajectory import smooth
+from mplog.odometry.ground import Plane, estimate_ground, level_in_base, level_plane, on_level_ground
+from mplog.odometry.lidar import LidarOdometry, OdometryConfig, normalised_times
+from mplog.odometry.trajectory import pitch_of, sensor_to_base, smooth
 from mplog.timeseries import Trajectory
 
 B = se3_from_xyz_rpy([0.0, 0.0, 0.4], [0.0, 0.0, 0.0])
@@ -74,12 +74,66 @@ def test_ground_filter_removes_the_standing_still_bias_of_floor_rings():
     assert a.pose[0, 3] < travelled - 0.1  # measured: 0.94 m of 1.17 m
 
 
-def test_levelling_puts_the_base_back_on_the_floor():
-    mount = se3_from_xyz_rpy([0.1, 0.0, 0.4], [0.0, 0.05, 0.0])
-    tilted_base = se3_from_xyz_rpy([1.0, 2.0, 0.07], [0.03, -0.04, 0.8])
-    sensor = np.linalg.inv(mount) @ tilted_base @ mount
-    base = mount @ level(sensor, mount) @ np.linalg.inv(mount)
-    assert np.allclose(base, se3_from_xyz_rpy([1.0, 2.0, 0.0], [0.0, 0.0, 0.8]))
+def test_the_base_is_put_on_the_level_ground_it_sees_keeping_x_y_and_heading():
+    truth = se3_from_xyz_rpy([1.0, 2.0, 0.3], [0.03, -0.15, 0.8])  # on a slope, 0.3 m up
+    drifted = se3_from_xyz_rpy([1.0, 2.0, 0.9], [0.0, 0.0, 0.8])  # pressed flat and floating
+    floor_z = -0.184
+    seen = level_in_base(truth, floor_z)  # the level floor as the truly tilted base sees it
+    fixed = on_level_ground(drifted, Plane(seen.normal, seen.offset, 1000), floor_z)
+    assert np.allclose(fixed, truth, atol=1e-3)
+    assert np.allclose(se3_to_se2(fixed), se3_to_se2(drifted), atol=1e-3)
+
+
+def test_level_plane_is_the_floor_around_a_ramp_not_the_ramp_under_the_robot():
+    rng = np.random.default_rng(0)
+    base = se3_from_xyz_rpy([0.0, 0.0, 0.35], [0.0, -np.radians(10.0), 0.0])  # half way up a 10 degree ramp
+    r, a = np.sqrt(rng.uniform(1.5**2, 12.0**2, 20000)), rng.uniform(-np.pi, np.pi, 20000)
+    x, y = r * np.cos(a), r * np.sin(a)
+    on_ramp = np.abs(x) < 2.0
+    ground = np.c_[x, y, np.where(on_ramp, 0.35 - 0.184 + np.tan(np.radians(10.0)) * x, -0.184)]
+    ground[:, 2] += rng.normal(0.0, 0.015, len(x))
+    in_base = (ground - base[:3, 3]) @ base[:3, :3]  # world -> base_link
+    guess = se3_from_xyz_rpy([0.0, 0.0, 0.33], [0.005, -np.radians(9.5), 0.0])  # last scan's, a little off
+    plane = level_plane(in_base, np.zeros(2), level_in_base(guess, -0.184))
+    assert plane is not None
+    assert np.degrees(np.arccos(plane.normal @ level_in_base(base, -0.184).normal)) < 0.05
+    assert abs(on_level_ground(guess, plane, -0.184)[2, 3] - 0.35) < 0.005
+    # Nothing level in view: no plane, and the odometry keeps its own pose.
+    assert level_plane(in_base[on_ramp], np.zeros(2), level_in_base(guess, -0.184)) is None
+
+
+def test_odometry_up_a_ramp_follows_its_pitch_and_keeps_x_y():
+    """The simulated robot drives over the yard's 10-degree ramp; scans from the simulated VLP-16 (1-degree
+    columns). Pressing the base flat would tilt every scan by the slope against the map."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_robot import SkidSteerSim
+    from mplog.sim.lidar import Vlp16
+    from mplog.world import World
+
+    world, robot = World.load("yard"), Robot.load("jackal")
+    sim = SkidSteerSim(robot, world, start=(-1.0, 0.0, 0.0))
+    record = sim.step(0.5, 0.05, 10.0)
+    lidar, mount = Vlp16(azimuth_step_deg=1.0), robot.lidar_extrinsic
+    rng = np.random.default_rng(0)
+    odometry = LidarOdometry(OdometryConfig(threads=1))
+    ground = None
+    times, poses = [], []
+    for k in range(int(record.t[-1] / lidar.period)):
+        points = lidar.scan(world, lambda t: record.pose_se3_at(t) @ mount, k * lidar.period, rng)
+        xyz = np.c_[points["x"], points["y"], points["z"]].astype(float)
+        scan = Scan(k * lidar.period, k * lidar.period, xyz, points["time"].astype(float), "velodyne")
+        ground = ground or estimate_ground(xyz, mount)
+        registered = odometry.register(scan, ground)
+        times.append(registered.t)
+        poses.append(registered.pose)
+    base = sensor_to_base(np.stack(poses), mount)
+    truth = np.linalg.inv(record.pose_se3_at(times[0])) @ record.pose_se3_at(np.array(times))
+    climbing = pitch_of(truth) < -np.radians(8.0)
+    assert climbing.sum() > 20 and odometry.stats.ground_followed == len(times)
+    error = np.abs(np.degrees(pitch_of(base) - pitch_of(truth)))
+    assert error[climbing].max() < 0.5 and error.max() < 2.0  # larger where the pitch changes within a sweep
+    assert np.abs(base[:, 2, 3] - truth[:, 2, 3]).max() < 0.06
+    assert np.hypot(*(base[:, :2, 3] - truth[:, :2, 3]).T).max() < 0.05
 
 
 def test_smoothing_removes_jitter_keeps_constant_acceleration_and_respects_gaps():
