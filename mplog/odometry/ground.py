@@ -1,20 +1,18 @@
-"""The ground under and around the robot: the floor height it started on, and the level ground in each scan.
+"""The ground under and around the robot: the floor height it started on, and a map of the ground seen so far.
 
-Heights are measured through the nominal sensor mount (not the odometry's tilt, which drifts), so a
-return's height above the floor is the same whichever way the odometry thinks the sensor leans. The
-floor at the start is the most common height (2 cm bins) among returns well below the sensor and away
-from the robot's own body, which on any floor a lidar sees is the floor itself.
+Heights for leaving floor returns out are measured through the nominal sensor mount (not the odometry's
+tilt, which drifts), so a return's height above the floor under the robot is the same whichever way the
+odometry thinks the sensor leans. The floor at the start is the most common height (2 cm bins) among
+returns well below the sensor and away from the robot's own body, which on any floor a lidar sees is
+the floor itself.
 
-Ground following. The map's level is the floor the robot started on. After each scan is registered,
-``level_plane`` looks for that floor in it (or any ground at its height and attitude: the yard around a
-ramp): starting from where the registered pose says the level floor lies in base_link, it gathers the
-low returns near that plane (a gate that widens with range, for the tilt the pose may be off by), fits a
-plane to them by least squares and refits twice on tighter gates around the fit, which leaves out the
-feet of ramps and a ramp's level top (its height is another). ``on_level_ground`` then turns and
-lifts the base so that this plane is level and at the floor's height, keeping the odometry's x, y and
-heading (yaw): on a ramp the base keeps the ramp's pitch and roll (seen against the level ground around it)
-instead of being pressed flat. Where no such ground is in view (too few returns, all along a line),
-the odometry's pose is kept as it is.
+Ground following (``GroundMap``): with the floor left out of registration, KISS-ICP cannot pin down the
+base's tilt and height; pressing the base flat after each scan is right only indoors. Instead, the
+ground seen in each scan is kept as a height map in the map frame (cells whose returns are flat: a
+floor, a ramp, a box top; not walls), and the base's roll, pitch and height after each scan are those
+that bring the scan's ground onto the map. A ramp seen from the floor is mapped before the robot climbs
+it, so on the ramp the base keeps the ramp's pitch and roll; where nothing mapped is in view, the
+odometry's tilt is kept.
 """
 
 from __future__ import annotations
@@ -25,12 +23,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from mplog.geometry import FloatArray
-
-MIN_LEVEL_RETURNS = 200
-"""Fewer inliers than this and a scan's level plane is not trusted."""
-LEVEL_GATES = ((0.05, 0.01), (0.03, 0.003), (0.03, 0.003))
-"""Metres, and metres per metre of range: how far a return may lie from the plane to be taken for it, for
-the first fit (around the prediction: 0.01 m/m is about 0.6 degrees of tilt) and the refits around it."""
 
 
 @dataclass(frozen=True)
@@ -44,19 +36,6 @@ class Ground:
         """Sensor-frame points (N, 3) in base_link."""
         b = self.base_t_sensor
         return np.asarray(points, dtype=float) @ b[:3, :3].T + b[:3, 3]
-
-
-@dataclass(frozen=True)
-class Plane:
-    """Points p of the plane satisfy ``normal . p = offset`` (base_link; the unit normal points up)."""
-
-    normal: FloatArray
-    offset: float
-    inliers: int
-
-    def heights(self, points: FloatArray) -> FloatArray:
-        """Heights (N,) above the plane of points (N, 3) in base_link."""
-        return points @ self.normal - self.offset
 
 
 def estimate_ground(points: FloatArray, base_t_sensor: FloatArray, max_distance: float = 15.0) -> Ground:
@@ -74,52 +53,96 @@ def estimate_ground(points: FloatArray, base_t_sensor: FloatArray, max_distance:
     return Ground(base_t_sensor, float(np.median(low[(low >= edges[i]) & (low <= edges[i + 1])])))
 
 
-def level_in_base(base_pose: FloatArray, floor_z: float) -> Plane:
-    """Where the map's level floor lies in base_link when the base is at ``base_pose`` (4 x 4, map frame)."""
-    normal = base_pose[:3, :3].T @ np.array([0.0, 0.0, 1.0])
-    return Plane(normal, float(floor_z - base_pose[2, 3]), 0)
+class GroundMap:
+    """Heights of the ground seen so far, on a grid of ``cell`` metres in the map frame, and the tilt and
+    height of the base that fit a scan's ground to it.
+
+    A cell of one scan is ground where its returns span less than ``flat`` metres in height (a floor, a
+    ramp, a box top; not a wall or a box side): its mean height is an observation of the surface. The map
+    keeps the running mean of each cell's observations, so a ramp seen from the floor is known before the
+    robot climbs it, and the base's roll, pitch and height are what brings the scan's ground cells onto the
+    map's (least squares, the worst-fitting cells left out).
+    """
+
+    def __init__(self, cell: float = 0.25, flat: float = 0.1, reach: tuple[float, float] = (1.0, 15.0)) -> None:
+        self.cell, self.flat, self.reach = cell, flat, reach
+        self._keys = np.zeros(0, dtype=np.int64)
+        self._sum = np.zeros(0)
+        self._count = np.zeros(0)
+
+    def _ground_cells(self, base_pose: FloatArray, in_base: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """Cell keys, mean heights and base-relative world offsets (n, 3) of a scan's ground cells."""
+        horizontal = np.hypot(in_base[:, 0], in_base[:, 1])
+        pts = in_base[(horizontal > self.reach[0]) & (horizontal < self.reach[1])]
+        offsets = pts @ base_pose[:3, :3].T
+        world = offsets + base_pose[:3, 3]
+        keys = self._key(world[:, :2])
+        order = np.argsort(keys, kind="stable")
+        keys, world, offsets = keys[order], world[order], offsets[order]
+        starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        counts = np.diff(np.r_[starts, len(keys)])
+        z = world[:, 2]
+        low, high = np.minimum.reduceat(z, starts), np.maximum.reduceat(z, starts)
+        mean = np.add.reduceat(z, starts) / counts
+        mean_offset = np.add.reduceat(offsets, starts, axis=0) / counts[:, None]
+        flat = (counts >= 3) & (high - low < self.flat)
+        return keys[starts][flat], mean[flat], mean_offset[flat]
+
+    def _key(self, world_xy: FloatArray) -> np.ndarray:
+        ij = np.floor(world_xy / self.cell).astype(np.int64)
+        return ij[:, 0] * 1_000_003 + ij[:, 1]
+
+    def heights_at(self, keys: np.ndarray) -> FloatArray:
+        """Mapped heights of cells (NaN where never seen)."""
+        out = np.full(len(keys), np.nan)
+        if len(self._keys) == 0:
+            return out
+        i = np.searchsorted(self._keys, keys).clip(0, len(self._keys) - 1)
+        known = self._keys[i] == keys
+        out[known] = self._sum[i[known]] / self._count[i[known]]
+        return out
+
+    def heights_above(self, base_pose: FloatArray, in_base: FloatArray) -> FloatArray:
+        """Heights (N,) of points (base_link) above the mapped ground under them, NaN where it is not mapped."""
+        world = in_base @ base_pose[:3, :3].T + base_pose[:3, 3]
+        return world[:, 2] - self.heights_at(self._key(world[:, :2]))
+
+    def fit(self, base_pose: FloatArray, in_base: FloatArray) -> FloatArray | None:
+        """``base_pose`` (4 x 4) with its roll, pitch and height corrected so that the scan's ground (points
+        ``in_base``) lies on the map's; None where too few known ground cells are in view."""
+        pose = base_pose
+        for gate in (0.3, 0.1, 0.05):
+            keys, mean, offset = self._ground_cells(pose, in_base)
+            gap = self.heights_at(keys) - mean
+            use = np.isfinite(gap) & (np.abs(gap) < gate)
+            if np.count_nonzero(use) < 30:
+                return None
+            a = np.c_[np.ones(np.count_nonzero(use)), offset[use, 1], -offset[use, 0]]
+            (dz, roll, pitch), *_ = np.linalg.lstsq(a, gap[use], rcond=None)
+            pose = _tilted(pose, float(roll), float(pitch), float(dz))
+        return pose
+
+    def add(self, base_pose: FloatArray, in_base: FloatArray) -> None:
+        """Add a scan's ground cells, seen from ``base_pose``."""
+        keys, mean, _ = self._ground_cells(base_pose, in_base)
+        merged = np.union1d(self._keys, keys)
+        sums, counts = np.zeros(len(merged)), np.zeros(len(merged))
+        old = np.searchsorted(merged, self._keys)
+        sums[old], counts[old] = self._sum, self._count
+        new = np.searchsorted(merged, keys)
+        sums[new] += mean
+        counts[new] += 1
+        self._keys, self._sum, self._count = merged, sums, counts
 
 
-def level_plane(
-    points_base: FloatArray, sensor_xy: FloatArray, predicted: Plane, max_range: float = 20.0
-) -> Plane | None:
-    """The level ground in one scan (points in base_link) near where ``predicted`` puts it; None where too few
-    returns support a plane or they lie along a line."""
-    rel = points_base[:, :2] - sensor_xy
-    reach = np.hypot(rel[:, 0], rel[:, 1])
-    near = (reach > 1.0) & (reach < max_range)
-    pts, reach = points_base[near], reach[near]
-    plane = predicted
-    for base, per_metre in LEVEL_GATES:
-        inside = np.abs(plane.heights(pts)) < base + per_metre * reach
-        if np.count_nonzero(inside) < MIN_LEVEL_RETURNS:
-            return None
-        fitted = _fit_plane(pts[inside])
-        if fitted is None:
-            return None
-        plane = fitted
-    return plane
-
-
-def _fit_plane(points: FloatArray) -> Plane | None:
-    """Least-squares plane (orthogonal distances) through points (N, 3); None where they lie along a line."""
-    centre = points.mean(axis=0)
-    spread, axes = np.linalg.eigh(np.cov((points - centre).T))
-    if spread[1] < 0.25:  # the second-widest extent under half a metre (1-sigma): a line, not a plane
-        return None
-    normal = axes[:, 0] if axes[2, 0] > 0 else -axes[:, 0]
-    return Plane(normal, float(normal @ centre), len(points))
-
-
-def on_level_ground(base_pose: FloatArray, plane: Plane, floor_z: float) -> FloatArray:
-    """``base_pose`` (4 x 4, map frame) tilted and lifted so that ``plane`` (seen from the base) is level and at
-    the start floor's height; x, y and the heading (yaw of the ZYX angles) kept."""
-    n = plane.normal  # the map's up, seen from the base: (-sin pitch, sin roll cos pitch, cos roll cos pitch)
-    pitch = float(np.arcsin(np.clip(-n[0], -1.0, 1.0)))
-    roll = float(np.arctan2(n[1], n[2]))
+def _tilted(base_pose: FloatArray, roll: float, pitch: float, dz: float) -> FloatArray:
+    """The pose turned by small angles about the map's x and y axes at its origin and lifted by ``dz``; its
+    heading kept."""
+    turn = Rotation.from_rotvec([roll, pitch, 0.0]).as_matrix()
+    r = turn @ base_pose[:3, :3]
+    _, p, q = Rotation.from_matrix(r).as_euler("ZYX")
     yaw = float(np.arctan2(base_pose[1, 0], base_pose[0, 0]))
-    out = np.eye(4)
-    out[:3, :3] = Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_matrix()
-    out[:2, 3] = base_pose[:2, 3]
-    out[2, 3] = floor_z - plane.offset
+    out = base_pose.copy()
+    out[:3, :3] = Rotation.from_euler("ZYX", [yaw, p, q]).as_matrix()
+    out[2, 3] += dz
     return out

@@ -20,7 +20,7 @@ import numpy as np
 from mplog.errors import BagError
 from mplog.geometry import FloatArray
 from mplog.io.pointcloud import Scan
-from mplog.odometry.ground import Ground, Plane, level_in_base, level_plane, on_level_ground
+from mplog.odometry.ground import Ground, GroundMap
 
 MAX_SCAN_SPAN = 1.0
 """Seconds; per-point times spanning longer than this are not a single sweep and are not trusted."""
@@ -39,19 +39,19 @@ class OdometryConfig:
     """Deskew scans that carry usable per-point times."""
     ground_clearance: float | None = 0.1
     """Metres; returns lower than this above the ground are left out of registration (None keeps them): above
-    the ground under the robot (in base_link) and above the level ground of the scan (on a ramp, the floor
-    around it).
+    the ground under the robot (in base_link) and, with ``follow_ground``, above the ground mapped so far (a
+    ramp's foot seen from the floor, the floor seen from a ramp).
 
     A lidar's rings draw the same circles on a flat floor wherever the robot is, so floor returns
     pull point-to-point ICP towards standing still: driving straight across the simulated lab, KISS-ICP
     (voxel 0.5 m) reported 37 % to 97 % of the distance with them, 100 % to 103 % without them (tests'
     ray-cast scans, five starts). Walls and objects constrain x, y and yaw."""
     follow_ground: bool = True
-    """After each scan, put the base on the ground (``mplog.odometry.ground``): turn and lift it so that the
-    level ground in the scan is level and at the start floor's height, keeping x, y and heading; the next
-    scan starts from there. KISS-ICP cannot pin down tilt and height with the floor left out (without this
-    they drift by 4 degrees and 0.8 m over 200 s in the simulated lab, and leak into x and y through the
-    lever arm of the sensor's mount); pressing the base flat instead would be wrong on a ramp."""
+    """After each scan, put the base on the ground (``mplog.odometry.ground.GroundMap``): tilt and lift it so
+    that the scan's ground lies on the ground mapped so far, keeping x, y and heading; the next scan starts
+    from there. KISS-ICP cannot pin down tilt and height with the floor left out (without this they drift by
+    4 degrees and 0.8 m over 200 s in the simulated lab, and leak into x and y through the lever arm of the
+    sensor's mount); pressing the base flat instead would be wrong on a ramp."""
     threads: int = 0
     """KISS-ICP's registration threads; 0 uses every core (its default). 1 makes registration repeatable bit
     for bit: with more, its parallel sums come out in varying order and the poses differ in the last bits
@@ -144,6 +144,7 @@ class LidarOdometry:
         self._no_times = np.zeros(0)
         self._used_delta = np.eye(4)
         self._used_times: FloatArray | None = None
+        self._ground_map = GroundMap()
 
     def register(self, scan: Scan, ground: Ground | None = None) -> RegisteredScan | None:
         """The sensor pose after ``scan``, or None if the scan has too few points to register.
@@ -158,9 +159,11 @@ class LidarOdometry:
             if self.config.ground_clearance is not None:
                 keep = in_base[:, 2] - ground.floor_z > self.config.ground_clearance
                 if self.config.follow_ground:
-                    # Where the last scan's level ground lies now, by KISS-ICP's prediction of this scan's pose.
+                    # Above the mapped ground too, seen from KISS-ICP's prediction of this scan's pose.
+                    b = ground.base_t_sensor
                     predicted = np.asarray(self._kiss.last_pose, dtype=float) @ np.asarray(self._kiss.last_delta)
-                    keep &= self._level_seen(ground, predicted).heights(in_base) > self.config.ground_clearance
+                    above = self._ground_map.heights_above(b @ predicted @ np.linalg.inv(b), in_base)
+                    keep &= ~(above <= self.config.ground_clearance)
                 points = points[keep]
                 times = None if times is None else times[keep]
         if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
@@ -185,18 +188,13 @@ class LidarOdometry:
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
         return RegisteredScan(t, pose, times is not None)
 
-    @staticmethod
-    def _level_seen(ground: Ground, sensor_pose: FloatArray) -> Plane:
-        """Where the map's level floor lies in base_link with the sensor at ``sensor_pose`` (odometry frame)."""
-        b = ground.base_t_sensor
-        return level_in_base(b @ sensor_pose @ np.linalg.inv(b), ground.floor_z)
-
     def _follow(self, ground: Ground, in_base: FloatArray, pose: FloatArray, previous: FloatArray) -> FloatArray:
         """The registered sensor pose with the base put on the ground; KISS-ICP continues from it.
 
         The base moves in its own plane (a ground robot does not move along its up axis), so KISS-ICP's motion
-        since ``previous`` is taken without that part (its height is what it pins down worst); then, if the
-        scan (points ``in_base``) shows the level ground, the base is tilted and lifted onto it.
+        since ``previous`` is taken without that part (its height is what it pins down worst); then the base is
+        tilted and lifted so that the scan's ground (points ``in_base``) lies on the ground mapped so far, and
+        the scan's ground is added to the map.
         """
         start = time.perf_counter()
         b, b_inv = ground.base_t_sensor, np.linalg.inv(ground.base_t_sensor)
@@ -204,10 +202,11 @@ class LidarOdometry:
         motion = np.linalg.inv(before) @ (b @ pose @ b_inv)
         motion[2, 3] = 0.0
         base = before @ motion
-        level = level_plane(in_base, b[:2, 3], level_in_base(base, ground.floor_z))
-        if level is not None:
-            base = on_level_ground(base, level, ground.floor_z)
+        fitted = self._ground_map.fit(base, in_base)
+        if fitted is not None:
+            base = fitted
             self.stats.ground_followed += 1
+        self._ground_map.add(base, in_base)
         pose = b_inv @ base @ b
         self._kiss.last_pose = pose
         self._kiss.last_delta = np.linalg.inv(previous) @ pose

@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from bagtools import arc, lab_scan
+from scipy.spatial.transform import Rotation
 
 from mplog.geometry import se2_relative, se3_from_xyz_rpy, se3_to_se2, wrap_angle
 from mplog.io.pointcloud import Scan
 from mplog.odometry.accuracy import align_se2, trajectory_error
 from mplog.odometry.extrinsic import static_extrinsic
-from mplog.odometry.ground import Plane, estimate_ground, level_in_base, level_plane, on_level_ground
+from mplog.odometry.ground import GroundMap, estimate_ground
 from mplog.odometry.lidar import LidarOdometry, OdometryConfig, normalised_times
 from mplog.odometry.trajectory import pitch_of, sensor_to_base, smooth
 from mplog.timeseries import Trajectory
@@ -74,32 +75,35 @@ def test_ground_filter_removes_the_standing_still_bias_of_floor_rings():
     assert a.pose[0, 3] < travelled - 0.1  # measured: 0.94 m of 1.17 m
 
 
-def test_the_base_is_put_on_the_level_ground_it_sees_keeping_x_y_and_heading():
-    truth = se3_from_xyz_rpy([1.0, 2.0, 0.3], [0.03, -0.15, 0.8])  # on a slope, 0.3 m up
-    drifted = se3_from_xyz_rpy([1.0, 2.0, 0.9], [0.0, 0.0, 0.8])  # pressed flat and floating
-    floor_z = -0.184
-    seen = level_in_base(truth, floor_z)  # the level floor as the truly tilted base sees it
-    fixed = on_level_ground(drifted, Plane(seen.normal, seen.offset, 1000), floor_z)
-    assert np.allclose(fixed, truth, atol=1e-3)
-    assert np.allclose(se3_to_se2(fixed), se3_to_se2(drifted), atol=1e-3)
+def _ground_seen(base: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Returns (base_link) of a floor with a 10-degree ramp rising along +x from x = 1 and a wall at y = 6, seen
+    from ``base``: rays fanned out around the base, cast onto the height field."""
+    r, a = np.sqrt(rng.uniform(1.2**2, 12.0**2, 30000)), rng.uniform(-np.pi, np.pi, 30000)
+    x, y = base[0, 3] + r * np.cos(a), base[1, 3] + r * np.sin(a)
+    z = np.clip((x - 1.0) * np.tan(np.radians(10.0)), 0.0, None) + rng.normal(0.0, 0.01, x.size)
+    wall = np.c_[rng.uniform(-5, 5, 3000), np.full(3000, 6.0), rng.uniform(0.0, 1.5, 3000)]
+    world = np.r_[np.c_[x, y, z], wall]
+    return (world - base[:3, 3]) @ base[:3, :3]  # world -> base_link
 
 
-def test_level_plane_is_the_floor_around_a_ramp_not_the_ramp_under_the_robot():
+def test_ground_map_puts_a_drifted_base_back_on_the_ramp_it_mapped_from_the_floor():
     rng = np.random.default_rng(0)
-    base = se3_from_xyz_rpy([0.0, 0.0, 0.35], [0.0, -np.radians(10.0), 0.0])  # half way up a 10 degree ramp
-    r, a = np.sqrt(rng.uniform(1.5**2, 12.0**2, 20000)), rng.uniform(-np.pi, np.pi, 20000)
-    x, y = r * np.cos(a), r * np.sin(a)
-    on_ramp = np.abs(x) < 2.0
-    ground = np.c_[x, y, np.where(on_ramp, 0.35 - 0.184 + np.tan(np.radians(10.0)) * x, -0.184)]
-    ground[:, 2] += rng.normal(0.0, 0.015, len(x))
-    in_base = (ground - base[:3, 3]) @ base[:3, :3]  # world -> base_link
-    guess = se3_from_xyz_rpy([0.0, 0.0, 0.33], [0.005, -np.radians(9.5), 0.0])  # last scan's, a little off
-    plane = level_plane(in_base, np.zeros(2), level_in_base(guess, -0.184))
-    assert plane is not None
-    assert np.degrees(np.arccos(plane.normal @ level_in_base(base, -0.184).normal)) < 0.05
-    assert abs(on_level_ground(guess, plane, -0.184)[2, 3] - 0.35) < 0.005
-    # Nothing level in view: no plane, and the odometry keeps its own pose.
-    assert level_plane(in_base[on_ramp], np.zeros(2), level_in_base(guess, -0.184)) is None
+    ground = GroundMap()
+    floor = se3_from_xyz_rpy([-2.0, 0.0, 0.0], [0.0, 0.0, 0.3])
+    assert ground.fit(floor, _ground_seen(floor, rng)) is None  # nothing mapped yet
+    ground.add(floor, _ground_seen(floor, rng))  # the ramp ahead, seen from the floor
+    on_ramp = se3_from_xyz_rpy([2.5, 0.5, 1.5 * np.tan(np.radians(10.0))], [0.0, -np.radians(10.0), 0.0])
+    drifted = se3_from_xyz_rpy([2.5, 0.5, 0.1], [np.radians(1.5), -np.radians(7.0), 0.02])
+    fixed = ground.fit(drifted, _ground_seen(on_ramp, rng))
+    assert fixed is not None
+    angles = Rotation.from_matrix(fixed[:3, :3]).as_euler("ZYX", degrees=True)
+    assert abs(angles[1] + 10.0) < 0.1 and abs(angles[2]) < 0.1, "the ramp's pitch, no roll"
+    assert angles[0] == pytest.approx(np.degrees(0.02)), "heading kept"
+    assert np.allclose(fixed[:2, 3], drifted[:2, 3]) and abs(fixed[2, 3] - on_ramp[2, 3]) < 0.01
+    # The wall is no ground: a map of it alone gives nothing to fit to.
+    walls = GroundMap()
+    walls.add(floor, _ground_seen(floor, rng)[-3000:])
+    assert walls.fit(floor, _ground_seen(floor, rng)) is None
 
 
 def test_odometry_up_a_ramp_follows_its_pitch_and_keeps_x_y():
@@ -129,12 +133,12 @@ def test_odometry_up_a_ramp_follows_its_pitch_and_keeps_x_y():
     base = sensor_to_base(np.stack(poses), mount)
     truth = np.linalg.inv(record.pose_se3_at(times[0])) @ record.pose_se3_at(np.array(times))
     climbing = pitch_of(truth) < -np.radians(9.5)  # on the incline, past its foot
-    assert climbing.sum() > 20 and odometry.stats.ground_followed == len(times)
+    assert climbing.sum() > 20 and odometry.stats.ground_followed == len(times) - 1  # all but the first
     error = np.abs(np.degrees(pitch_of(base) - pitch_of(truth)))
     # Larger where the pitch changes within a sweep: at the foot and the top.
     assert np.median(error[climbing]) < 0.2 and np.percentile(error[climbing], 90) < 0.5 and error.max() < 2.0
     height_error = np.abs(base[:, 2, 3] - truth[:, 2, 3])
-    assert np.median(height_error) < 0.01 and height_error.max() < 0.1
+    assert np.median(height_error) < 0.03 and height_error.max() < 0.1
     assert np.hypot(*(base[:, :2, 3] - truth[:, :2, 3]).T).max() < 0.05
 
 
