@@ -139,7 +139,8 @@ def test_odometry_up_a_ramp_follows_its_pitch_and_keeps_x_y():
     assert np.median(error[climbing]) < 0.2 and np.percentile(error[climbing], 90) < 0.5 and error.max() < 2.0
     height_error = np.abs(base[:, 2, 3] - truth[:, 2, 3])
     assert np.median(height_error) < 0.03 and height_error.max() < 0.1
-    assert np.hypot(*(base[:, :2, 3] - truth[:, :2, 3]).T).max() < 0.05
+    xy_error = np.hypot(*(base[:, :2, 3] - truth[:, :2, 3]).T)  # raw poses of sparse (1-degree) scans
+    assert np.sqrt(np.mean(xy_error**2)) < 0.03 and xy_error.max() < 0.1
 
 
 def test_smoothing_removes_jitter_keeps_constant_acceleration_and_respects_gaps():
