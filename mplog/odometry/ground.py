@@ -58,39 +58,42 @@ class GroundMap:
     height of the base that fit a scan's ground to it.
 
     A cell of one scan is ground where its returns span less than ``flat`` metres in height (a floor, a
-    ramp, a box top; not a wall or a box side): its mean height is an observation of the surface. The map
-    keeps the running mean of each cell's observations, so a ramp seen from the floor is known before the
-    robot climbs it, and the base's roll, pitch and height are what brings the scan's ground cells onto the
-    map's (least squares, the worst-fitting cells left out).
+    ramp, a box top; not a wall or a box side): its mean height is an observation of the surface. Only
+    returns below ``top`` (base_link; the sensor's height: a surface seen from above) between ``reach``
+    metres around the base count. The map keeps the running mean of each cell's observations, so a ramp
+    seen from the floor is known before the robot climbs it, and the base's roll, pitch and height are
+    what brings the scan's ground cells onto the map's (least squares, three times on tighter gates: the
+    worst-fitting cells are left out).
     """
 
-    def __init__(self, cell: float = 0.25, flat: float = 0.1, reach: tuple[float, float] = (1.0, 15.0)) -> None:
-        self.cell, self.flat, self.reach = cell, flat, reach
+    def __init__(
+        self, top: float, cell: float = 0.25, flat: float = 0.1, reach: tuple[float, float] = (1.0, 15.0)
+    ) -> None:
+        self.top, self.cell, self.flat, self.reach = top, cell, flat, reach
         self._keys = np.zeros(0, dtype=np.int64)
         self._sum = np.zeros(0)
         self._count = np.zeros(0)
 
-    def _ground_cells(self, base_pose: FloatArray, in_base: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
-        """Cell keys, mean heights and base-relative world offsets (n, 3) of a scan's ground cells."""
-        horizontal = np.hypot(in_base[:, 0], in_base[:, 1])
-        pts = in_base[(horizontal > self.reach[0]) & (horizontal < self.reach[1])]
-        offsets = pts @ base_pose[:3, :3].T
-        world = offsets + base_pose[:3, 3]
-        keys = self._key(world[:, :2])
-        order = np.argsort(keys, kind="stable")
-        keys, world, offsets = keys[order], world[order], offsets[order]
-        starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-        counts = np.diff(np.r_[starts, len(keys)])
-        z = world[:, 2]
-        low, high = np.minimum.reduceat(z, starts), np.maximum.reduceat(z, starts)
-        mean = np.add.reduceat(z, starts) / counts
-        mean_offset = np.add.reduceat(offsets, starts, axis=0) / counts[:, None]
-        flat = (counts >= 3) & (high - low < self.flat)
-        return keys[starts][flat], mean[flat], mean_offset[flat]
-
     def _key(self, world_xy: FloatArray) -> np.ndarray:
         ij = np.floor(world_xy / self.cell).astype(np.int64)
         return ij[:, 0] * 1_000_003 + ij[:, 1]
+
+    def _ground_cells(self, base_pose: FloatArray, in_base: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """Cell keys, mean heights and base-relative world offsets (n, 3) of a scan's ground cells."""
+        horizontal = np.hypot(in_base[:, 0], in_base[:, 1])
+        pts = in_base[(horizontal > self.reach[0]) & (horizontal < self.reach[1]) & (in_base[:, 2] < self.top)]
+        offsets = pts @ base_pose[:3, :3].T
+        z = offsets[:, 2] + base_pose[2, 3]
+        keys = self._key(offsets[:, :2] + base_pose[:2, 3])
+        order = np.argsort(keys)
+        keys, z, offsets = keys[order], z[order], offsets[order]
+        starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+        counts = np.diff(np.r_[starts, len(keys)])
+        low, high = np.minimum.reduceat(z, starts), np.maximum.reduceat(z, starts)
+        mean = np.add.reduceat(z, starts) / counts
+        mean_offset = np.add.reduceat(offsets[:, :2], starts, axis=0) / counts[:, None]
+        flat = (counts >= 3) & (high - low < self.flat)
+        return keys[starts][flat], mean[flat], mean_offset[flat]
 
     def heights_at(self, keys: np.ndarray) -> FloatArray:
         """Mapped heights of cells (NaN where never seen)."""
@@ -110,21 +113,39 @@ class GroundMap:
     def fit(self, base_pose: FloatArray, in_base: FloatArray) -> FloatArray | None:
         """``base_pose`` (4 x 4) with its roll, pitch and height corrected so that the scan's ground (points
         ``in_base``) lies on the map's; None where too few known ground cells are in view."""
-        pose = base_pose
-        for gate in (0.3, 0.1, 0.05):
-            keys, mean, offset = self._ground_cells(pose, in_base)
-            gap = self.heights_at(keys) - mean
-            use = np.isfinite(gap) & (np.abs(gap) < gate)
-            if np.count_nonzero(use) < 30:
-                return None
-            a = np.c_[np.ones(np.count_nonzero(use)), offset[use, 1], -offset[use, 0]]
-            (dz, roll, pitch), *_ = np.linalg.lstsq(a, gap[use], rcond=None)
-            pose = _tilted(pose, float(roll), float(pitch), float(dz))
-        return pose
+        return self._fit(base_pose, *self._ground_cells(base_pose, in_base))[0]
+
+    def follow(self, base_pose: FloatArray, in_base: FloatArray) -> tuple[FloatArray, bool]:
+        """``fit``, then the scan's ground added to the map as seen from the corrected pose; whether it was fitted."""
+        keys, mean, offset = self._ground_cells(base_pose, in_base)
+        fitted, mean = self._fit(base_pose, keys, mean, offset)
+        self._add(keys, mean)
+        return (base_pose, False) if fitted is None else (fitted, True)
 
     def add(self, base_pose: FloatArray, in_base: FloatArray) -> None:
         """Add a scan's ground cells, seen from ``base_pose``."""
         keys, mean, _ = self._ground_cells(base_pose, in_base)
+        self._add(keys, mean)
+
+    def _fit(
+        self, base_pose: FloatArray, keys: np.ndarray, mean: FloatArray, offset: FloatArray
+    ) -> tuple[FloatArray | None, FloatArray]:
+        """The corrected pose (None where it cannot be fitted) and the cells' heights as it sees them. The cells
+        are binned once; each correction moves their heights to first order (the angles are small)."""
+        mapped = self.heights_at(keys)
+        total = np.zeros(3)
+        for gate in (0.3, 0.1, 0.05):
+            gap = mapped - mean
+            use = np.isfinite(gap) & (np.abs(gap) < gate)
+            if np.count_nonzero(use) < 30:
+                return None, mean
+            a = np.c_[np.ones(np.count_nonzero(use)), offset[use, 1], -offset[use, 0]]
+            step, *_ = np.linalg.lstsq(a, gap[use], rcond=None)
+            mean = mean + step[0] + step[1] * offset[:, 1] - step[2] * offset[:, 0]
+            total += step
+        return _tilted(base_pose, float(total[1]), float(total[2]), float(total[0])), mean
+
+    def _add(self, keys: np.ndarray, mean: FloatArray) -> None:
         merged = np.union1d(self._keys, keys)
         sums, counts = np.zeros(len(merged)), np.zeros(len(merged))
         old = np.searchsorted(merged, self._keys)

@@ -144,7 +144,7 @@ class LidarOdometry:
         self._no_times = np.zeros(0)
         self._used_delta = np.eye(4)
         self._used_times: FloatArray | None = None
-        self._ground_map = GroundMap()
+        self._ground_map: GroundMap | None = None
 
     def register(self, scan: Scan, ground: Ground | None = None) -> RegisteredScan | None:
         """The sensor pose after ``scan``, or None if the scan has too few points to register.
@@ -162,8 +162,9 @@ class LidarOdometry:
                     # Above the mapped ground too, seen from KISS-ICP's prediction of this scan's pose.
                     b = ground.base_t_sensor
                     predicted = np.asarray(self._kiss.last_pose, dtype=float) @ np.asarray(self._kiss.last_delta)
-                    above = self._ground_map.heights_above(b @ predicted @ np.linalg.inv(b), in_base)
-                    keep &= ~(above <= self.config.ground_clearance)
+                    if self._ground_map is not None:
+                        above = self._ground_map.heights_above(b @ predicted @ np.linalg.inv(b), in_base)
+                        keep &= ~(above <= self.config.ground_clearance)
                 points = points[keep]
                 times = None if times is None else times[keep]
         if _in_range(points, self.config.min_range, self.config.max_range) < MIN_POINTS:
@@ -202,11 +203,10 @@ class LidarOdometry:
         motion = np.linalg.inv(before) @ (b @ pose @ b_inv)
         motion[2, 3] = 0.0
         base = before @ motion
-        fitted = self._ground_map.fit(base, in_base)
-        if fitted is not None:
-            base = fitted
-            self.stats.ground_followed += 1
-        self._ground_map.add(base, in_base)
+        if self._ground_map is None:
+            self._ground_map = GroundMap(top=b[2, 3])
+        base, fitted = self._ground_map.follow(base, in_base)
+        self.stats.ground_followed += fitted
         pose = b_inv @ base @ b
         self._kiss.last_pose = pose
         self._kiss.last_delta = np.linalg.inv(previous) @ pose
