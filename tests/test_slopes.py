@@ -94,6 +94,7 @@ def _drive_over_a_hill(slope_deg: float):
     return record.to_trajectory(), pitch_of(record.pose_se3), Commands(np.array(t), np.array(v), np.array(w))
 
 
+@pytest.mark.slow
 def test_a_robot_slowed_by_a_slope_is_not_reported_as_degraded():
     trajectory, pitch, commands = _drive_over_a_hill(20.0)
     assert np.mean(np.abs(pitch) > math.radians(2.0)) > 0.5, "most of the drive is on the inclines"
