@@ -66,7 +66,10 @@ def cluster(
     ] = _DEFAULTS.max_iter,
     scale: Annotated[
         list[str] | None,
-        typer.Option("--scale", help="Feature scale NAME=VALUE: v (m/s), w (rad/s), xy (m), yaw (rad); 0.1 each."),
+        typer.Option(
+            "--scale",
+            help="Feature scale NAME=VALUE: v (m/s), w (rad/s), xy (m), yaw (rad), 0.1 each; pitch (rad), 0.05.",
+        ),
     ] = None,
     fit_distance: Annotated[
         float | None,
