@@ -37,8 +37,9 @@ def test_extract_writes_every_output(extracted):
     t, base = read_tum(out / "trajectory.tum")
     ts, sensor = read_tum(out / "trajectory_sensor.tum")
     assert np.array_equal(t, ts) and np.all(np.diff(t) > 0) and len(t) == len(result.trajectory)
-    assert np.allclose(base[:, 2, 3], 0.0) and np.allclose(base[:, 2, 2], 1.0)  # planar: z = 0, yaw only
-    assert np.allclose(sensor[:, 2, 3], 0.4)  # the lidar sits 0.4 m above base_link, which stays on the floor
+    # The base follows the ground: on the level lab floor it stays within a centimetre and half a degree of it.
+    assert np.abs(base[:, 2, 3]).max() < 0.01 and np.degrees(np.arccos(base[:, 2, 2].clip(-1, 1))).max() < 0.5
+    assert np.abs(sensor[:, 2, 3] - 0.4).max() < 0.01  # the lidar sits 0.4 m above base_link, on the floor
     prims, meta = load_primitives(out / "primitives.json")
     assert len(prims) == len(result.primitives) > 0 and meta["samples"] == 5
     assert all(p.source.endswith("lab.mcap") and np.isfinite(p.start_time) for p in prims)
