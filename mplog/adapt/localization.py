@@ -5,7 +5,7 @@ little, e.g. to take a first scan standing still) and after every command sample
 is x, y, yaw in the world (map) frame. The navigator sees nothing else of the simulator.
 
 ``LidarLocalizer`` closes the loop through the simulated VLP-16 and KISS-ICP (``mplog.odometry.lidar``, the
-same wrapper, floor filter and levelling ``mplog extract`` uses): every scan period the revolution is cast
+same wrapper, floor filter and ground following ``mplog extract`` uses): every scan period the revolution is cast
 from the simulator's record, registered, and the sensor pose turned into base_link in the map. The
 odometry frame is anchored by one scan taken standing still at the known start pose, so the run starts one
 scan period (0.1 s) late. The pose reported after a sample is the latest registered scan's, which ends
