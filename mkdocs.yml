@@ -33,6 +33,7 @@ nav:
       - Planning: planning.md
       - Simulation and faults: simulation.md
       - Faults that change during a run: faults.md
+      - "Terrain: ramps and floor patches": terrain.md
       - Synthesized logs: synth.md
       - Verification: verification.md
       - Adaptive navigation: navigation.md

@@ -39,7 +39,8 @@ def test_without_reference_truth_or_encoders_those_sections_are_absent(tmp_path)
     log = dataclasses.replace(sim_log("healthy"), joint_states=None, truth=None)
     result = make_report(log, tmp_path, ROBOT, config=QUICK)
     md = result.markdown.read_text()
-    assert "**Verdict.** No degradation found (against the nominal robot description)" in md
+    # 60 s of teleop may not drive a side fast enough to rule out a cap: no fault, found or invented.
+    assert not result.verdict.degraded and "(against the nominal robot description)" in md.split("\n")[2]
     assert "No healthy reference: the baseline is the nominal `jackal` description" in md
     assert "encoders" not in md and "Simulator truth" not in md
     doc = json.loads(result.json.read_text())

@@ -1,4 +1,4 @@
-"""The robot in DART: a four-wheel skid steer on a flat floor among the world's obstacles.
+"""The robot in DART: a four-wheel skid steer on the floor and ramps among the world's obstacles.
 
 The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
 the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
@@ -26,6 +26,7 @@ from mplog.robot import Robot
 from mplog.sim.controller import TwistController
 from mplog.sim.faults import WHEELS, Faults
 from mplog.sim.record import SimRecord
+from mplog.sim.terrain import add_terrain, standing_pose
 from mplog.sim.tyre import TyreForces
 from mplog.timeseries import Commands
 from mplog.world import World
@@ -98,6 +99,8 @@ class SkidSteerSim:
                 shape = dart.dynamics.CylinderShape(c.radius, c.height)
                 _add_shape(obstacles, shape, (*c.center, 0.5 * c.height), 0.0, f.friction)
             self._obstacles = obstacles
+        if self.world is not None:
+            add_terrain(floor, self.world, f.friction)
         self._dart.addSkeleton(env)
 
         skel = dart.dynamics.Skeleton("robot")
@@ -131,15 +134,18 @@ class SkidSteerSim:
             hubs.append(hub)
         self._dart.addSkeleton(skel)
         self._robot_skel = skel
-        # Every shape but the wheels takes the fault's friction from DART; the wheels' comes from the tyres.
+        # Every shape but the wheels and the terrain (patches keep their own) takes the fault's friction from
+        # DART; the wheels' comes from the tyres, which read the patches through ``World.friction_at``.
+        own_friction = {body.getName() for body in self._wheels} | {"terrain"}
         self._frictions = [
             node.getDynamicsAspect()
             for skeleton in (env, skel)
             for node in (skeleton.getShapeNode(i) for i in range(skeleton.getNumShapeNodes()))
-            if node.getBodyNodePtr().getName() not in {body.getName() for body in self._wheels}
+            if node.getBodyNodePtr().getName() not in own_friction
         ]
         radii = [r.wheel_radius * scale for scale in f.wheel_radius_scales]
-        self._tyres = TyreForces(self._dart, skel, self._wheels, hubs, radii, f.friction)
+        patches = self.world.friction_at if self.world is not None and self.world.patches else None
+        self._tyres = TyreForces(self._dart, skel, self._wheels, hubs, radii, f.friction, mu_at=patches)
         self._apply_faults(f)
 
         if self._obstacles is not None:
@@ -191,7 +197,7 @@ class SkidSteerSim:
         z = r.chassis_height - r.wheel_radius + lowest + _SPAWN_GAP
         self._robot_skel.resetPositions()
         self._robot_skel.resetVelocities()
-        self._base_joint.setTransform(dart.math.Isometry3(se2_to_se3([x, y, yaw], z)))
+        self._base_joint.setTransform(dart.math.Isometry3(standing_pose(self.world, r, self.start, z)))
         self._controller.reset()
         for joint in self._joints:
             joint.setCommand(0, 0.0)

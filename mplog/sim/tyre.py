@@ -24,7 +24,8 @@ import numpy as np
 from mplog.geometry import FloatArray
 
 FrictionLookup = Callable[[FloatArray], FloatArray]
-"""``mu_at(points_xy)``: the ground's friction coefficient (N,) at world points (N, 2)."""
+"""``mu_at(points_xy)``: a floor patch's friction coefficient (N,) at world points (N, 2), NaN where no patch
+lies (``World.friction_at``); the lower of it and the tyres' ``friction`` applies."""
 
 SLIP_REGULARIZATION = 0.02
 """m/s: the slip speed under which the Coulomb force fades to zero (a stiff viscous law there, which keeps the
@@ -51,7 +52,7 @@ class TyreForces:
     ``wheels`` are the wheel bodies (order fl fr rl rr), ``hubs`` their centres in the chassis frame (m),
     ``radii`` their sphere radii (m); ``skeleton`` is the robot (a free joint, then one revolute joint per
     wheel about the chassis' y axis); ``world`` the DART world whose last collision result holds the contacts.
-    ``mu_at`` gives the ground's friction at contact points; without it the ground has ``friction`` everywhere.
+    ``mu_at`` gives floor patches' friction at contact points; without it the ground has ``friction`` everywhere.
     """
 
     def __init__(
@@ -154,7 +155,10 @@ class TyreForces:
         if self._mu_at is None:
             mus = [self._friction] * len(found)
         else:
-            mus = np.asarray(self._mu_at(np.array([f[2:4] for f in found])), dtype=float).reshape(-1).tolist()
+            # A patch (NaN where there is none) applies where it is below the tyres' own friction, as DART would
+            # combine two shapes' coefficients.
+            patch = np.asarray(self._mu_at(np.array([f[2:4] for f in found])), dtype=float).reshape(-1)
+            mus = np.fmin(patch, self._friction).tolist()
         touching = []
         for (wheel, normal, _, _, nx, ny, nz), mu in zip(found, mus, strict=True):
             # In the chassis frame: the normal, the contact point from the hub (a sphere touches one radius

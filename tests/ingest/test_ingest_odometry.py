@@ -5,14 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from bagtools import arc, lab_scan
+from scipy.spatial.transform import Rotation
 
 from mplog.geometry import se2_relative, se3_from_xyz_rpy, se3_to_se2, wrap_angle
 from mplog.io.pointcloud import Scan
 from mplog.odometry.accuracy import align_se2, trajectory_error
 from mplog.odometry.extrinsic import static_extrinsic
-from mplog.odometry.ground import estimate_ground
-from mplog.odometry.lidar import LidarOdometry, level, normalised_times
-from mplog.odometry.trajectory import smooth
+from mplog.odometry.ground import GroundMap, estimate_ground
+from mplog.odometry.lidar import LidarOdometry, OdometryConfig, normalised_times
+from mplog.odometry.trajectory import pitch_of, sensor_to_base, smooth
 from mplog.timeseries import Trajectory
 
 B = se3_from_xyz_rpy([0.0, 0.0, 0.4], [0.0, 0.0, 0.0])
@@ -74,12 +75,72 @@ def test_ground_filter_removes_the_standing_still_bias_of_floor_rings():
     assert a.pose[0, 3] < travelled - 0.1  # measured: 0.94 m of 1.17 m
 
 
-def test_levelling_puts_the_base_back_on_the_floor():
-    mount = se3_from_xyz_rpy([0.1, 0.0, 0.4], [0.0, 0.05, 0.0])
-    tilted_base = se3_from_xyz_rpy([1.0, 2.0, 0.07], [0.03, -0.04, 0.8])
-    sensor = np.linalg.inv(mount) @ tilted_base @ mount
-    base = mount @ level(sensor, mount) @ np.linalg.inv(mount)
-    assert np.allclose(base, se3_from_xyz_rpy([1.0, 2.0, 0.0], [0.0, 0.0, 0.8]))
+def _ground_seen(base: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Returns (base_link) of a floor with a 10-degree ramp rising along +x from x = 1 and a wall at y = 6, seen
+    from ``base``: rays fanned out around the base, cast onto the height field."""
+    r, a = np.sqrt(rng.uniform(1.2**2, 12.0**2, 30000)), rng.uniform(-np.pi, np.pi, 30000)
+    x, y = base[0, 3] + r * np.cos(a), base[1, 3] + r * np.sin(a)
+    z = np.clip((x - 1.0) * np.tan(np.radians(10.0)), 0.0, None) + rng.normal(0.0, 0.01, x.size)
+    wall = np.c_[rng.uniform(-5, 5, 3000), np.full(3000, 6.0), rng.uniform(0.0, 1.5, 3000)]
+    world = np.r_[np.c_[x, y, z], wall]
+    return (world - base[:3, 3]) @ base[:3, :3]  # world -> base_link
+
+
+def test_ground_map_puts_a_drifted_base_back_on_the_ramp_it_mapped_from_the_floor():
+    rng = np.random.default_rng(0)
+    ground = GroundMap(top=0.584)
+    floor = se3_from_xyz_rpy([-2.0, 0.0, 0.0], [0.0, 0.0, 0.3])
+    assert ground.fit(floor, _ground_seen(floor, rng)) is None  # nothing mapped yet
+    ground.add(floor, _ground_seen(floor, rng))  # the ramp ahead, seen from the floor
+    on_ramp = se3_from_xyz_rpy([2.5, 0.5, 1.5 * np.tan(np.radians(10.0))], [0.0, -np.radians(10.0), 0.0])
+    drifted = se3_from_xyz_rpy([2.5, 0.5, 0.1], [np.radians(1.5), -np.radians(7.0), 0.02])
+    fixed = ground.fit(drifted, _ground_seen(on_ramp, rng))
+    assert fixed is not None
+    angles = Rotation.from_matrix(fixed[:3, :3]).as_euler("ZYX", degrees=True)
+    assert abs(angles[1] + 10.0) < 0.2 and abs(angles[2]) < 0.2, "the ramp's pitch, no roll (1.5 degrees off before)"
+    assert angles[0] == pytest.approx(np.degrees(0.02)), "heading kept"
+    assert np.allclose(fixed[:2, 3], drifted[:2, 3]) and abs(fixed[2, 3] - on_ramp[2, 3]) < 0.01
+    # The wall is no ground: a map of it alone gives nothing to fit to.
+    walls = GroundMap(top=0.584)
+    walls.add(floor, _ground_seen(floor, rng)[-3000:])
+    assert walls.fit(floor, _ground_seen(floor, rng)) is None
+
+
+def test_odometry_up_a_ramp_follows_its_pitch_and_keeps_x_y():
+    """The simulated robot drives over the yard's 10-degree ramp; scans from the simulated VLP-16 (1-degree
+    columns). Pressing the base flat would tilt every scan by the slope against the map."""
+    from mplog.robot import Robot
+    from mplog.sim.dart_robot import SkidSteerSim
+    from mplog.sim.lidar import Vlp16
+    from mplog.world import World
+
+    world, robot = World.load("yard"), Robot.load("jackal")
+    sim = SkidSteerSim(robot, world, start=(-1.0, 0.0, 0.0))
+    record = sim.step(0.5, 0.05, 10.0)
+    lidar, mount = Vlp16(azimuth_step_deg=1.0), robot.lidar_extrinsic
+    rng = np.random.default_rng(0)
+    odometry = LidarOdometry(OdometryConfig(threads=1))
+    ground = None
+    times, poses = [], []
+    for k in range(int(record.t[-1] / lidar.period)):
+        points = lidar.scan(world, lambda t: record.pose_se3_at(t) @ mount, k * lidar.period, rng)
+        xyz = np.c_[points["x"], points["y"], points["z"]].astype(float)
+        scan = Scan(k * lidar.period, k * lidar.period, xyz, points["time"].astype(float), "velodyne")
+        ground = ground or estimate_ground(xyz, mount)
+        registered = odometry.register(scan, ground)
+        times.append(registered.t)
+        poses.append(registered.pose)
+    base = sensor_to_base(np.stack(poses), mount)
+    truth = np.linalg.inv(record.pose_se3_at(times[0])) @ record.pose_se3_at(np.array(times))
+    climbing = pitch_of(truth) < -np.radians(9.5)  # on the incline, past its foot
+    assert climbing.sum() > 20 and odometry.stats.ground_followed == len(times) - 1  # all but the first
+    error = np.abs(np.degrees(pitch_of(base) - pitch_of(truth)))
+    # Larger where the pitch changes within a sweep: at the foot and the top.
+    assert np.median(error[climbing]) < 0.2 and np.percentile(error[climbing], 90) < 0.5 and error.max() < 2.0
+    height_error = np.abs(base[:, 2, 3] - truth[:, 2, 3])
+    assert np.median(height_error) < 0.03 and height_error.max() < 0.1
+    xy_error = np.hypot(*(base[:, :2, 3] - truth[:, :2, 3]).T)  # raw poses of sparse (1-degree) scans
+    assert np.sqrt(np.mean(xy_error**2)) < 0.03 and xy_error.max() < 0.1
 
 
 def test_smoothing_removes_jitter_keeps_constant_acceleration_and_respects_gaps():
@@ -134,7 +195,7 @@ def test_floor_is_found_below_base_link():
     mount = se3_from_xyz_rpy([0.0, 0.0, 0.25], [0.0, 0.0, 0.0])  # base_link 0.15 m above the floor
     ground = estimate_ground(xyz, mount)
     assert ground.floor_z == pytest.approx(-0.15, abs=0.01)
-    assert np.percentile(ground.heights(xyz), 1) == pytest.approx(0.0, abs=0.02)
+    assert np.percentile(ground.in_base(xyz)[:, 2] - ground.floor_z, 1) == pytest.approx(0.0, abs=0.02)
 
 
 def test_alignment_recovers_a_planar_transform_and_errors_are_measured():
