@@ -46,8 +46,8 @@ def test_measured_errors_of_a_healthy_library_are_small(tmp_path) -> None:
 
 def test_benchmark_navigate_times_a_run() -> None:
     (timing,) = benchmark_navigate(observed_library(), World.load("open"), ["right capped"], [(2.5, 1.0)])
-    assert timing.run.success and timing.wall > 0 and timing.real_time_factor > 1
-    # Replanning's speed against a primitive's second is the bench's verdict (wall clock, load-dependent), not a test's.
+    assert timing.run.success and timing.wall > 0 and timing.real_time_factor > 0
+    # Speed (real-time factor, replanning against a primitive's second) is the bench's verdict: wall clock, load-dependent.
     assert 0 < timing.replan_median <= timing.replan_max and timing.primitive_duration == 1.0
 
 
