@@ -43,6 +43,7 @@ nav:
       - Reports: reports.md
       - Experiments: experiments.md
   - Reference:
+      - File formats: formats.md
       - Python API: api.md
       - Benchmarks: benchmarks.md
       - Differences from the paper: paper.md
