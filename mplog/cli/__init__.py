@@ -26,6 +26,7 @@ from mplog.cli import (
     evaluate,  # noqa: F401
     experiment,  # noqa: F401
     extract,  # noqa: F401
+    fleet,  # noqa: F401
     info,  # noqa: F401
     library,  # noqa: F401
     navigate,  # noqa: F401

@@ -1,0 +1,59 @@
+"""``mplog fleet ...``: many robots' logs on a Dask cluster, each robot's degradation tracked over days."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mplog.cli import options
+from mplog.cli.app import app
+
+fleet_app = typer.Typer(
+    help="A fleet, not a robot: extract many logs on a Dask cluster, report each robot's degradation over time.",
+    no_args_is_help=True,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+app.add_typer(fleet_app, name="fleet")
+
+
+@fleet_app.command("extract")
+def fleet_extract(
+    logs: Annotated[
+        list[Path], typer.Argument(help="Bags, folders searched recursively (FLEET/ROBOT/...), or manifest CSVs.")
+    ],
+    output: Annotated[Path, typer.Option("--output", "-o", help="The fleet folder (results, one folder per log).")],
+    robot_name: Annotated[
+        str | None,
+        typer.Option("--robot-name", help="The robot of logs that neither a manifest nor a ROBOT/ folder names."),
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", help="Worker processes of the local Dask cluster, one thread each (default: cores)."),
+    ] = None,
+    scheduler: Annotated[
+        str | None, typer.Option("--scheduler", help="Use a running Dask scheduler (tcp://HOST:PORT) instead.")
+    ] = None,
+    cmd_topic: Annotated[str | None, typer.Option("--cmd-topic", help="Velocity command topic of the bags.")] = None,
+    pose_topic: Annotated[
+        str | None, typer.Option("--pose-topic", help="Use this localization topic instead of lidar odometry.")
+    ] = None,
+    bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap refits behind each uncertainty.")] = 200,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+) -> None:
+    """Extract and estimate every new or changed log, one Dask task per log; logs already done are skipped."""
+    from mplog.errors import InputError
+    from mplog.fleet.extract import fleet_extract as run_extract
+    from mplog.fleet.inputs import collect_logs
+    from mplog.fleet.store import FleetSettings
+    from mplog.robot import Robot
+
+    if bootstrap < 10:
+        raise InputError(f"--bootstrap {bootstrap}: give at least 10 refits")
+    Robot.load(robot)
+    fleet = collect_logs(logs, robot_name)
+    settings = FleetSettings(robot, cmd_topic, pose_topic, bootstrap, seed)
+    result = run_extract(fleet, output, settings, workers, scheduler)
+    typer.echo(result.describe())
