@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -63,8 +64,16 @@ OUTPUT = typer.Option(
 )
 
 
-@app.command()
+synth_app = typer.Typer(
+    help="Synthesize a log (a bag) of the simulated robot, or a whole fleet of them (mplog synth fleet).",
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+app.add_typer(synth_app, name="synth")
+
+
+@synth_app.callback(invoke_without_command=True)
 def synth(
+    ctx: typer.Context,
     world: str = options.WORLD,
     robot: str = options.ROBOT,
     duration: float = DURATION,
@@ -86,6 +95,8 @@ def synth(
     output: Path = OUTPUT,
 ) -> None:
     """Drive the simulated robot (scripted teleop or a command script) and write the bag its sensors would give."""
+    if ctx.invoked_subcommand is not None:
+        return
     from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
     from mplog.io.commands_csv import read_commands_csv
     from mplog.progress import task
@@ -124,3 +135,45 @@ def synth(
     with task("synth (simulated s)", total=settings.duration, unit="s") as advance:
         summary = synthesize(settings, output, fmt, on_progress=advance)
     typer.echo(summary.describe())
+
+
+@synth_app.command("fleet")
+def synth_fleet(
+    output: Annotated[Path, typer.Option("--output", "-o", help="The fleet folder: ROBOT/dayNN.mcap, manifest.csv.")],
+    robots: Annotated[
+        int, typer.Option("--robots", help="Robots: healthy, tyre losing 1% a day, weak motor, in turn.")
+    ] = 3,
+    days: Annotated[
+        int, typer.Option("--days", help="Days, one log per robot and day (the first 2 stay healthy).")
+    ] = 8,
+    duration: Annotated[float, typer.Option("--duration", help="Simulated seconds per log.")] = 20.0,
+    azimuth_step: Annotated[
+        float, typer.Option("--azimuth-step", help="Lidar azimuth step in degrees (coarse keeps logs small).")
+    ] = 6.0,
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+) -> None:
+    """A simulated fleet: each robot's daily logs with a degradation developing over the days, and a manifest."""
+    from mplog.progress import task
+    from mplog.robot import Robot
+    from mplog.sim.fleet import plan_fleet, synthesize_fleet
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings
+    from mplog.world import World
+
+    plan_fleet(robots, days)
+    base = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load(robot),
+        duration=duration,
+        seed=seed,
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+    )
+    with task("synth fleet (logs)", total=robots * days) as advance:
+        plan = synthesize_fleet(base, robots, days, output, on_log=advance)
+    size = sum(p.stat().st_size for p in output.rglob("*.mcap"))
+    histories = ", ".join(
+        f"{r.name} {r.history}" + (f" from day {r.start_day}" if r.start_day is not None else "") for r in plan
+    )
+    typer.echo(f"{output}: {robots * days} logs ({size / 1e6:.1f} MB), manifest.csv; {histories}")
