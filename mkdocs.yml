@@ -39,6 +39,7 @@ nav:
       - "Baselines: move_base + DWA": baselines.md
       - "Baselines: Nav2 MPPI": mppi.md
       - Reports: reports.md
+      - "Fleets: many logs on Dask": fleet.md
       - Experiments: experiments.md
   - Reference:
       - Python API: api.md

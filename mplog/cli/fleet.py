@@ -57,3 +57,21 @@ def fleet_extract(
     settings = FleetSettings(robot, cmd_topic, pose_topic, bootstrap, seed)
     result = run_extract(fleet, output, settings, workers, scheduler)
     typer.echo(result.describe())
+
+
+@fleet_app.command("report")
+def fleet_report(
+    fleet_dir: Annotated[Path, typer.Argument(help="A fleet folder made by mplog fleet extract.")],
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Report folder (default: FLEET_DIR/report).")
+    ] = None,
+    reference_logs: Annotated[
+        int, typer.Option("--reference-logs", help="Each robot's first logs that make its healthy reference.")
+    ] = 2,
+) -> None:
+    """Each robot's degradation over its logs against its healthy reference: alerts, onsets, figures."""
+    from mplog.fleet.report import make_fleet_report, summary_lines
+
+    out = output if output is not None else fleet_dir / "report"
+    histories = make_fleet_report(fleet_dir, out, reference_logs)
+    typer.echo(f"{out / 'fleet.md'}: " + "; ".join(summary_lines(histories, reference_logs)))
