@@ -75,3 +75,29 @@ def fleet_report(
     out = output if output is not None else fleet_dir / "report"
     histories = make_fleet_report(fleet_dir, out, reference_logs)
     typer.echo(f"{out / 'fleet.md'}: " + "; ".join(summary_lines(histories, reference_logs)))
+
+
+@fleet_app.command("library")
+def fleet_library(
+    fleet_dir: Annotated[Path, typer.Argument(help="A fleet folder made by mplog fleet extract.")],
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Library folder (default: FLEET_DIR/libraries).")
+    ] = None,
+    shared: Annotated[
+        bool, typer.Option("--shared", help="Also the fleet's shared library of every robot's primitives.")
+    ] = False,
+    clusters: Annotated[
+        int | None, typer.Option("--clusters", help="Aim each library at about this many clusters (default: median).")
+    ] = None,
+    robot: str = options.ROBOT,
+    seed: int = options.SEED,
+) -> None:
+    """One motion primitive library per robot from all its logs (provenance per log), optionally the fleet's."""
+    from mplog.fleet.library import fleet_libraries
+    from mplog.primitives.cluster import ClusterSettings
+    from mplog.robot import Robot
+
+    out = output if output is not None else fleet_dir / "libraries"
+    made = fleet_libraries(fleet_dir, out, Robot.load(robot), ClusterSettings(clusters=clusters, seed=seed), shared)
+    for name, library in made.items():
+        typer.echo(f"{out / (name + '.json')}: {len(library)} clusters of {library.member_count} MPs")

@@ -148,8 +148,11 @@ def synth_fleet(
     ] = 8,
     duration: Annotated[float, typer.Option("--duration", help="Simulated seconds per log.")] = 20.0,
     azimuth_step: Annotated[
-        float, typer.Option("--azimuth-step", help="Lidar azimuth step in degrees (coarse keeps logs small).")
-    ] = 6.0,
+        float,
+        typer.Option(
+            "--azimuth-step", help="Lidar azimuth step in degrees (2: coarser makes KISS-ICP drift in the lab world)."
+        ),
+    ] = 2.0,
     world: str = options.WORLD,
     robot: str = options.ROBOT,
     seed: int = options.SEED,
