@@ -68,12 +68,14 @@ def fleet_report(
     reference_logs: Annotated[
         int, typer.Option("--reference-logs", help="Each robot's first logs that make its healthy reference.")
     ] = 2,
+    robot: str = options.ROBOT,
 ) -> None:
     """Each robot's degradation over its logs against its healthy reference: alerts, onsets, figures."""
     from mplog.fleet.report import make_fleet_report, summary_lines
+    from mplog.robot import Robot
 
     out = output if output is not None else fleet_dir / "report"
-    histories = make_fleet_report(fleet_dir, out, reference_logs)
+    histories = make_fleet_report(fleet_dir, out, Robot.load(robot), reference_logs)
     typer.echo(f"{out / 'fleet.md'}: " + "; ".join(summary_lines(histories, reference_logs)))
 
 

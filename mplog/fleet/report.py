@@ -22,6 +22,7 @@ from mplog.fleet.task import ESTIMATES
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import read_document, write_document
 from mplog.report.verdict import Thresholds
+from mplog.robot import Robot
 
 FLEET_FORMAT_VERSION = 1
 QUANTITIES = ("left_top_speed", "right_top_speed", "radius_ratio", "track_scale", "speed_gain")
@@ -46,16 +47,30 @@ class RobotHistory:
         return [s for s in self.series if s.alert_index is not None]
 
 
+@dataclass(frozen=True)
+class FleetThresholds:
+    """When a change against the robot's reference is an alert. The single-log report's (``Thresholds``),
+    except the radius ratio: between healthy simulated 15 s logs of one robot it moved by up to 2.9%, so
+    2% would flag a healthy robot."""
+
+    top_speed: float = Thresholds().cap_change
+    radius_ratio: float = 0.03
+    track_scale: float = Thresholds().track_scale
+    speed_gain: float = Thresholds().speed_gain
+
+
 def _value(estimates: dict[str, Any], quantity: str) -> tuple[float, float]:
+    """The estimate and its standard deviation; a side's top speed only where it saturates (NaN elsewhere:
+    a side that follows every command shows no cap, and its largest command says nothing)."""
     if quantity.endswith("_top_speed"):
-        side = estimates[quantity.split("_")[0]]
-        return float(side["top_speed"]), float(side["cap"]["std"]) if side["cap"] else 0.0
+        cap = estimates[quantity.split("_")[0]]["cap"]
+        return (float(cap["value"]), float(cap["std"])) if cap else (np.nan, np.nan)
     e = estimates[quantity]
     return float(e["value"]), float(e["std"] if e["std"] is not None else np.nan)
 
 
-def _threshold(quantity: str, th: Thresholds) -> float:
-    return th.cap_change if quantity.endswith("_top_speed") else float(getattr(th, quantity))
+def _threshold(quantity: str, th: FleetThresholds) -> float:
+    return th.top_speed if quantity.endswith("_top_speed") else float(getattr(th, quantity))
 
 
 def load_points(fleet_dir: Path) -> list[LogPoint]:
@@ -73,21 +88,30 @@ def load_points(fleet_dir: Path) -> list[LogPoint]:
 
 
 def histories(
-    points: list[LogPoint], reference_logs: int = 2, thresholds: Thresholds | None = None
+    points: list[LogPoint], robot: Robot, reference_logs: int = 2, thresholds: FleetThresholds | None = None
 ) -> list[RobotHistory]:
-    """Each robot's series; a robot needs ``reference_logs`` logs with estimates and one more."""
-    th = thresholds or Thresholds()
+    """Each robot's series; a robot needs ``reference_logs`` logs with estimates and one more. A top speed is
+    stated against the reference logs' caps, or the motors' top speed where they did not saturate."""
+    th = thresholds or FleetThresholds()
     first = min(p.recorded_at for p in points)
     out = []
-    for robot in sorted({p.robot for p in points}):
-        logs = sorted((p for p in points if p.robot == robot and p.estimates is not None), key=lambda p: p.recorded_at)
+    for name in sorted({p.robot for p in points}):
+        logs = sorted((p for p in points if p.robot == name and p.estimates is not None), key=lambda p: p.recorded_at)
         days = np.array([(p.recorded_at - first).total_seconds() / 86400.0 for p in logs])
         series = []
         if len(logs) > reference_logs:
             for q in QUANTITIES:
                 values = np.array([_value(p.estimates, q) for p in logs])  # type: ignore[arg-type]
+                if q.endswith("_top_speed"):
+                    reference = values[:reference_logs, 0]
+                    nominal = np.where(np.isnan(reference), robot.max_wheel_speed, reference)
+                    values[:reference_logs, 0] = nominal
+                    values[reference_logs:, 0] = np.where(
+                        np.isnan(values[reference_logs:, 0]), np.mean(nominal), values[reference_logs:, 0]
+                    )
+                    values[:, 1] = np.nan_to_num(values[:, 1])
                 series.append(track(q, days, values[:, 0], values[:, 1], _threshold(q, th), reference_logs))
-        out.append(RobotHistory(robot, logs, series))
+        out.append(RobotHistory(name, logs, series))
     return out
 
 
@@ -155,13 +179,15 @@ def fleet_markdown(hs: list[RobotHistory], reference_logs: int, figures: list[st
     return "\n".join(lines) + "\n"
 
 
-def make_fleet_report(fleet_dir: Path, output: Path, reference_logs: int = 2) -> list[RobotHistory]:
+def make_fleet_report(
+    fleet_dir: Path, output: Path, robot: Robot | None = None, reference_logs: int = 2
+) -> list[RobotHistory]:
     """Write ``fleet.md``, ``fleet.json`` and the figures into ``output``."""
     from mplog.fleet import figures
 
     if reference_logs < 1:
         raise InputError(f"--reference-logs must be at least 1, got {reference_logs}")
-    hs = histories(load_points(fleet_dir), reference_logs)
+    hs = histories(load_points(fleet_dir), robot or Robot.load("jackal"), reference_logs)
     output.mkdir(parents=True, exist_ok=True)
     names = [figures.overview_figure(hs, output / "overview.png").name]
     names += [figures.timeline_figure(h, output / f"timeline_{h.robot}.png").name for h in hs if h.series]
