@@ -24,7 +24,7 @@ def documented() -> dict[str, set[str]]:
     kinds: list[str] = []
     for line in PAGE.read_text().splitlines():
         if line.startswith("## "):
-            kinds = re.findall(r"`(mplog\.[a-z_0-9]+)`", line)
+            kinds = re.findall(r"`(mplog\.[a-z_0-9-]+)`", line)
             for kind in kinds:
                 fields.setdefault(kind, set())
         elif line.startswith("| `") and kinds:
@@ -89,3 +89,9 @@ def test_the_penalty_grid_and_the_calibration(tmp_path):
 )
 def test_the_committed_experiments(report):
     check(json.loads((REPO / "reports" / report).read_text()))
+
+
+def test_the_hard_benchmarks_runs():
+    runs = sorted((REPO / "reports" / "hard" / "runs").glob("*.json"))
+    assert runs
+    check(json.loads(runs[0].read_text()))
