@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from planning_helpers import arc, arc_library, densify, distance_to_cells, distance_to_world, empty_grid, with_cells
 
-from mplog.errors import ConfigError, PlanningError
+from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import se2_compose, wrap_angle
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
@@ -119,6 +119,7 @@ def test_astar_cost_equals_dijkstra_and_brute_force_on_a_lattice(seed):
     if not (cm.is_traversable(start[:2]) and cm.is_traversable(goal)):
         pytest.skip("random blocks covered the start or goal")
     astar = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="euclidean", heuristic_weight=1.0, **kwargs))
+    aware = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="grid", heuristic_weight=1.0, **kwargs))
     dijkstra = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic="none", **kwargs))
     exhaustive = _brute_force(dijkstra, start, goal, 0.05)
     try:
@@ -128,6 +129,7 @@ def test_astar_cost_equals_dijkstra_and_brute_force_on_a_lattice(seed):
         return
     d = dijkstra.plan(start, goal)
     assert a.cost == pytest.approx(d.cost, abs=1e-9)
+    assert aware.plan(start, goal).cost == pytest.approx(d.cost, abs=1e-9)  # the obstacle bound is admissible
     assert a.cost == pytest.approx(exhaustive, abs=1e-9)
     assert a.expansions <= d.expansions
     w = weighted.plan(start, goal)
@@ -260,8 +262,8 @@ def test_bad_settings_are_config_errors():
 def test_no_moving_primitive_means_no_plan():
     cm = Costmap.from_grid(empty_grid(size=4.0, origin=(-2.0, -2.0)), 0.3)
     spin = [(0, MotionPrimitive(commands=[[0.0, 1.0]] * 5, dt=[0.2] * 5, path=arc(0.0, 1.0).path))]
-    with pytest.raises(PlanningError, match="cannot be reached"):
-        MotionPlanner(spin, cm).plan((0.0, 0.0, 0.0), (1.0, 0.0))
+    with pytest.raises(InputError, match="the library has no primitive that moves: its 1 primitives"):
+        MotionPlanner(spin, cm)
 
 
 def test_a_goal_behind_a_closed_wall_fails_at_once():

@@ -10,7 +10,8 @@ from planning_helpers import empty_grid, with_cells
 
 from mplog.errors import PlanningError
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import cost_field, distance_field, follow, grid_astar
+from mplog.planning.grid_search import corner_field, cost_field, follow, grid_astar
+from mplog.planning.heuristic import ObstacleBound
 
 
 @pytest.fixture(scope="module")
@@ -25,20 +26,30 @@ def test_grid_astar_finds_a_shortest_traversable_path(costmap):
     steps = np.abs(np.diff(costmap.grid.cell_of(path.xy), axis=0))
     assert steps.max() == 1 and steps.sum(axis=1).min() >= 1
     assert path.length == pytest.approx(np.hypot(*np.diff(path.xy, axis=0).T).sum())
-    field = distance_field(costmap.traversable, tuple(costmap.grid.cell_of([1.5, 0.0])), costmap.resolution)
-    # The field may cut corners (around the wall's rounded ends), A* may not: never shorter, hardly longer.
-    cut = field[tuple(costmap.grid.cell_of([-1.5, 0.0]))]
-    assert cut <= path.length <= 1.02 * cut
     assert path.length > 3.0 and path.expansions > 0
+    # The planner's obstacle-aware bound from the start never exceeds this path (from cell centre to cell
+    # centre, a curve in free space), and it sees the wall: more than the straight line, 3 m.
+    bound = ObstacleBound(costmap, 0.2)
+    table = bound.table(np.array([1.5, 0.0]), 0.0)
+    row, col = bound.cell_of(path.xy[:1])
+    assert 3.0 < table[row[0], col[0]] <= path.length
 
 
-def test_distance_field_in_open_space_is_the_octile_distance():
-    cm = Costmap.from_grid(empty_grid(size=4.0, resolution=0.1, origin=(-2.0, -2.0)), 0.3)
-    field = distance_field(cm.traversable, (20, 20), 0.1)
-    assert field[20, 20] == 0.0
-    assert field[20, 25] == pytest.approx(0.5)
-    assert field[23, 27] == pytest.approx(0.1 * (3 * math.sqrt(2) + 4))
-    assert np.isinf(field[0, 0])  # blocked border cell
+def test_corner_field_steps_along_open_cells_only():
+    open_cells = np.ones((6, 8), dtype=bool)
+    open_cells[:, 4] = False  # a closed column of cells: corners on either side stay joined only along it
+    open_cells[5, 4] = True  # ...through the top cell
+    sources = np.zeros((7, 9), dtype=bool)
+    sources[0, 0] = True
+    field = corner_field(open_cells, sources, 0.1)
+    assert field[0, 0] == 0.0
+    assert field[3, 3] == pytest.approx(0.3 * math.sqrt(2))
+    assert field[0, 4] == pytest.approx(0.4)  # the side of closed cell (0, 4) still borders open cell (0, 3)
+    # Past the closed column only over its top cell: up to corner (5, 4), along its side, down from (5, 5).
+    assert field[0, 6] == pytest.approx(0.1 * (6 + 5 * math.sqrt(2)))
+    assert np.isfinite(field).all()
+    open_cells[5, 4] = False
+    assert np.isinf(corner_field(open_cells, sources, 0.1)[0, 6])
 
 
 def test_grid_astar_errors(costmap):

@@ -34,7 +34,7 @@ YAW_TOLERANCE = typer.Option(
 COST = typer.Option("length", "--cost", help="Edge cost: length (m, the paper's) or time (s).")
 TURN_PENALTY = typer.Option(0.1, "--turn-penalty", help="Added cost per radian turned.")
 HEURISTIC = typer.Option(
-    "euclidean", "--heuristic", help="euclidean (admissible), grid (obstacle-aware, faster in clutter) or none."
+    "grid", "--heuristic", help="grid (obstacle-aware lower bound), euclidean (straight line) or none; all admissible."
 )
 HEURISTIC_WEIGHT = typer.Option(
     1.05, "--heuristic-weight", help="Weighted A*: plans cost at most this times the optimum; 1 is plain A*."

@@ -13,11 +13,11 @@ exceeds the true cost and is consistent, so with ``heuristic_weight = 1`` and on
 whose ends land on cell representatives) A* returns exactly the cost Dijkstra (``heuristic="none"``)
 returns; with continuous states the answer is optimal up to the cell discretisation. The default weight
 of 1.05 makes it weighted A*: with a consistent heuristic and no re-expansion the plan costs at most
-1.05 times that optimum. ``heuristic="grid"`` takes the larger of the straight line and the distance field
-of the costmap from the goal cell (8-connected, shortened by one cell diagonal and by the most an
-8-connected distance overstates a straight line, 8.24%): fewer expansions around obstacles, but not
-guaranteed admissible. The beta penalty grid (``penalty.py``) is added to either, as the paper does, to
-steer the search away from places where executions failed (see there for what that costs).
+1.05 times that optimum. ``heuristic="grid"`` (the default) takes the larger of the straight line and an
+obstacle-aware lower bound on a coarse grid (``mplog.planning.heuristic``, admissible by construction,
+kept per goal so replanning to one goal reuses it): far fewer expansions around obstacles. The beta penalty
+grid (``penalty.py``) is added to either, as the paper does, to steer the search away from places where
+executions failed (see there for what that costs).
 
 The goal is reached when an expanded state lies within ``xy_tolerance`` of the goal and, if the goal has
 a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
@@ -39,6 +39,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -47,15 +48,13 @@ from numpy.typing import ArrayLike, NDArray
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import FloatArray, se2_compose, wrap_angle
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import distance_field
+from mplog.planning.heuristic import ObstacleBound
 from mplog.planning.penalty import PenaltyGrid
 from mplog.planning.plan import Plan, PlanStep
 from mplog.planning.primitive_set import CostMode, PrimitiveSet
 from mplog.primitives.primitive import MotionPrimitive
 
 HeuristicKind = Literal["euclidean", "grid", "none"]
-OCTILE_OVERSTATEMENT = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
-"""The most an 8-connected grid distance exceeds the straight line it stands for (at 22.5 degrees)."""
 
 
 @dataclass(frozen=True)
@@ -76,8 +75,10 @@ class PlannerSettings:
     """Added cost per radian turned (in the unit of ``cost``). With none, turning in place is free and the
     search wanders through every heading at every place: measured (0.1 m cells, weight 1) in the lab, (0, 0)
     to (3, 2) with the 41 designed primitives took 10,576 expansions at 0, 563 at 0.1 (3.40 and 3.50 m paths)."""
-    heuristic: HeuristicKind = "euclidean"
-    """``euclidean`` (admissible), ``grid`` (obstacle-aware) or ``none`` (Dijkstra)."""
+    heuristic: HeuristicKind = "grid"
+    """``grid`` (obstacle-aware), ``euclidean`` (the straight line) or ``none`` (Dijkstra); all admissible."""
+    heuristic_cell: float = 0.2
+    """Side of the coarse cells of the ``grid`` heuristic, metres (rounded to whole costmap cells)."""
     heuristic_weight: float = 1.05
     """The heuristic is multiplied by this (weighted A*): the plan costs at most this many times the
     optimum on the search graph; 1 gives plain A*. In the sweep, weight 1 took 181 ms median and 2,444
@@ -93,6 +94,7 @@ class PlannerSettings:
             (self.xy_tolerance >= 0, f"xy tolerance must be zero or positive, got {self.xy_tolerance}"),
             (self.yaw_tolerance >= 0, f"yaw tolerance must be zero or positive, got {self.yaw_tolerance}"),
             (self.heuristic in ("euclidean", "grid", "none"), f"unknown heuristic '{self.heuristic}'"),
+            (self.heuristic_cell > 0, f"heuristic cell must be positive, got {self.heuristic_cell}"),
             (self.heuristic_weight >= 1, f"heuristic weight must be 1 or more, got {self.heuristic_weight}"),
             (self.max_expansions >= 1, f"max expansions must be at least 1, got {self.max_expansions}"),
             (self.time_limit > 0, f"time limit must be positive, got {self.time_limit}"),
@@ -153,12 +155,21 @@ class MotionPlanner:
             self.primitives = PrimitiveSet.from_pairs(primitives, costmap.sample_spacing)
         self.costs = self.primitives.costs(self.settings.cost, self.settings.turn_penalty)
         self.cost_per_metre = self.primitives.cost_per_metre(self.costs)
+        if not math.isfinite(self.cost_per_metre):
+            raise InputError(
+                f"the library has no primitive that moves: its {len(self.primitives)} primitives all end where they "
+                "start (turns in place or standing still), so no goal can be reached"
+            )
         grid = costmap.grid
         # Traversability padded with blocked cells far enough that no collision sample of a successor of
         # an on-map state falls off the array, so lookups need no bounds checks.
         self._pad = math.ceil(self.primitives.reach / grid.resolution) + 2
         padded = np.pad(costmap.traversable, self._pad, constant_values=False)
         self._free = padded.ravel()
+        # Cells so deep in free space that every collision sample of every primitive from them is free: a cell
+        # centre within reach + a cell diagonal has clearance at least the required one (clearance is 1-Lipschitz).
+        deep = costmap.clearance >= costmap.required_clearance + self.primitives.reach + grid.resolution * math.sqrt(2)
+        self._deep = np.pad(deep, self._pad, constant_values=False).ravel()
         self._width = padded.shape[1]
         self._origin = (grid.origin[0] - self._pad * grid.resolution, grid.origin[1] - self._pad * grid.resolution)
         xmin, xmax, ymin, ymax = grid.extent
@@ -292,10 +303,13 @@ class MotionPlanner:
         """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free.
         From the plan's start (``escape``) or a pose outside traversable space, a sample may instead be no nearer
         to an obstacle than the pose (the costmap's escape rule)."""
+        here = self._cell_index(x, y)
+        if not escape and self._deep[here]:
+            return idx
         wx = x + c * self._px[idx] - s * self._py[idx]
         wy = y + s * self._px[idx] + c * self._py[idx]
         free = self._free[self._cell_index(wx, wy)]
-        if not escape and bool(self._free[self._cell_index(x, y)]):
+        if not escape and bool(self._free[here]):
             return idx[free.all(axis=1)]
         return idx[self._escaping(x, y, wx, wy, free).all(axis=1)]
 
@@ -335,31 +349,28 @@ class MotionPlanner:
     def _heuristic(self, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> Callable[[FloatArray], FloatArray]:
         """A function of map-frame points (n, 2) -> (n,) estimated cost to the goal region."""
         s = self.settings
-        scale = s.heuristic_weight * (self.cost_per_metre if math.isfinite(self.cost_per_metre) else 0.0)
+        scale = s.heuristic_weight * self.cost_per_metre
         tol = s.xy_tolerance
-        grid = self.costmap.grid
-        field = None
-        if s.heuristic == "grid":
-            raw = distance_field(self.costmap.traversable, tuple(grid.cell_of(goal_xy)), grid.resolution)
-            field = np.maximum((raw - grid.resolution * math.sqrt(2.0)) / OCTILE_OVERSTATEMENT - tol, 0.0)
-            field[~self.costmap.traversable] = 0.0  # states escaping from near an obstacle: the straight line only
-            if self.costmap.sample_spacing > grid.resolution:
-                # Samples further apart than a cell can hop over cells: the field's "unreachable" proves nothing.
-                field[~np.isfinite(field)] = 0.0
+        bound = self._obstacle_bound if s.heuristic == "grid" else None
+        table = bound.table(goal_xy, tol) if bound is not None else None
 
         def estimate(xy: FloatArray) -> FloatArray:
             if s.heuristic == "none":
                 h = np.zeros(len(xy))
             else:
                 h = np.maximum(np.hypot(xy[:, 0] - goal_xy[0], xy[:, 1] - goal_xy[1]) - tol, 0.0)
-            if field is not None:
-                rc = grid.cell_of(xy)
-                h = np.maximum(h, field[rc[:, 0], rc[:, 1]])
+            if bound is not None and table is not None:
+                rows, cols = bound.cell_of(xy)
+                h = np.maximum(h, table[np.clip(rows, 0, table.shape[0] - 1), np.clip(cols, 0, table.shape[1] - 1)])
             if penalty is not None:
                 h = h + penalty.value_at(xy)
             return scale * h
 
         return estimate
+
+    @cached_property
+    def _obstacle_bound(self) -> ObstacleBound:
+        return ObstacleBound(self.costmap, self.settings.heuristic_cell)
 
     def _check_start(self, xy: FloatArray) -> None:
         """A start must be traversable, or clear enough of every obstacle to escape (``Costmap.start_clearance``)."""
@@ -404,7 +415,7 @@ class MotionPlanner:
         raise PlanningError(
             f"no plan to ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) within {limit}: stopped after {expansions} expansions; "
             f"closest approach {math.sqrt(closest2):.2f} m at ({closest_xy[0]:.2f}, {closest_xy[1]:.2f}); raise the "
-            "limit or use --heuristic grid"
+            "limit"
         )
 
     def _fail_exhausted(

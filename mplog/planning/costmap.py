@@ -30,6 +30,7 @@ rule at a plan's start and at the states outside traversable space that escaping
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -38,12 +39,33 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt, label
 
-from mplog.errors import ConfigError
+from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray
 from mplog.grid import UNKNOWN, OccupancyGrid
 from mplog.world import World
 
 UnknownPolicy = Literal["blocked", "free"]
+
+BYTES_PER_CELL = 120
+"""What planning on a map costs per grid cell, measured (peak resident memory over cells, 100 m x 60 m at
+5 cm: rasterising the world, the distance transform and its temporaries, the costmap's layers)."""
+
+
+def check_fits(width: float, height: float, resolution: float, available: int | None = None) -> None:
+    """Raise ``InputError`` when a ``width`` x ``height`` m map at ``resolution`` would not fit in memory
+    (``available`` bytes, by default the machine's physical memory not in use), saying the resolution that would."""
+    if available is None:
+        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    cells = math.ceil(width / resolution) * math.ceil(height / resolution)
+    need = cells * BYTES_PER_CELL
+    if need <= available:
+        return
+    fits = resolution * math.sqrt(need / available)
+    fits = math.ceil(fits * 100.0) / 100.0
+    raise InputError(
+        f"the map is too large for memory: {width:g} x {height:g} m at {resolution:g} m is {cells:,} cells, "
+        f"about {need / 1e9:.1f} GB to plan on, {available / 1e9:.1f} GB available; --resolution {fits:g} would fit"
+    )
 
 
 @dataclass(frozen=True)
@@ -89,6 +111,8 @@ class Costmap:
         spacing = 0.5 * grid.resolution if sample_spacing is None else float(sample_spacing)
         if not (math.isfinite(spacing) and spacing > 0):
             raise ConfigError(f"sample spacing must be a positive number of metres, got {sample_spacing}")
+        rows, cols = grid.shape
+        check_fits(cols * grid.resolution, rows * grid.resolution, grid.resolution)
         obstacle = grid.data >= occupied_threshold
         if unknown == "blocked":
             obstacle |= grid.data == UNKNOWN
@@ -102,6 +126,8 @@ class Costmap:
     @classmethod
     def from_world(cls, world: World, robot_radius: float, resolution: float = 0.05) -> Costmap:
         """The costmap of a world's ground-truth occupancy grid."""
+        xmin, xmax, ymin, ymax = world.bounds
+        check_fits(xmax - xmin, ymax - ymin, resolution)
         return cls.from_grid(world.occupancy_grid(resolution), robot_radius)
 
     @property

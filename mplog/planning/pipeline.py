@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from mplog.errors import InputError
 from mplog.io.jsonfile import read_json
 from mplog.planning.astar import MotionPlanner, PlannerSettings
-from mplog.planning.costmap import Costmap, UnknownPolicy
+from mplog.planning.costmap import Costmap, UnknownPolicy, check_fits
 from mplog.planning.penalty import PenaltyGrid
 from mplog.planning.plan import Plan
 from mplog.primitives.library import Library
@@ -66,6 +66,8 @@ def load_costmap(
 
         return Costmap.from_grid(load_map(map_file), robot_radius, unknown=unknown), str(map_file)
     w = World.load(world)  # type: ignore[arg-type]
+    xmin, xmax, ymin, ymax = w.bounds
+    check_fits(xmax - xmin, ymax - ymin, resolution)  # before rasterising it
     return Costmap.from_grid(w.occupancy_grid(resolution), robot_radius, unknown=unknown), f"world {w.name}"
 
 
