@@ -1,6 +1,10 @@
-"""``mplog bench plan``: the workloads it builds, and that it runs and reports (speed targets live in the bench)."""
+"""``mplog bench plan``: the maps, libraries and queries it builds, the OMPL comparison, and that it runs and
+reports (speed targets live in the bench, not here)."""
 
 from __future__ import annotations
+
+import math
+import sys
 
 import numpy as np
 import pytest
@@ -8,7 +12,20 @@ from typer.testing import CliRunner
 
 from mplog.cli import app
 from mplog.io.jsonfile import read_document
-from mplog.planning.benchmark import kinematic_library, strewn_world
+from mplog.planning.astar import MotionPlanner, PlannerSettings
+from mplog.planning.benchmark import (
+    kinematic_library,
+    learned_library,
+    random_queries,
+    run_queries,
+    strewn_world,
+    warehouse_world,
+)
+from mplog.planning.costmap import Costmap
+from mplog.planning.peers import compare_with_ompl
+from mplog.world import World
+
+RADIUS = 0.33
 
 
 @pytest.mark.parametrize("size", [10, 40, 160])
@@ -19,6 +36,16 @@ def test_kinematic_libraries_have_the_sizes_they_promise(size):
     assert np.any(ends[:, 2] > 0.1) and np.any(ends[:, 2] < -0.1)  # turns both ways
 
 
+@pytest.mark.parametrize("size", [10, 40, 200])
+def test_learned_libraries_move_and_drift(size):
+    pairs = learned_library(size)
+    assert len(pairs) == size
+    ends = np.array([p.end_pose for _, p in pairs])
+    assert np.all((np.hypot(ends[:, 0], ends[:, 1]) > 0.05) | (np.abs(ends[:, 2]) > 0.2))
+    straight = np.abs(ends[:, 2]) < 0.2
+    assert np.all(ends[straight, 2] != 0.0)  # no primitive keeps its heading exactly, as logged ones do not
+
+
 def test_strewn_worlds_are_seeded_and_as_dense_as_the_lab():
     a, b = strewn_world(20.0, seed=3), strewn_world(20.0, seed=3)
     assert a == b
@@ -26,15 +53,69 @@ def test_strewn_worlds_are_seeded_and_as_dense_as_the_lab():
     assert strewn_world(20.0, seed=4) != a
 
 
+def test_the_warehouse_is_100_by_60_m_named_apart_from_world_files():
+    w = warehouse_world()
+    xmin, xmax, ymin, ymax = w.bounds
+    assert xmax - xmin == pytest.approx(100.2) and ymax - ymin == pytest.approx(60.2)  # walls 0.1 m thick
+    assert w.name == "warehouse-generated" and w == warehouse_world()
+
+
+@pytest.fixture(scope="module")
+def strewn() -> Costmap:
+    return Costmap.from_world(strewn_world(10.0), RADIUS)
+
+
+def test_random_queries_are_clear_apart_and_connected(strewn):
+    queries = random_queries(strewn, 8, (3.0, 6.0), seed=2)
+    assert len(queries) == 8 and queries == random_queries(strewn, 8, (3.0, 6.0), seed=2)
+    for q in queries:
+        assert 3.0 <= math.dist(q.start[:2], q.goal) <= 6.0
+        assert strewn.clearance_at(q.start[:2]) >= RADIUS + 0.6 and strewn.clearance_at(q.goal) >= RADIUS + 0.6
+        assert strewn.region_at(q.start[:2]) == strewn.region_at(q.goal) != 0
+
+
+def test_queries_are_planned_replanned_and_checked_against_weight_1():
+    lab = Costmap.from_world(World.load("lab"), RADIUS)
+    lib = kinematic_library(40)
+    queries = random_queries(lab, 3, (2.5, 4.5), seed=1)
+    optimum = MotionPlanner(lib, lab, PlannerSettings(heuristic_weight=1.0))
+    results = run_queries(MotionPlanner(lib, lab), queries, optimum, checked=2)
+    assert all(np.isfinite(r.cost) and r.expansions > 0 and np.isfinite(r.replan_cpu_ms) for r in results)
+    assert all(r.optimum_cost - 1e-9 <= r.cost <= 1.05 * r.optimum_cost + 1e-9 for r in results[:2])
+    assert math.isnan(results[2].optimum_cost)
+
+
+def test_without_ompl_the_peer_columns_say_so(strewn, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ompl", None)  # import ompl now raises ImportError
+    row = compare_with_ompl("strewn", strewn, random_queries(strewn, 1, (3.0, 6.0)), [])
+    assert row["ompl"].startswith("absent") and "rrtconnect_ms" not in row
+
+
+def test_ompl_paths_are_timed_and_checked_with_the_exact_rule(strewn):
+    pytest.importorskip("ompl")
+    queries = random_queries(strewn, 1, (3.0, 6.0), seed=5)
+    row = compare_with_ompl("strewn", strewn, queries, [])
+    for name in ("rrtconnect", "bitstar_first", "bitstar_1s"):
+        assert row[f"{name}_solved"] == 1
+        assert row[f"{name}_length"] >= math.dist(queries[0].start[:2], queries[0].goal) - 0.25
+        assert 0 <= row[f"{name}_touching"] <= row[f"{name}_off_margin"] <= 1  # touching is also off the margin
+    assert row["bitstar_1s_length"] <= row["bitstar_first_length"] + 1e-9
+
+
 @pytest.mark.slow
 def test_bench_plan_runs_and_writes_its_figures(tmp_path):
-    out = tmp_path / "bench.json"
-    result = CliRunner().invoke(app, ["bench", "plan", "--repeats", "1", "--output", str(out)])
+    out, md = tmp_path / "bench.json", tmp_path / "bench.md"
+    args = ["bench", "plan", "--pairs", "1", "--checked", "1", "--time-limit", "0.5", "--output", str(out)]
+    result = CliRunner().invoke(app, [*args, "--markdown", str(md)])
     assert result.exit_code == 0, result.output
     lines = result.stdout.strip().splitlines()
-    assert lines[0].startswith("library: designed (forward kinematics")
-    assert any(line.startswith("lab (0,0) -> (3,2)") for line in lines)
-    assert lines[-1].startswith("MP A*: lab goals") and "replanning from each of" in lines[-1]
-    doc = read_document(out, "bench_plan", 1)
-    assert [r["primitives"] for r in doc["library_sizes"]] == [10, 40, 160]
-    assert [r["map_side"] for r in doc["map_sizes"]] == pytest.approx([10.2, 20.2, 50.2])  # walls 0.1 m thick
+    assert lines[0].startswith("1 seeded start/goal pairs per map")
+    assert md.read_text().splitlines() == lines
+    doc = read_document(out, "bench_plan", 2)
+    assert [(w["map_name"], w["library"], w["primitives"]) for w in doc["workloads"]][-4:] == [
+        ("warehouse 100 x 60 m", "designed", 40),
+        ("warehouse 100 x 60 m", "learned", 40),
+        ("warehouse 100 x 60 m", "learned", 10),
+        ("warehouse 100 x 60 m", "learned", 200),
+    ]
+    assert all(len(w["results"]) == 1 for w in doc["workloads"]) and doc["peak_rss_mb"] > 0

@@ -116,6 +116,9 @@ def test_plan_on_a_map_file_with_a_primitives_file(tmp_path):
         (["--world", "lab", "--goal", "3", "2", "--max-expansions", "3"], "within --max-expansions 3"),
         (["--world", "lab", "--goal", "3", "2", "--heuristic", "magic"], "unknown heuristic 'magic'"),
         (["--map", "missing.yaml", "--goal", "3", "2"], "missing.yaml: no such map file"),
+        (["--world", "lab", "--goal", "30", "2"], "goal (30.00, 2.00) is off the map"),
+        (["--world", "lab", "--start", "-20", "0", "0", "--goal", "3", "2"], "start (-20.00, 0.00) is off the map"),
+        (["--world", "lab", "--goal", "3", "2", "--resolution", "0.0001"], "the map is too large for memory"),
     ],
 )
 def test_user_errors_are_one_line_and_exit_2(tmp_path, library, monkeypatch, capsys, args, message):

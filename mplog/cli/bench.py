@@ -265,53 +265,55 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
         raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
 
 
-PLAN_REPEATS = typer.Option(5, "--repeats", help="Plans per workload; times are medians.")
+PLAN_PAIRS = typer.Option(50, "--pairs", help="Seeded random start/goal pairs per map.")
+PLAN_CHECKED = typer.Option(10, "--checked", help="Pairs per short/cross workload also planned with weight 1.")
+PLAN_PEERS = typer.Option(False, "--peers", help="Also plan the first --peer-pairs pairs per map with OMPL.")
+PLAN_PEER_PAIRS = typer.Option(10, "--peer-pairs", help="Pairs per map OMPL plans (each takes about 1.5 s).")
+PLAN_TIME_LIMIT = typer.Option(3.0, "--time-limit", help="Seconds (wall) per plan before it counts as failed.")
 PLAN_SWEEP = typer.Option(
     False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
 )
 PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
+PLAN_MARKDOWN = typer.Option(None, "--markdown", help="Also write the tables as Markdown (for the manual).")
 PLAN_LIBRARY = typer.Option(
-    None, "--library", help="Plan with this library (mplog.library or mplog.primitives) instead of a designed one."
+    None, "--library", help="Use this library (mplog.library or mplog.primitives) as the learned one."
 )
 
 
 @bench.command("plan")
 def bench_plan(
-    repeats: int = PLAN_REPEATS,
+    pairs: int = PLAN_PAIRS,
+    checked: int = PLAN_CHECKED,
+    peers: bool = PLAN_PEERS,
+    peer_pairs: int = PLAN_PEER_PAIRS,
+    time_limit: float = PLAN_TIME_LIMIT,
     sweep: bool = PLAN_SWEEP,
     robot: str = options.ROBOT,
     output: Path = PLAN_OUTPUT,
+    markdown: Path = PLAN_MARKDOWN,
     library: Path = PLAN_LIBRARY,
 ) -> None:
-    """Motion-primitive A* vs an 8-connected grid A* on the same costmap; growth with library and map size."""
+    """Motion-primitive A* over random start/goal pairs on lab, open, a 50 m strewn map and a warehouse."""
     from mplog.io.jsonfile import write_document
-    from mplog.planning.benchmark import LAB_TARGET_MS, benchmark_plan
+    from mplog.planning.astar import PlannerSettings
+    from mplog.planning.benchmark import benchmark_plan, report_lines
     from mplog.planning.pipeline import load_motions
     from mplog.progress import task
     from mplog.robot import Robot
 
-    pairs = load_motions(library)[0] if library is not None else None
-    name = f"{library} ({len(pairs)} enabled primitives)" if pairs is not None else ""
-    with task("bench plan", total=8 + (12 if sweep else 0)) as advance:
+    loaded = load_motions(library)[0] if library is not None else None
+    name = f"{library.name} ({len(loaded)} enabled primitives)" if loaded is not None else ""
+    settings = PlannerSettings(time_limit=time_limit)
+    with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
         result = benchmark_plan(
-            Robot.load(robot), repeats, sweep=sweep, advance=advance, library=pairs, library_name=name
-        )
-    typer.echo(f"library: {result.library}; medians of {result.repeats} runs (CPU time of this process)")
-    typer.echo(f"{'workload':<36}{'MPs':>5}{'MP A* ms':>10}{'exp':>7}{'len m':>7}{'grid ms':>9}{'exp':>7}"
-               f"{'len m':>7}{'ratio':>7}")  # fmt: skip
-    for title, rows in (
-        ("goals", result.goals),
-        ("library size", result.library_sizes),
-        ("map size", result.map_sizes),
-    ):
-        typer.echo(f"-- {title}")
-        for r in rows:
-            typer.echo(
-                f"{r.name:<36}{r.primitives:>5}{r.mp.cpu_ms:>10.1f}{r.mp_expansions:>7}{r.mp_length:>7.2f}"
-                f"{r.grid.cpu_ms:>9.1f}{r.grid_expansions:>7}{r.grid_length:>7.2f}{r.ratio:>7.1f}"
-            )
+            Robot.load(robot), pairs, settings, sweep=sweep, advance=advance, library=loaded, library_name=name,
+            checked=checked, peers=peers, peer_pairs=peer_pairs,
+        )  # fmt: skip
+    lines = report_lines(result)
+    for line in lines:
+        typer.echo(line)
     if result.discretisation:
-        typer.echo(f"-- settings sweep over {result.discretisation[0]['pairs']} start/goal pairs in lab and open")
+        typer.echo(f"settings sweep over {result.discretisation[0]['pairs']} start/goal pairs in lab and open")
         for row in result.discretisation:
             typer.echo(
                 f"weight {row['heuristic_weight']:.2f}, cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>2} bins: "
@@ -320,12 +322,6 @@ def bench_plan(
                 f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
             )
     if output is not None:
-        write_document(output, "bench_plan", 1, asdict(result))
-    lab_ms = max(r.mp.cpu_ms for r in result.goals[:2])
-    verdict = "met" if lab_ms < LAB_TARGET_MS else "MISSED"
-    typer.echo(
-        f"MP A*: lab goals {lab_ms:.1f} ms at most with {result.goals[0].primitives} primitives (target < "
-        f"{LAB_TARGET_MS:g} ms: {verdict}); replanning from each of {result.replans} plan steps: median "
-        f"{result.replan.wall_ms:.1f} ms, max {result.replan_max_ms:.1f} ms wall, vs {result.primitive_duration:g} s "
-        "per primitive"
-    )
+        write_document(output, "bench_plan", 2, asdict(result))
+    if markdown is not None:
+        markdown.write_text("\n".join(lines) + "\n")

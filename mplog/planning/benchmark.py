@@ -1,32 +1,39 @@
-"""``mplog bench plan``: how fast the motion-primitive A* plans, beside an 8-connected grid A* on one costmap.
+"""``mplog bench plan``: how fast the motion-primitive A* plans, over seeded random start/goal pairs per map.
 
-Workloads: the lab goals (3, 2) and (3, -2) from the origin and a cross-map goal in ``open``; then the
-lab (3, 2) goal with libraries of 10, 40 and 160 primitives; then cross-map goals on 10, 20 and 50 m
-maps strewn with obstacles (a seeded layout, as dense as the lab); and replanning from every step of the
-lab plan, which must fit between two primitives of execution. Times are medians over repeats, in wall
-time and in CPU time of this process (the machine may be shared). The libraries are designed ones
-(forward kinematics of the unicycle) unless a library file is given for the other workloads.
+Maps: the lab and open worlds (short queries, 2.5 to 4.5 m apart), open cross-map (at least 12 m apart), a
+50 m room strewn with obstacles as densely as the lab, and a generated 100 m x 60 m warehouse (racks and
+aisles) at 5 cm. Libraries: a designed one (forward kinematics of the unicycle, 40 primitives) and learned
+ones: the windows of generated teleoperation (``mplog.bench.teleop_primitives``, drifting in heading as
+extracted primitives do) or a library file. Per query: CPU time of this process (the machine may be shared),
+expansions, cost; then replanning to the same goal from where the plan's first step ends (as the navigator
+does, reusing the heuristic), and, on a subset, the cost of plain A* (weight 1) to check the weighted plan.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import resource
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from mplog.bench.teleop_primitives import synthetic_teleop_primitives
+from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import grid_astar
 from mplog.primitives.kinematic import control_sampled_primitives
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
 from mplog.world import World
 
-LAB_TARGET_MS = 100.0
-"""Issue 5: under 100 ms median for the lab goals with 40 exemplars."""
+TARGETS_MS = {"short": 10.0, "cross": 50.0, "large": 200.0}
+"""Median CPU time each kind of query should take; large maps also 1 s at the 95th percentile."""
+LARGE_P95_MS = 1000.0
+REPLAN_TARGET_MS = 5.0
 
 
 def kinematic_library(size: int) -> list[tuple[int, MotionPrimitive]]:
@@ -66,78 +73,156 @@ def strewn_world(side: float, seed: int = 0) -> World:
     return World.from_dict(doc)
 
 
+def warehouse_world(seed: int = 0) -> World:
+    """A generated 100 m x 60 m warehouse: three blocks of racks (1.2 m deep, 2.8 m aisles), 4 m cross aisles
+    and 6 m lanes along the walls, pillars in the lanes and a few pallets left in aisles."""
+    rng = np.random.default_rng(seed)
+    boxes, cylinders = [], []
+    for x0 in (-40.0, -12.0, 16.0):  # blocks 24 m long
+        y = -24.0
+        while y <= 24.0:
+            boxes.append({"center": [x0 + 12.0, y], "size": [24.0, 1.2, 2.0], "yaw": 0.0})
+            y += 4.0
+    for x in np.arange(-44.0, 45.0, 8.0):
+        for y in (-27.5, 27.5):
+            cylinders.append({"center": [float(x), y], "radius": 0.3, "height": 3.0})
+    for _ in range(12):
+        x, row = float(rng.uniform(-38.0, 38.0)), int(rng.integers(0, 12))
+        boxes.append({"center": [x, -22.0 + 4.0 * row], "size": [1.2, 0.8, 1.0], "yaw": 0.0})
+    return World.from_dict({"name": "warehouse-generated", "room": {"size": [100.0, 60.0]}, "box": boxes,
+                            "cylinder": cylinders})  # fmt: skip
+
+
+def learned_library(size: int, seed: int = 0) -> list[tuple[int, MotionPrimitive]]:
+    """``size`` primitives cut from generated teleoperation, as extraction cuts a log: they drift in heading."""
+    prims = synthetic_teleop_primitives(duration=2.0 * size + 60.0, seed=seed)
+    moving = [p for p in prims if np.hypot(*p.end_pose[:2]) > 0.05 or abs(p.end_pose[2]) > 0.2]
+    return list(enumerate(moving[:size]))
+
+
 @dataclass(frozen=True)
-class Timing:
-    wall_ms: float
-    """Median wall time, milliseconds."""
+class Query:
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+
+
+def random_queries(
+    costmap: Costmap, count: int, apart: tuple[float, float], seed: int = 0, clear: float = 0.6
+) -> list[Query]:
+    """``count`` seeded start poses and goals, ``clear`` metres from obstacles, ``apart`` (min, max) metres apart
+    and in one traversable region (so a plan exists for a robot that can turn)."""
+    rng = np.random.default_rng(seed)
+    xmin, xmax, ymin, ymax = costmap.grid.extent
+    queries: list[Query] = []
+    for _ in range(200 * count):
+        if len(queries) == count:
+            break
+        s, g = rng.uniform((xmin, ymin), (xmax, ymax), (2, 2))
+        if not (apart[0] <= np.hypot(*(s - g)) <= apart[1]):
+            continue
+        if min(costmap.clearance_at(s), costmap.clearance_at(g)) < costmap.robot_radius + clear:
+            continue
+        if costmap.region_at(s) != costmap.region_at(g):
+            continue
+        queries.append(Query((float(s[0]), float(s[1]), float(rng.uniform(-np.pi, np.pi))), (float(g[0]), float(g[1]))))
+    return queries
+
+
+@dataclass(frozen=True)
+class QueryResult:
     cpu_ms: float
-    """Median CPU time of this process, milliseconds."""
+    """CPU time of the first plan (heuristic included), milliseconds; the time limit's if it failed."""
+    expansions: int
+    cost: float
+    """nan where no plan was found."""
+    length: float
+    replan_cpu_ms: float = float("nan")
+    """Replanning to the same goal from where the first step ends."""
+    optimum_cost: float = float("nan")
+    """The cost of plain A* (weight 1), on the checked subset."""
 
 
 @dataclass(frozen=True)
-class CaseResult:
-    name: str
+class Workload:
+    map_name: str
+    kind: str
+    """``short``, ``cross`` or ``large``: which target applies."""
+    library: str
     primitives: int
-    map_side: float
-    mp: Timing
-    mp_expansions: int
-    mp_length: float
-    grid: Timing | None = None
-    grid_expansions: int = 0
-    grid_length: float = float("nan")
+    results: list[QueryResult]
+
+    def _ok(self) -> list[QueryResult]:
+        return [r for r in self.results if np.isfinite(r.cost)]
 
     @property
-    def ratio(self) -> float:
-        """MP A* time over grid A* time (CPU)."""
-        return self.mp.cpu_ms / self.grid.cpu_ms if self.grid is not None and self.grid.cpu_ms > 0 else float("nan")
+    def failures(self) -> int:
+        return len(self.results) - len(self._ok())
+
+    @property
+    def median_ms(self) -> float:
+        return float(np.median([r.cpu_ms for r in self.results]))
+
+    @property
+    def p95_ms(self) -> float:
+        return float(np.percentile([r.cpu_ms for r in self.results], 95))
+
+    @property
+    def median_expansions(self) -> float:
+        return float(np.median([r.expansions for r in self.results]))
+
+    @property
+    def replan_median_ms(self) -> float:
+        times = [r.replan_cpu_ms for r in self.results if np.isfinite(r.replan_cpu_ms)]
+        return float(np.median(times)) if times else float("nan")
+
+    @property
+    def cost_excess(self) -> tuple[float, float, int]:
+        """Median and largest cost over the weight-1 optimum (fractions), and how many pairs were checked."""
+        excess = [r.cost / r.optimum_cost - 1.0 for r in self.results if np.isfinite(r.optimum_cost)]
+        if not excess:
+            return float("nan"), float("nan"), 0
+        return float(np.median(excess)), float(np.max(excess)), len(excess)
 
 
 @dataclass(frozen=True)
 class PlanBenchmark:
-    library: str
-    repeats: int
+    pairs: int
     settings: dict
-    goals: list[CaseResult]
-    library_sizes: list[CaseResult]
-    map_sizes: list[CaseResult]
-    replan: Timing
-    replan_max_ms: float
-    replans: int
-    primitive_duration: float
+    workloads: list[Workload]
+    peak_rss_mb: float
+    """Largest resident memory of the bench process, MB (after the largest map)."""
+    load: str
+    """``uptime``'s load averages when the bench ended."""
+    peers: list[dict] = field(default_factory=list)
     discretisation: list[dict] = field(default_factory=list)
 
 
-def _timed(fn: Callable[[], object], repeats: int) -> tuple[object, Timing]:
-    walls, cpus, out = [], [], None
-    for _ in range(repeats):
-        w0, c0 = time.perf_counter(), time.process_time()
-        out = fn()
-        walls.append(time.perf_counter() - w0)
-        cpus.append(time.process_time() - c0)
-    return out, Timing(1e3 * float(np.median(walls)), 1e3 * float(np.median(cpus)))
-
-
-def _case(
-    name: str,
-    pairs: Sequence[tuple[int, MotionPrimitive]],
-    costmap: Costmap,
-    start: tuple[float, float, float],
-    goal: tuple[float, float],
-    settings: PlannerSettings,
-    repeats: int,
-    with_grid: bool = True,
-) -> CaseResult:
-    planner = MotionPlanner(pairs, costmap, settings)
-    plan, mp_time = _timed(lambda: planner.plan(start, goal), repeats)
-    side = costmap.grid.extent[1] - costmap.grid.extent[0]
-    result = CaseResult(name, len(pairs), side, mp_time, plan.expansions, plan.length)  # type: ignore[attr-defined]
-    if not with_grid:
-        return result
-    path, grid_time = _timed(lambda: grid_astar(costmap, start[:2], goal), repeats)
-    return CaseResult(
-        name, len(pairs), side, mp_time, result.mp_expansions, result.mp_length,
-        grid_time, path.expansions, path.length,  # type: ignore[attr-defined]
-    )  # fmt: skip
+def run_queries(
+    planner: MotionPlanner, queries: Sequence[Query], optimum: MotionPlanner | None, checked: int
+) -> list[QueryResult]:
+    """Plan every query (CPU time), replan from the end of each plan's first step, and on the first ``checked``
+    queries plan again with ``optimum`` (weight 1) for the cost check."""
+    out = []
+    for i, q in enumerate(queries):
+        c0 = time.process_time()
+        try:
+            plan = planner.plan(q.start, q.goal)
+        except PlanningError:
+            out.append(QueryResult(1e3 * (time.process_time() - c0), 0, float("nan"), float("nan")))
+            continue
+        cpu = 1e3 * (time.process_time() - c0)
+        replan = float("nan")
+        if plan.steps:
+            c0 = time.process_time()
+            with contextlib.suppress(PlanningError):
+                planner.plan(plan.steps[0].end_pose, q.goal)
+                replan = 1e3 * (time.process_time() - c0)
+        best = float("nan")
+        if optimum is not None and i < checked:
+            with contextlib.suppress(PlanningError):
+                best = optimum.plan(q.start, q.goal).cost
+        out.append(QueryResult(cpu, plan.expansions, plan.cost, plan.length, replan, best))
+    return out
 
 
 def sweep_pairs(seed: int = 0) -> list[tuple[World, tuple[float, float, float], tuple[float, float]]]:
@@ -204,61 +289,96 @@ def sweep_settings(
 
 def benchmark_plan(
     robot: Robot,
-    repeats: int = 5,
+    pairs: int = 50,
     settings: PlannerSettings | None = None,
     sweep: bool = False,
     advance: Callable[[float], None] = lambda amount=1: None,
     library: Sequence[tuple[int, MotionPrimitive]] | None = None,
     library_name: str = "",
+    checked: int = 10,
+    peers: bool = False,
+    peer_pairs: int = 10,
 ) -> PlanBenchmark:
-    """Run every workload of the module docstring; ``sweep`` adds ``sweep_settings``' table (a few minutes).
+    """Every map x library of the module docstring over ``pairs`` queries each; ``checked`` of them also with
+    weight 1; ``peers`` runs the first ``peer_pairs`` queries of each map through OMPL as well
+    (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
+    from mplog.planning.peers import compare_with_ompl
 
-    ``library`` (called ``library_name`` in the report) replaces the 40-primitive designed library in the
-    goal, map size, replanning and sweep workloads; the library size workload stays designed.
-    """
     settings = settings or PlannerSettings()
+    optimum_settings = PlannerSettings(**{**settings.to_dict(), "heuristic_weight": 1.0})
     radius = robot.footprint_radius
-    lab = Costmap.from_world(World.load("lab"), radius)
-    open_map = Costmap.from_world(World.load("open"), radius)
-    lib40 = list(library) if library is not None else kinematic_library(40)
-    goals = [
-        _case("lab (0,0) -> (3,2)", lib40, lab, (0.0, 0.0, 0.0), (3.0, 2.0), settings, repeats),
-        _case("lab (0,0) -> (3,-2)", lib40, lab, (0.0, 0.0, 0.0), (3.0, -2.0), settings, repeats),
-        _case("open (-8,-8) -> (8,8)", lib40, open_map, (-8.0, -8.0, 0.0), (8.0, 8.0), settings, repeats),
+    designed = ("designed", kinematic_library(40))
+    learned = (library_name, list(library)) if library is not None else ("learned", learned_library(40))
+    maps = [
+        ("lab", "short", lambda: Costmap.from_world(World.load("lab"), radius), (2.5, 4.5), [designed, learned]),
+        ("open", "short", lambda: Costmap.from_world(World.load("open"), radius), (2.5, 4.5), [designed, learned]),
+        ("open", "cross", lambda: Costmap.from_world(World.load("open"), radius), (12.0, 30.0), [designed, learned]),
+        ("strewn 50 m", "large", lambda: Costmap.from_world(strewn_world(50.0), radius), (25.0, 80.0),
+         [designed, learned, *([] if library is not None else [("learned", learned_library(n)) for n in (10, 200)])]),
+        ("warehouse 100 x 60 m", "large", lambda: Costmap.from_world(warehouse_world(), radius), (30.0, 120.0),
+         [designed, learned, *([] if library is not None else [("learned", learned_library(n)) for n in (10, 200)])]),
+    ]  # fmt: skip
+    workloads, peer_rows = [], []
+    for seed, (map_name, kind, build, apart, libraries) in enumerate(maps):
+        costmap = build()
+        queries = random_queries(costmap, pairs, apart, seed=seed)
+        for name, lib in libraries:
+            planner = MotionPlanner(lib, costmap, settings)
+            # Plain A* is checked where it finishes in reasonable time: not on the large maps.
+            optimum = MotionPlanner(lib, costmap, optimum_settings) if kind != "large" else None
+            results = run_queries(planner, queries, optimum, checked)
+            workloads.append(Workload(map_name, kind, name, len(lib), results))
+            advance(1)
+        if peers:
+            mine = [r for w in workloads[-len(libraries) :] if w.library == "designed" for r in w.results]
+            label = f"{map_name} ({kind})"
+            peer_rows.append(compare_with_ompl(label, costmap, queries[:peer_pairs], mine[:peer_pairs]))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    table = sweep_settings(designed[1], settings, advance) if sweep else []
+    load = " ".join(f"{v:.1f}" for v in os.getloadavg())
+    return PlanBenchmark(pairs, settings.to_dict(), workloads, peak, load, peer_rows, table)
+
+
+def report_lines(result: PlanBenchmark) -> list[str]:
+    """The benchmark as Markdown tables: mplog per workload against its target, then OMPL beside mplog."""
+    s = result.settings
+    lines = [
+        f"{result.pairs} seeded start/goal pairs per map; CPU time of the bench process; heuristic {s['heuristic']}, "
+        f"weight {s['heuristic_weight']:g}, closed set {s['xy_cell']:g} m x {s['yaw_bins']} headings; a plan failing "
+        f"its {s['time_limit']:g} s (wall) limit counts with its time; load average at the end {result.load}; peak "
+        f"resident memory {result.peak_rss_mb:.0f} MB.",
+        "",
+        "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions | replan ms "
+        "| cost over weight 1 (median / max, pairs) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
-    advance(3)
-    sizes = []
-    for n in (10, 40, 160):
-        pairs = kinematic_library(n)
-        sizes.append(_case("lab (0,0) -> (3,2)", pairs, lab, (0.0, 0.0, 0.0), (3.0, 2.0), settings, repeats))
-        advance(1)
-    maps = []
-    for side in (10.0, 20.0, 50.0):
-        cm = Costmap.from_world(strewn_world(side), radius)
-        a, b = 0.4 * side, -0.4 * side
-        maps.append(_case(f"strewn {side:g} m ({b:g},{b:g}) -> ({a:g},{a:g})", lib40, cm, (b, b, 0.0), (a, a),
-                          settings, max(1, repeats // 2)))  # fmt: skip
-        advance(1)
-    # Replanning from where each step of the lab plan is expected to end, as a robot would between primitives.
-    planner = MotionPlanner(lib40, lab, settings)
-    plan = planner.plan((0.0, 0.0, 0.0), (3.0, 2.0))
-    replan_times = [
-        _timed(lambda pose=step.start_pose: planner.plan(pose, (3.0, 2.0)), repeats)[1] for step in plan.steps
-    ]
-    advance(1)
-    table = sweep_settings(lib40, settings, advance) if sweep else []
-    return PlanBenchmark(
-        library=library_name if library is not None else "designed (forward kinematics of the unicycle), 40 primitives",
-        repeats=repeats,
-        settings=settings.to_dict(),
-        goals=goals,
-        library_sizes=sizes,
-        map_sizes=maps,
-        replan=Timing(
-            float(np.median([t.wall_ms for t in replan_times])), float(np.median([t.cpu_ms for t in replan_times]))
-        ),
-        replan_max_ms=float(max(t.wall_ms for t in replan_times)),
-        replans=len(replan_times),
-        primitive_duration=float(np.median([p.duration for _, p in lib40])),
-        discretisation=table,
-    )
+    for w in result.workloads:
+        target = f"{TARGETS_MS[w.kind]:g}" + (f" / p95 {LARGE_P95_MS:g}" if w.kind == "large" else "")
+        med, top, n = w.cost_excess
+        excess = f"{100 * med:+.2f}% / {100 * top:+.2f}% ({n})" if n else "not checked (large map)"
+        lines.append(
+            f"| {w.map_name} ({w.kind}) | {w.library} | {w.primitives} | {w.median_ms:.1f} | {w.p95_ms:.1f} | {target} "
+            f"| {w.failures} | {w.median_expansions:.0f} | {w.replan_median_ms:.1f} | {excess} |"
+        )
+    if result.peers:
+        lines += [
+            "",
+            "| map | pairs | mplog ms | mplog m | OMPL | RRTConnect ms (m) | BIT* first ms (m) | BIT* 1 s m "
+            "| mplog / RRTConnect time | OMPL paths off mplog's check / touching |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        ]
+        for p in result.peers:
+            if "rrtconnect_ms" not in p:
+                lines.append(f"| {p['map']} | {p['pairs']} | {p['mplog_ms']:.1f} | {p['mplog_length']:.2f} "
+                             f"| {p['ompl']} | - | - | - | - | - |")  # fmt: skip
+                continue
+            off = sum(p[f"{k}_off_margin"] for k in ("rrtconnect", "bitstar_first", "bitstar_1s"))
+            touch = sum(p[f"{k}_touching"] for k in ("rrtconnect", "bitstar_first", "bitstar_1s"))
+            solved = sum(p[f"{k}_solved"] for k in ("rrtconnect", "bitstar_first", "bitstar_1s"))
+            lines.append(
+                f"| {p['map']} | {p['pairs']} | {p['mplog_ms']:.1f} | {p['mplog_length']:.2f} | {p['ompl']} "
+                f"| {p['rrtconnect_ms']:.1f} ({p['rrtconnect_length']:.2f}) "
+                f"| {p['bitstar_first_ms']:.1f} ({p['bitstar_first_length']:.2f}) | {p['bitstar_1s_length']:.2f} "
+                f"| {p['mplog_ms'] / p['rrtconnect_ms']:.1f} | {off} / {touch} of {solved} |"
+            )
+    return lines

@@ -83,7 +83,7 @@ def cost_field(enter: FloatArray, goal_rc: tuple[int, int]) -> tuple[FloatArray,
     A path may leave a cell it could not enter, as a robot leaves the cell it stands in: every cell that has an
     enterable neighbour gets a cost. Computed from the goal over the reversed steps, once for every start.
     """
-    graph = _step_graph(enter, 1.0, leave_blocked=True, cut_corners=False)
+    graph = _step_graph(enter)
     goal = int(np.ravel_multi_index(goal_rc, enter.shape))
     field, following = dijkstra(graph.T.tocsr(), directed=True, indices=goal, return_predecessors=True)
     return field.reshape(enter.shape), following.astype(np.int64).reshape(enter.shape)
@@ -166,22 +166,22 @@ def grid_astar(
     return GridPath(xy=xy, length=g[goal], expansions=expansions, planning_time=time.perf_counter() - t0)
 
 
-def _step_graph(enter: FloatArray, resolution: float, *, leave_blocked: bool, cut_corners: bool) -> csr_matrix:
-    """Directed steps between 8-neighbouring cells into every cell with a finite ``enter``, weighted by
-    ``resolution`` x the step's length in cells x ``enter`` of the cell entered. ``leave_blocked``: steps out of
-    cells that cannot be entered too; without ``cut_corners`` a diagonal step needs both cells beside it enterable."""
+def _step_graph(enter: FloatArray) -> csr_matrix:
+    """Directed steps between 8-neighbouring cells into every cell with a finite ``enter`` (out of any cell),
+    weighted by the step's length in cells x ``enter`` of the cell entered; a diagonal step needs both cells
+    beside it enterable (no corner cutting)."""
     rows, cols = enter.shape
     ids = np.arange(rows * cols).reshape(rows, cols)
     open_ = np.isfinite(enter)
     src, dst, weight = [], [], []
     for dr, dc in _MOVES:
         (r_from, r_to), (c_from, c_to) = _shifted(rows, dr), _shifted(cols, dc)
-        ok = open_[r_to, c_to] if leave_blocked else open_[r_from, c_from] & open_[r_to, c_to]
-        if dr and dc and not cut_corners:
+        ok = open_[r_to, c_to]
+        if dr and dc:
             ok = ok & open_[r_from, c_to] & open_[r_to, c_from]
         src.append(ids[r_from, c_from][ok])
         dst.append(ids[r_to, c_to][ok])
-        weight.append(resolution * math.hypot(dr, dc) * enter[r_to, c_to][ok])
+        weight.append(math.hypot(dr, dc) * enter[r_to, c_to][ok])
     n = rows * cols
     return csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
 
