@@ -105,11 +105,11 @@ def test_ompl_paths_are_timed_and_checked_with_the_exact_rule(strewn):
 @pytest.mark.slow
 def test_bench_plan_runs_and_writes_its_figures(tmp_path):
     out, md = tmp_path / "bench.json", tmp_path / "bench.md"
-    args = ["bench", "plan", "--pairs", "1", "--checked", "1", "--time-limit", "0.5", "--output", str(out)]
-    result = CliRunner().invoke(app, [*args, "--markdown", str(md)])
+    args = ["bench", "plan", "--pairs", "1", "--large-pairs", "1", "--checked", "1", "--max-expansions", "500"]
+    result = CliRunner().invoke(app, [*args, "--output", str(out), "--markdown", str(md)])
     assert result.exit_code == 0, result.output
     lines = result.stdout.strip().splitlines()
-    assert lines[0].startswith("1 seeded start/goal pairs per map")
+    assert lines[0].startswith("1 seeded start/goal pairs per map (1 on the large ones)")
     assert md.read_text().splitlines() == lines
     doc = read_document(out, "bench_plan", 2)
     assert [(w["map_name"], w["library"], w["primitives"]) for w in doc["workloads"]][-4:] == [

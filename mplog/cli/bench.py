@@ -269,7 +269,10 @@ PLAN_PAIRS = typer.Option(50, "--pairs", help="Seeded random start/goal pairs pe
 PLAN_CHECKED = typer.Option(10, "--checked", help="Pairs per short/cross workload also planned with weight 1.")
 PLAN_PEERS = typer.Option(False, "--peers", help="Also plan the first --peer-pairs pairs per map with OMPL.")
 PLAN_PEER_PAIRS = typer.Option(10, "--peer-pairs", help="Pairs per map OMPL plans (each takes about 1.5 s).")
-PLAN_TIME_LIMIT = typer.Option(3.0, "--time-limit", help="Seconds (wall) per plan before it counts as failed.")
+PLAN_LARGE_PAIRS = typer.Option(50, "--large-pairs", help="Pairs on the 50 m and warehouse maps.")
+PLAN_MAX_EXPANSIONS = typer.Option(
+    10_000, "--max-expansions", help="Expansions per plan before it counts as failed (not wall time: the load varies)."
+)
 PLAN_SWEEP = typer.Option(
     False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
 )
@@ -286,7 +289,8 @@ def bench_plan(
     checked: int = PLAN_CHECKED,
     peers: bool = PLAN_PEERS,
     peer_pairs: int = PLAN_PEER_PAIRS,
-    time_limit: float = PLAN_TIME_LIMIT,
+    large_pairs: int = PLAN_LARGE_PAIRS,
+    max_expansions: int = PLAN_MAX_EXPANSIONS,
     sweep: bool = PLAN_SWEEP,
     robot: str = options.ROBOT,
     output: Path = PLAN_OUTPUT,
@@ -303,11 +307,11 @@ def bench_plan(
 
     loaded = load_motions(library)[0] if library is not None else None
     name = f"{library.name} ({len(loaded)} enabled primitives)" if loaded is not None else ""
-    settings = PlannerSettings(time_limit=time_limit)
+    settings = PlannerSettings(max_expansions=max_expansions, time_limit=3600.0)
     with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
         result = benchmark_plan(
-            Robot.load(robot), pairs, settings, sweep=sweep, advance=advance, library=loaded, library_name=name,
-            checked=checked, peers=peers, peer_pairs=peer_pairs,
+            Robot.load(robot), pairs, large_pairs, settings, sweep=sweep, advance=advance, library=loaded,
+            library_name=name, checked=checked, peers=peers, peer_pairs=peer_pairs,
         )  # fmt: skip
     lines = report_lines(result)
     for line in lines:

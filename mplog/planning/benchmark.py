@@ -187,6 +187,7 @@ class Workload:
 @dataclass(frozen=True)
 class PlanBenchmark:
     pairs: int
+    large_pairs: int
     settings: dict
     workloads: list[Workload]
     peak_rss_mb: float
@@ -290,6 +291,7 @@ def sweep_settings(
 def benchmark_plan(
     robot: Robot,
     pairs: int = 50,
+    large_pairs: int = 50,
     settings: PlannerSettings | None = None,
     sweep: bool = False,
     advance: Callable[[float], None] = lambda amount=1: None,
@@ -299,7 +301,8 @@ def benchmark_plan(
     peers: bool = False,
     peer_pairs: int = 10,
 ) -> PlanBenchmark:
-    """Every map x library of the module docstring over ``pairs`` queries each; ``checked`` of them also with
+    """Every map x library of the module docstring over ``pairs`` queries each (``large_pairs`` on the large
+    maps); ``checked`` of them also with
     weight 1; ``peers`` runs the first ``peer_pairs`` queries of each map through OMPL as well
     (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
     from mplog.planning.peers import compare_with_ompl
@@ -321,7 +324,7 @@ def benchmark_plan(
     workloads, peer_rows = [], []
     for seed, (map_name, kind, build, apart, libraries) in enumerate(maps):
         costmap = build()
-        queries = random_queries(costmap, pairs, apart, seed=seed)
+        queries = random_queries(costmap, large_pairs if kind == "large" else pairs, apart, seed=seed)
         for name, lib in libraries:
             planner = MotionPlanner(lib, costmap, settings)
             # Plain A* is checked where it finishes in reasonable time: not on the large maps.
@@ -336,16 +339,17 @@ def benchmark_plan(
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     table = sweep_settings(designed[1], settings, advance) if sweep else []
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
-    return PlanBenchmark(pairs, settings.to_dict(), workloads, peak, load, peer_rows, table)
+    return PlanBenchmark(pairs, large_pairs, settings.to_dict(), workloads, peak, load, peer_rows, table)
 
 
 def report_lines(result: PlanBenchmark) -> list[str]:
     """The benchmark as Markdown tables: mplog per workload against its target, then OMPL beside mplog."""
     s = result.settings
     lines = [
-        f"{result.pairs} seeded start/goal pairs per map; CPU time of the bench process; heuristic {s['heuristic']}, "
-        f"weight {s['heuristic_weight']:g}, closed set {s['xy_cell']:g} m x {s['yaw_bins']} headings; a plan failing "
-        f"its {s['time_limit']:g} s (wall) limit counts with its time; load average at the end {result.load}; peak "
+        f"{result.pairs} seeded start/goal pairs per map ({result.large_pairs} on the large ones); CPU time of the "
+        f"bench process; heuristic {s['heuristic']}, weight {s['heuristic_weight']:g}, closed set {s['xy_cell']:g} m x "
+        f"{s['yaw_bins']} headings; a plan that stops at {s['max_expansions']:,} expansions counts as failed, with its "
+        f"time; load average at the end {result.load}; peak "
         f"resident memory {result.peak_rss_mb:.0f} MB.",
         "",
         "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions | replan ms "
@@ -355,7 +359,7 @@ def report_lines(result: PlanBenchmark) -> list[str]:
     for w in result.workloads:
         target = f"{TARGETS_MS[w.kind]:g}" + (f" / p95 {LARGE_P95_MS:g}" if w.kind == "large" else "")
         med, top, n = w.cost_excess
-        excess = f"{100 * med:+.2f}% / {100 * top:+.2f}% ({n})" if n else "not checked (large map)"
+        excess = f"{100 * med:+.2f}% / {100 * top:+.2f}% ({n})" if n else "not checked"
         lines.append(
             f"| {w.map_name} ({w.kind}) | {w.library} | {w.primitives} | {w.median_ms:.1f} | {w.p95_ms:.1f} | {target} "
             f"| {w.failures} | {w.median_expansions:.0f} | {w.replan_median_ms:.1f} | {excess} |"

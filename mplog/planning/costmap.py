@@ -46,9 +46,10 @@ from mplog.world import World
 
 UnknownPolicy = Literal["blocked", "free"]
 
-BYTES_PER_CELL = 120
-"""What planning on a map costs per grid cell, measured (peak resident memory over cells, 100 m x 60 m at
-5 cm: rasterising the world, the distance transform and its temporaries, the costmap's layers)."""
+BYTES_PER_CELL = 80
+"""What a map costs per grid cell to plan on: the peak resident memory of building the costmap of a generated
+100 m x 60 m warehouse at 5 cm (rasterising, the distance transform and its temporaries, the layers) grew by
+73 bytes per cell; rounded up."""
 
 
 def check_fits(width: float, height: float, resolution: float, available: int | None = None) -> None:
