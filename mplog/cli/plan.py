@@ -36,6 +36,7 @@ TURN_PENALTY = typer.Option(0.1, "--turn-penalty", help="Added cost per radian t
 HEURISTIC = typer.Option(
     "grid", "--heuristic", help="grid (obstacle-aware lower bound), euclidean (straight line) or none; all admissible."
 )
+HEURISTIC_CELL = typer.Option(0.2, "--heuristic-cell", help="Coarse cell (m) of the grid heuristic.")
 HEURISTIC_WEIGHT = typer.Option(
     1.05, "--heuristic-weight", help="Weighted A*: plans cost at most this times the optimum; 1 is plain A*."
 )
@@ -69,6 +70,7 @@ def plan_command(
     cost: str = COST,
     turn_penalty: float = TURN_PENALTY,
     heuristic: str = HEURISTIC,
+    heuristic_cell: float = HEURISTIC_CELL,
     heuristic_weight: float = HEURISTIC_WEIGHT,
     xy_cell: float = XY_CELL,
     yaw_bins: int = YAW_BINS,
@@ -106,6 +108,7 @@ def plan_command(
         cost=cost,  # type: ignore[arg-type]
         turn_penalty=turn_penalty,
         heuristic=heuristic,  # type: ignore[arg-type]
+        heuristic_cell=heuristic_cell,
         heuristic_weight=heuristic_weight,
         max_expansions=max_expansions,
         time_limit=time_limit,
