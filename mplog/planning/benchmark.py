@@ -168,7 +168,9 @@ class Workload:
 
     @property
     def median_expansions(self) -> float:
-        return float(np.median([r.expansions for r in self.results]))
+        """Over the plans found (nan if none)."""
+        ok = self._ok()
+        return float(np.median([r.expansions for r in ok])) if ok else float("nan")
 
     @property
     def replan_median_ms(self) -> float:
@@ -352,7 +354,7 @@ def report_lines(result: PlanBenchmark) -> list[str]:
         f"time; load average at the end {result.load}; peak "
         f"resident memory {result.peak_rss_mb:.0f} MB.",
         "",
-        "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions | replan ms "
+        "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions (found) | replan ms "
         "| cost over weight 1 (median / max, pairs) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
