@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from planning_helpers import arc, arc_library, densify, distance_to_cells, empty_grid, with_cells
 
-from mplog.errors import ConfigError
+from mplog.errors import ConfigError, InputError
 from mplog.grid import UNKNOWN
 from mplog.planning.astar import MotionPlanner
-from mplog.planning.costmap import Costmap
+from mplog.planning.costmap import Costmap, check_fits
 
 RADIUS = 0.3
 
@@ -149,3 +149,14 @@ def test_escaping_paths_keep_the_disk_off_every_square_and_never_get_closer():
             elif margin.any():
                 edge += 1  # a traversable start whose primitive grazes the margin, accepted by the escape rule
     assert inside > 100 and edge > 20 and refused > 100
+
+
+def test_a_map_too_large_for_memory_says_what_resolution_would_fit():
+    check_fits(100.0, 60.0, 0.05, available=10**9)  # 2.4 million cells, 192 MB
+    with pytest.raises(InputError) as err:
+        check_fits(100.0, 60.0, 0.05, available=10**8)
+    message = str(err.value)
+    assert message.startswith("the map is too large for memory: 100 x 60 m at 0.05 m is 2,400,000 cells")
+    fits = float(message.rsplit("--resolution ", 1)[1].split()[0])
+    check_fits(100.0, 60.0, fits, available=10**8)
+    assert fits < 0.08

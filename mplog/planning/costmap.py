@@ -52,11 +52,24 @@ BYTES_PER_CELL = 80
 73 bytes per cell; rounded up."""
 
 
+def available_memory() -> int:
+    """Bytes the system can give without swapping: Linux's MemAvailable (free plus reclaimable cache), else
+    all physical memory."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
 def check_fits(width: float, height: float, resolution: float, available: int | None = None) -> None:
     """Raise ``InputError`` when a ``width`` x ``height`` m map at ``resolution`` would not fit in memory
-    (``available`` bytes, by default the machine's physical memory not in use), saying the resolution that would."""
+    (``available`` bytes, by default ``available_memory()``), saying the resolution that would."""
     if available is None:
-        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        available = available_memory()
     cells = math.ceil(width / resolution) * math.ceil(height / resolution)
     need = cells * BYTES_PER_CELL
     if need <= available:
