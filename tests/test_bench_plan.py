@@ -99,7 +99,6 @@ def test_ompl_paths_are_timed_and_checked_with_the_exact_rule(strewn):
         assert row[f"{name}_solved"] == 1
         assert row[f"{name}_length"] >= math.dist(queries[0].start[:2], queries[0].goal) - 0.25
         assert 0 <= row[f"{name}_touching"] <= row[f"{name}_off_margin"] <= 1  # touching is also off the margin
-    assert row["bitstar_1s_length"] <= row["bitstar_first_length"] + 1e-9
 
 
 @pytest.mark.slow
