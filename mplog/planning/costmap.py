@@ -30,6 +30,7 @@ rule at a plan's start and at the states outside traversable space that escaping
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Literal
@@ -38,12 +39,47 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt, label
 
-from mplog.errors import ConfigError
+from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray
 from mplog.grid import UNKNOWN, OccupancyGrid
 from mplog.world import World
 
 UnknownPolicy = Literal["blocked", "free"]
+
+BYTES_PER_CELL = 80
+"""What a map costs per grid cell to plan on: the peak resident memory of building the costmap of a generated
+100 m x 60 m warehouse at 5 cm (rasterising, the distance transform and its temporaries, the layers) grew by
+73 bytes per cell; rounded up."""
+
+
+def available_memory() -> int:
+    """Bytes the system can give without swapping: Linux's MemAvailable (free plus reclaimable cache), else
+    all physical memory."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+
+
+def check_fits(width: float, height: float, resolution: float, available: int | None = None) -> None:
+    """Raise ``InputError`` when a ``width`` x ``height`` m map at ``resolution`` would not fit in memory
+    (``available`` bytes, by default ``available_memory()``), saying the resolution that would."""
+    if available is None:
+        available = available_memory()
+    cells = math.ceil(width / resolution) * math.ceil(height / resolution)
+    need = cells * BYTES_PER_CELL
+    if need <= available:
+        return
+    fits = resolution * math.sqrt(need / available)
+    fits = math.ceil(fits * 100.0) / 100.0
+    raise InputError(
+        f"the map is too large for memory: {width:g} x {height:g} m at {resolution:g} m is {cells:,} cells, "
+        f"about {need / 1e9:.1f} GB to plan on, {available / 1e9:.1f} GB available; --resolution {fits:g} would fit"
+    )
 
 
 @dataclass(frozen=True)
@@ -89,6 +125,8 @@ class Costmap:
         spacing = 0.5 * grid.resolution if sample_spacing is None else float(sample_spacing)
         if not (math.isfinite(spacing) and spacing > 0):
             raise ConfigError(f"sample spacing must be a positive number of metres, got {sample_spacing}")
+        rows, cols = grid.shape
+        check_fits(cols * grid.resolution, rows * grid.resolution, grid.resolution)
         obstacle = grid.data >= occupied_threshold
         if unknown == "blocked":
             obstacle |= grid.data == UNKNOWN
@@ -102,6 +140,8 @@ class Costmap:
     @classmethod
     def from_world(cls, world: World, robot_radius: float, resolution: float = 0.05) -> Costmap:
         """The costmap of a world's ground-truth occupancy grid."""
+        xmin, xmax, ymin, ymax = world.bounds
+        check_fits(xmax - xmin, ymax - ymin, resolution)
         return cls.from_grid(world.occupancy_grid(resolution), robot_radius)
 
     @property
