@@ -122,7 +122,7 @@ def test_navigate_and_calibrate_commands(tmp_path):
     out = tmp_path / "run.json"
     result = CliRunner().invoke(
         app,
-        ["navigate", "--planner", "dwa", "--goal", "3", "2", "--time-limit", "2", "--baseline-localization",
+        ["navigate", "--planner", "dwa", "--goal", "3", "2", "--time-limit", "2", "--localization",
          "ground-truth", "--output", str(out)],
     )  # fmt: skip
     assert result.exit_code == 0, result.output

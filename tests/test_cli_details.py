@@ -49,7 +49,7 @@ def test_plan_mcap_is_stamped_from_when_it_was_planned(mplog, library, tmp_path)
 def test_a_replay_log_has_no_empty_channels(mplog, library, tmp_path):
     plan, log = tmp_path / "p.json", tmp_path / "verify.mcap"
     assert mplog("plan", "--library", library, "--world", "lab", "--goal", "1", "0", "-o", plan)[0] == 0
-    code, _, err = mplog("verify", plan, "-o", tmp_path / "run.json", "--log", log)
+    code, _, err = mplog("verify", plan, "-o", tmp_path / "run.json", "--mcap", log)
     assert code == 0, err
     with open_bag(log) as bag:
         counts = {t.name: t.count for t in bag.topics.values()}

@@ -54,7 +54,7 @@ def _run(args: list[str]):
 
 def _table1(out, cache, *extra: str) -> str:
     args = ["table1", "--output", str(out), "--cache", str(cache), *TINY, *extra]
-    return _run([*args, "--condition", "left", "--goal", "3,2", "--time-limit", "8"])
+    return _run([*args, "--condition", "left", "--goal", "3", "2", "--time-limit", "8"])
 
 
 @pytest.mark.slow
@@ -219,7 +219,7 @@ def test_cache_key_follows_the_spec() -> None:
     ("args", "message"),
     [
         (["table1", "--condition", "sideways"], "condition"),
-        (["table1", "--goal", "3"], "--goal '3'"),
+        (["table1", "--goal", "3"], "--goal"),
         (["table1", "--localization", "gps"], "--localization"),
         (["suite", "--n", "0"], "--n must be at least 1"),
         (["suite", "--duration", "2"], "at least 10 s"),

@@ -62,7 +62,7 @@ def test_every_writing_command_says_it_in_one_line(mplog, library, extract_folde
     _one_line_exit_2(mplog, "report", extract_folder, "-o", "/sys/mplog-report")
     plan = tmp_path / "plan.json"
     assert mplog("plan", "--library", library, "--world", "lab", "--goal", "1", "0", "-o", plan)[0] == 0
-    _one_line_exit_2(mplog, "verify", plan, "-o", tmp_path / "run.json", "--log", "/sys/mplog-test/run.mcap")
+    _one_line_exit_2(mplog, "verify", plan, "-o", tmp_path / "run.json", "--mcap", "/sys/mplog-test/run.mcap")
     _one_line_exit_2(mplog, "verify", plan, "-o", UNWRITABLE)
 
 

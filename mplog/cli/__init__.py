@@ -12,6 +12,10 @@ import typer
 from rich.console import Console
 from rich.text import Text
 
+# typer 0.29 vendors click; its exceptions are not re-exported elsewhere.
+from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+from typer.exceptions import Abort
+
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
@@ -68,7 +72,18 @@ def main() -> None:
 
     interrupts_as_exceptions()
     try:
-        app()
+        code = app(standalone_mode=False)
+    except NoArgsIsHelpError:
+        sys.exit(2)  # the help is printed already
+    except UsageError as exc:
+        # The same one line as every other user error, rather than click's boxed usage text.
+        where = f"{exc.ctx.command_path}: " if exc.ctx is not None and exc.ctx.parent is not None else ""
+        _fail(f"{where}{exc.format_message()} (see --help)", 2)
+    except ClickException as exc:
+        _fail(exc.format_message(), exc.exit_code)
+    except Abort:
+        err_console.print("mplog: aborted")
+        sys.exit(1)
     except MplogError as exc:
         _fail(str(exc), exc.exit_code)
     except OSError as exc:
@@ -77,6 +92,8 @@ def main() -> None:
     except KeyboardInterrupt as exc:
         err_console.print("mplog: terminated" if isinstance(exc, Terminated) else "mplog: interrupted")
         sys.exit(143 if isinstance(exc, Terminated) else 130)
+    if isinstance(code, int) and code:
+        sys.exit(code)
 
 
 def _fail(message: str, code: int) -> None:

@@ -1,6 +1,8 @@
 """The typer application every command module registers with."""
 
 import typer
+from typer._click import Context
+from typer.core import TyperOption
 
 app = typer.Typer(
     name="mplog",
@@ -13,3 +15,12 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
+
+
+def _flag_type(option: TyperOption, ctx: Context) -> str | None:
+    """A flag takes no value, so its help shows no ``<bool>`` (typer shows one, and ``--json true`` then fails)."""
+    return None if option.is_flag else _value_type(option, ctx)
+
+
+_value_type = TyperOption.display_type_rich
+TyperOption.display_type_rich = _flag_type  # type: ignore[method-assign]

@@ -7,41 +7,33 @@ import typer
 from mplog.cli import options
 from mplog.cli.bench import bench
 
-TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given.")
-LOCALIZATION = typer.Option(
-    "wheel-odometry", "--baseline-localization", help="wheel-odometry (encoders, the default) or ground-truth."
-)
-
 
 @bench.command("dwa")
 def bench_dwa(
     world: str = options.WORLD,
     robot: str = options.ROBOT,
-    time_limit: float = TIME_LIMIT,
-    baseline_localization: str = LOCALIZATION,
+    time_limit: float = options.TIME_LIMIT,
+    localization: str = options.LOCALIZATION,
 ) -> None:
     """The DWA baseline to (3, 2) and (3, -2), healthy and under the paper's caps: real-time factor and cycle time."""
     from mplog.adapt.benchmark import FAULT_SETS, GOALS
     from mplog.baseline.benchmark import benchmark_dwa
-    from mplog.baseline.navigator import LOCALIZATIONS
-    from mplog.errors import InputError
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World
 
-    if baseline_localization not in LOCALIZATIONS:
-        raise InputError(f"--baseline-localization must be one of {', '.join(LOCALIZATIONS)}")
+    localization = options.localization_for(localization, "wheel-odometry")
     with task("bench dwa (runs)", total=len(FAULT_SETS) * len(GOALS)) as advance:
         timings = benchmark_dwa(
             World.load(world),
             Robot.load(robot),
             FAULT_SETS,
             GOALS,
-            localization=baseline_localization,  # type: ignore[arg-type]
+            localization=localization,  # type: ignore[arg-type]
             time_limit=time_limit,
             on_run=lambda _: advance(1),
         )
-    typer.echo(f"dwa baseline, {baseline_localization}; control period 50 ms")
+    typer.echo(f"dwa baseline, {localization}; control period 50 ms")
     typer.echo("condition     goal      result   dist m  sim s  wall s  x real time  cycles  mean ms  max ms  end")
     for t in timings:
         r = t.run

@@ -6,11 +6,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.bench import bench
-from mplog.cli.bench_dwa import TIME_LIMIT
 
-LOCALIZATION = typer.Option(
-    "wheel-odometry", "--baseline-localization", help="wheel-odometry (the default), ground-truth or kiss-icp."
-)
 BATCH_SIZE = typer.Option(2000, "--batch-size", help="Sampled trajectories per MPPI cycle (Nav2's 2000).")
 STOP_TOLERANCE = typer.Option(
     0.25, "--stop-tolerance", help="The goal checker's xy_goal_tolerance (m); success is judged within 0.25 m."
@@ -21,8 +17,8 @@ STOP_TOLERANCE = typer.Option(
 def bench_mppi(
     world: str = options.WORLD,
     robot: str = options.ROBOT,
-    time_limit: float = TIME_LIMIT,
-    baseline_localization: str = LOCALIZATION,
+    time_limit: float = options.TIME_LIMIT,
+    localization: str = options.LOCALIZATION,
     batch_size: int = BATCH_SIZE,
     stop_tolerance: float = STOP_TOLERANCE,
 ) -> None:
@@ -34,14 +30,11 @@ def bench_mppi(
     from mplog.baseline.mppi import run_mppi
     from mplog.baseline.mppi.settings import MppiSettings
     from mplog.baseline.navigator import default_calibration
-    from mplog.errors import InputError
-    from mplog.localization import LOCALIZATIONS
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World
 
-    if baseline_localization not in LOCALIZATIONS:
-        raise InputError(f"--baseline-localization must be one of {', '.join(LOCALIZATIONS)}")
+    localization = options.localization_for(localization, "wheel-odometry")
     bot = Robot.load(robot)
     calibration = default_calibration(bot)
     settings = MppiSettings.for_robot(bot, calibration.track_scale, batch_size=batch_size)
@@ -49,7 +42,7 @@ def bench_mppi(
         timings = benchmark_baseline(
             lambda t: run_mppi(
                 t,
-                localization=baseline_localization,
+                localization=localization,
                 settings=settings,
                 calibration=calibration,
                 stop_tolerance=stop_tolerance,
@@ -63,7 +56,7 @@ def bench_mppi(
         )
     period_ms = settings.controller_period * 1e3
     typer.echo(
-        f"mppi baseline, {baseline_localization}, stopping within {stop_tolerance:g} m; "
+        f"mppi baseline, {localization}, stopping within {stop_tolerance:g} m; "
         f"batch {settings.batch_size} x {settings.time_steps} steps; "
         f"control period {period_ms:g} ms; the simulation holds still while the stack computes"
     )

@@ -15,7 +15,6 @@ NAVIGATE_TARGET_RTF = 10.0
 LIBRARY = typer.Option(
     None, "--library", help="Library to navigate with (mplog.library); default the designed library of the robot."
 )
-TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given.")
 NO_ADAPT = typer.Option(False, "--no-adapt", help="Replan after every primitive but never vote (for comparison).")
 HEALTHY_LIBRARY = typer.Option(..., "--library", help="A library learned on a healthy robot (mplog.library).")
 WORLDS = typer.Option("lab,open", "--worlds", help="Comma-separated worlds to plan in.")
@@ -36,7 +35,7 @@ def bench_navigate(
     library: Path = LIBRARY,
     world: str = options.WORLD,
     robot: str = options.ROBOT,
-    time_limit: float = TIME_LIMIT,
+    time_limit: float = options.TIME_LIMIT,
     no_adapt: bool = NO_ADAPT,
 ) -> None:
     """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""

@@ -33,18 +33,11 @@ CACHE = typer.Option(
 DURATION = typer.Option(200.0, "--duration", help="Simulated seconds of the healthy teleop log (the paper's 200 s).")
 CLUSTERS = typer.Option(40, "--clusters", help="Clusters the library aims at (the paper's 40).")
 AZIMUTH_STEP = typer.Option(1.0, "--azimuth-step", help="Degrees between the healthy log's VLP-16 firings.")
-LOCALIZATION = typer.Option(
-    "ground-truth",
-    "--localization",
-    help="The same for every method: ground-truth (the simulator's pose), onboard (KISS-ICP on the simulated VLP-16) "
-    "or wheel-odometry (the encoders).",
-)
 TABLE1_OUTPUT = typer.Option(Path("reports/table1"), "--output", "-o", help="Folder for table1.md, .json, figures.")
 CONDITION = typer.Option(
     None, "--condition", help="Only these conditions (repeatable): normal, right, left, overload; default all."
 )
-GOAL = typer.Option(None, "--goal", help="Only these goals X,Y (repeatable); default 3,2 and 3,-2.")
-TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given.")
+ONE_GOAL = typer.Option(None, "--goal", metavar="X Y", help="Only this goal X Y in metres; default both, 3 2 and 3 -2.")
 JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
 
 
@@ -58,24 +51,21 @@ def _command(ctx: typer.Context) -> str:
         value = ctx.params[param.name]
         flag = max(param.opts, key=len)
         for item in value if getattr(param, "multiple", False) else [value]:
-            words += [flag, str(item)]
+            words += [flag, *(f"{v:g}" if isinstance(v, float) else str(v) for v in _values(item))]
     return shlex.join(words)
 
 
-def _goals(values: list[str] | None) -> tuple[tuple[float, float], ...] | None:
-    from mplog.errors import InputError
+def _values(item: object) -> list[object]:
+    return list(item) if isinstance(item, tuple) else [item]
 
-    if not values:
-        return None
-    goals = []
-    for value in values:
-        parts = value.replace(",", " ").split()
-        try:
-            x, y = (float(p) for p in parts)
-        except ValueError:
-            raise InputError(f"--goal '{value}': give X,Y in metres, e.g. --goal 3,-2") from None
-        goals.append((x, y))
-    return tuple(goals)
+
+def _localization(localization: str | None) -> str:
+    """The experiments' name of a ``--localization``: ``kiss-icp`` is what their reports call ``onboard`` (the
+    name they kept from the paper's on-board runs, still accepted)."""
+    if localization == "onboard":
+        return localization
+    name = options.localization_for(localization, "ground-truth")
+    return "onboard" if name == "kiss-icp" else name
 
 
 @experiment_app.command("table1")
@@ -84,12 +74,12 @@ def table1_command(
     output: Path = TABLE1_OUTPUT,
     seed: int = options.SEED,
     condition: list[str] = CONDITION,
-    goal: list[str] = GOAL,
-    time_limit: float = TIME_LIMIT,
+    goal: tuple[float, float] | None = ONE_GOAL,
+    time_limit: float = options.TIME_LIMIT,
     duration: float = DURATION,
     clusters: int = CLUSTERS,
     azimuth_step: float = AZIMUTH_STEP,
-    localization: str = LOCALIZATION,
+    localization: str = options.LOCALIZATION,
     stop_tolerance: float = options.STOP_TOLERANCE,
     xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
@@ -102,9 +92,9 @@ def table1_command(
     settings = Table1Settings(
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
-        goals=_goals(goal) or GOALS,
+        goals=(goal,) if goal is not None else GOALS,
         time_limit=time_limit,
-        localization=localization,
+        localization=_localization(localization),
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,
@@ -126,7 +116,7 @@ def suite_command(
     duration: float = DURATION,
     clusters: int = CLUSTERS,
     azimuth_step: float = AZIMUTH_STEP,
-    localization: str = LOCALIZATION,
+    localization: str = options.LOCALIZATION,
     stop_tolerance: float = options.STOP_TOLERANCE,
     xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
@@ -140,7 +130,7 @@ def suite_command(
         n=n,
         seed=seed,
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
-        localization=localization,
+        localization=_localization(localization),
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,
@@ -181,7 +171,7 @@ def hard_command(
     worlds: str = WORLDS,
     families: str = FAMILIES,
     output: Path = HARD_OUTPUT,
-    localization: str = LOCALIZATION,
+    localization: str = options.LOCALIZATION,
     stop_tolerance: float = options.STOP_TOLERANCE,
     xy_tolerance: float = options.XY_TOLERANCE,
     duration: float = DURATION,
@@ -203,7 +193,7 @@ def hard_command(
         worlds=_names(worlds),
         families=_names(families),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
-        localization=localization,
+        localization=_localization(localization),
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,

@@ -36,16 +36,16 @@ def extract(
     mp_samples: Annotated[
         int, typer.Option("--mp-samples", help="Samples K of command and path per motion primitive.")
     ] = 5,
-    map_resolution: Annotated[float, typer.Option("--map-resolution", help="Map cell size in metres.")] = 0.05,
+    resolution: float = options.RESOLUTION,
     map_min_height: Annotated[
         float, typer.Option("--map-min-height", help="Obstacles start this high above the floor.")
     ] = 0.10,
     map_max_height: Annotated[
         float, typer.Option("--map-max-height", help="Obstacles end this high above the floor.")
     ] = 1.5,
-    library: Annotated[
-        bool, typer.Option("--library/--no-library", help="Cluster the primitives into library.json (mplog cluster).")
-    ] = True,
+    no_library: Annotated[
+        bool, typer.Option("--no-library", help="Do not cluster the primitives into library.json (mplog cluster).")
+    ] = False,
     clusters: Annotated[
         int | None, typer.Option("--clusters", help="Aim the library at about this many clusters (default: median).")
     ] = None,
@@ -66,8 +66,8 @@ def extract(
     from mplog.primitives.extract import ExtractConfig
     from mplog.robot import Robot
 
-    if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and map_resolution > 0 and smooth >= 0):
-        raise InputError("--voxel-size, --mp-duration, --mp-samples, --map-resolution must be positive, --smooth >= 0")
+    if not (voxel_size > 0 and mp_duration > 0 and mp_samples >= 1 and resolution > 0 and smooth >= 0):
+        raise InputError("--voxel-size, --mp-duration, --mp-samples, --resolution must be positive, --smooth >= 0")
     if threads < 0:
         raise InputError(f"--threads must be 0 (every core) or a positive count, got {threads}")
     if not map_max_height > map_min_height:
@@ -76,13 +76,15 @@ def extract(
         **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame),
         smooth=smooth,
         odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew, threads=threads),
-        map=MapConfig(resolution=map_resolution, min_height=map_min_height, max_height=map_max_height),
+        map=MapConfig(resolution=resolution, min_height=map_min_height, max_height=map_max_height),
         primitives=ExtractConfig(duration=mp_duration, samples=mp_samples),
     )
     robot_description = Robot.load(robot)
     result = extract(bag, settings)
     out = output if output is not None else Path(f"{bag.name.split('.')[0]}-extract")
-    learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description) if library else None
+    learned = None
+    if not no_library:
+        learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description)
     write_outputs(result, out, learned)
     err = Console(stderr=True, highlight=False, soft_wrap=True)
     for note in result.notes:

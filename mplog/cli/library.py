@@ -112,9 +112,7 @@ def export(
     library_file: Annotated[Path, typer.Argument(help="Library file (format mplog.library).")],
     fmt: Annotated[str, typer.Option("--format", help=f"Target planner: {' or '.join(FORMATS)}.")],
     output: Annotated[Path, typer.Option("--output", "-o", help="File to write (.json for nav2, .mprim for sbpl).")],
-    resolution: Annotated[
-        float, typer.Option("--resolution", help="Lattice grid resolution, m (your costmap's).")
-    ] = 0.05,
+    resolution: float = options.RESOLUTION,
     headings: Annotated[int, typer.Option("--headings", help="Lattice headings (a multiple of 8 for nav2).")] = 16,
 ) -> None:
     """Export the enabled exemplars as a Nav2 Smac State Lattice or SBPL .mprim primitives file."""

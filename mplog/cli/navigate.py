@@ -12,61 +12,85 @@ from pathlib import Path
 
 import typer
 
+from mplog.adapt.voting import VotingSettings
 from mplog.cli import options
 from mplog.cli.app import app
 
 PLANNERS = ("mp", "dwa", "mppi")
+MP = "Adaptive motion primitives (--planner mp)"
+BASELINES = "Baselines (--planner dwa, mppi)"
 ROBOT = typer.Option(None, "--robot", help="Robot: a built-in name or a .toml; default the library's (else jackal).")
-LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
 
 PLANNER = typer.Option(
     "mp",
     "--planner",
     help="mp: adaptive motion primitives (needs --library); dwa: move_base with DWA; mppi: Nav2 with MPPI.",
 )
-LIBRARY = typer.Option(None, "--library", help="Library the mp planner plans with and adapts (mplog.library).")
+LIBRARY = typer.Option(
+    None, "--library", help="Library the mp planner plans with and adapts (mplog.library).", rich_help_panel=MP
+)
 START = typer.Option((0.0, 0.0, 0.0), "--start", help="Start X Y YAW (metres, radians); default the origin facing +x.")
-GOAL = typer.Option(..., "--goal", help="Goal X Y in metres.")
-TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds before the run is stopped.")
 OUTPUT = typer.Option(Path("run.json"), "--output", "-o", help="Result file to write (mplog.run JSON).")
-LOG = typer.Option(None, "--log", help="Also write the run as a rosbag2 MCAP that mplog extract reads.")
 PLOT = typer.Option(None, "--plot", help="Also draw the driven path and the wheel speeds (PNG).")
-SAVE_LIBRARY = typer.Option(None, "--save-library", help="mp: write the library as adapted by the run here.")
-LOCALIZATION = typer.Option(
-    "ground-truth",
-    "--localization",
-    help="mp: where the robot's pose comes from: ground-truth (the simulator's), wheel-odometry (encoders) or "
-    "kiss-icp (simulated VLP-16).",
+SAVE_LIBRARY = typer.Option(
+    None, "--save-library", help="Write the library as adapted by the run here.", rich_help_panel=MP
 )
 POSE_NOISE = typer.Option(
-    (0.0, 0.0), "--pose-noise", help="mp, ground-truth localization: Gaussian noise SIGMA_XY (m) SIGMA_YAW (rad)."
+    (0.0, 0.0),
+    "--pose-noise",
+    help="With ground-truth localization: Gaussian noise SIGMA_XY (m) SIGMA_YAW (rad).",
+    rich_help_panel=MP,
 )
-BASELINE_LOCALIZATION = typer.Option(
-    "wheel-odometry",
-    "--baseline-localization",
-    help="dwa, mppi: wheel-odometry (encoders, the default), ground-truth or kiss-icp (simulated VLP-16, 1 degree).",
+BATCH_SIZE = typer.Option(
+    2000, "--batch-size", help="mppi: sampled trajectories per control cycle (Nav2's 2000).", rich_help_panel=BASELINES
 )
-BATCH_SIZE = typer.Option(2000, "--batch-size", help="mppi: sampled trajectories per control cycle (Nav2's 2000).")
-PLAN_TOLERANCE = typer.Option(0.15, "--plan-tolerance", help="mp: plans aim this close to the goal (m).")
-CONSISTENCY_XY = typer.Option(0.09, "--consistency-xy", help="mp: CCDMP/CCCMP position threshold (m).")
-CONSISTENCY_YAW = typer.Option(0.17, "--consistency-yaw", help="mp: CCDMP/CCCMP heading threshold (rad).")
-PROMOTE_AT = typer.Option(2, "--promote-at", help="mp: a candidate with this many votes becomes a cluster.")
-DISABLE_AT = typer.Option(-2, "--disable-at", help="mp: a cluster whose votes fall to this is disabled.")
-VOTE_CAP = typer.Option(3, "--vote-cap", help="mp: votes never rise above this.")
+PLAN_TOLERANCE = typer.Option(
+    0.15, "--plan-tolerance", help="Plans aim this close to the goal (m).", rich_help_panel=MP
+)
 AZIMUTH_STEP = typer.Option(
-    0.2, "--azimuth-step", help="mp, kiss-icp: degrees between the simulated VLP-16's firings (0.2 as the real one)."
+    0.2,
+    "--azimuth-step",
+    help="With kiss-icp localization: degrees between the simulated VLP-16's firings (0.2 as the real one).",
+    rich_help_panel=MP,
 )
-NO_ADAPT = typer.Option(False, "--no-adapt", help="mp: replan from the observed pose but never vote (for comparison).")
+PROMOTE_AT = typer.Option(
+    VotingSettings.promote_at,
+    "--promote-at",
+    help="A candidate with this many votes becomes a cluster.",
+    rich_help_panel=MP,
+)
+DISABLE_AT = typer.Option(
+    VotingSettings.disable_at,
+    "--disable-at",
+    help="A cluster whose votes fall to this is disabled.",
+    rich_help_panel=MP,
+)
+VOTE_CAP = typer.Option(VotingSettings.vote_cap, "--vote-cap", help="Votes never rise above this.", rich_help_panel=MP)
+NO_ADAPT = typer.Option(
+    False, "--no-adapt", help="Replan from the observed pose but never vote (for comparison).", rich_help_panel=MP
+)
 EXECUTION = typer.Option(
     "replan",
     "--execution",
-    help="mp: replan (after every primitive) or paper (drive the plan on, replan after an inconsistent primitive).",
+    help="replan (after every primitive) or paper (drive the plan on, replan after an inconsistent primitive).",
+    rich_help_panel=MP,
 )
 
 
-@app.command("navigate")
+def _mp(option):  # -> typer's OptionInfo
+    """A shared option, shown in the mp planner's panel of ``navigate --help``."""
+    from copy import copy
+
+    panelled = copy(option)
+    panelled.rich_help_panel = MP
+    return panelled
+
+
+@app.command("navigate", context_settings=options.GOAL_ARGS)
 def navigate_command(
-    goal: tuple[float, float] = GOAL,
+    ctx: typer.Context,
+    goal: tuple[float, float] = options.GOAL,
+    goal_yaw: float = options.GOAL_YAW,
     planner: str = PLANNER,
     library: Path = LIBRARY,
     world: str = options.WORLD,
@@ -74,21 +98,20 @@ def navigate_command(
     start: tuple[float, float, float] = START,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
-    time_limit: float = TIME_LIMIT,
+    time_limit: float = options.TIME_LIMIT,
     xy_tolerance: float = options.XY_TOLERANCE,
     stop_tolerance: float = options.STOP_TOLERANCE,
     seed: int = options.SEED,
     output: Path = OUTPUT,
-    log: Path = LOG,
+    mcap: Path = options.MCAP,
     plot: Path = PLOT,
     save_library: Path = SAVE_LIBRARY,
-    localization: str = LOCALIZATION,
+    localization: str = options.LOCALIZATION,
     pose_noise: tuple[float, float] = POSE_NOISE,
-    baseline_localization: str = BASELINE_LOCALIZATION,
     batch_size: int = BATCH_SIZE,
     plan_tolerance: float = PLAN_TOLERANCE,
-    consistency_xy: float = CONSISTENCY_XY,
-    consistency_yaw: float = CONSISTENCY_YAW,
+    consistency_xy: float = _mp(options.CONSISTENCY_XY),
+    consistency_yaw: float = _mp(options.CONSISTENCY_YAW),
     promote_at: int = PROMOTE_AT,
     disable_at: int = DISABLE_AT,
     vote_cap: int = VOTE_CAP,
@@ -107,7 +130,10 @@ def navigate_command(
 
     if planner not in PLANNERS:
         raise InputError(f"--planner must be one of {', '.join(PLANNERS)}, got '{planner}'")
-    refuse_overwriting_inputs([library, faults_file], [output, log, plot, save_library])
+    if len(options.goal_from_options(goal, ctx.args, goal_yaw)) > 2:
+        raise InputError("navigate drives to a position: it takes --goal X Y, not a goal heading (plan takes one)")
+    localization = options.localization_for(localization, "ground-truth" if planner == "mp" else "wheel-odometry")
+    refuse_overwriting_inputs([library, faults_file], [output, mcap, plot, save_library])
     lib = None
     if planner == "mp":
         if library is None:
@@ -135,9 +161,9 @@ def navigate_command(
         if planner == "dwa":
             from mplog.baseline import run_dwa
 
-            result = run_dwa(the_task, log=log, on_progress=advance, localization=baseline_localization)
+            result = run_dwa(the_task, log=mcap, on_progress=advance, localization=localization)
         elif planner == "mppi":
-            result = _run_mppi(the_task, log, advance, baseline_localization, batch_size)
+            result = _run_mppi(the_task, mcap, advance, localization, batch_size)
         else:
             assert lib is not None
             from mplog.adapt.navigate import navigator_settings, run_adaptive
@@ -153,7 +179,7 @@ def navigate_command(
                 execution=execution,
             )
             localizer = _localizer(localization, pose_noise, azimuth_step, the_task)
-            result = run_adaptive(the_task, lib, settings, localizer, log=log, on_progress=advance)
+            result = run_adaptive(the_task, lib, settings, localizer, log=mcap, on_progress=advance)
     if library is not None:
         from dataclasses import replace
 
@@ -161,8 +187,8 @@ def navigate_command(
 
         result = replace(result, inputs={**result.inputs, "library": file_record(library)})
     written = [result.save(output)]
-    if log is not None:
-        written.append(log)
+    if mcap is not None:
+        written.append(mcap)
     if save_library is not None:
         assert lib is not None
         written.append(lib.save(save_library))
@@ -203,8 +229,6 @@ def _localizer(name: str, pose_noise: tuple[float, float], azimuth_step: float, 
     from mplog import localization
     from mplog.errors import InputError
 
-    if name not in LOCALIZATIONS:
-        raise InputError(f"--localization must be one of {', '.join(LOCALIZATIONS)}, got '{name}'")
     rng = np.random.default_rng(the_task.seed)
     if name == "kiss-icp":
         if any(pose_noise):

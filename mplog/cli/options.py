@@ -12,7 +12,11 @@ from typing import Any
 
 import typer
 
+from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW
+from mplog.errors import InputError
+from mplog.localization import LOCALIZATIONS
 from mplog.sim.faults import Faults
+from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE
 
 ROBOT = typer.Option("jackal", "--robot", help="Robot: a built-in name (jackal) or a robot .toml file.")
 WORLD = typer.Option("lab", "--world", help="World: a built-in name (lab, open) or a world .toml file.")
@@ -82,7 +86,7 @@ FAIL_ON_MISS = typer.Option(
     help="Exit with code 1 when the run ends outside the goal tolerance or collided (for scripts and CI).",
 )
 STOP_TOLERANCE = typer.Option(
-    0.15,
+    DEFAULT_STOP_TOLERANCE,
     "--stop-tolerance",
     help="Every navigator stops when its own localization puts it this close to the goal (m); success is judged on "
     "the true pose against --xy-tolerance.",
@@ -96,3 +100,69 @@ def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Fa
     """The faults that ``--faults FILE`` and the repeated ``--fault NAME=VALUE`` describe together."""
     base = Faults.load(faults_file) if faults_file is not None else None
     return Faults.parse(fault or [], base=base)
+
+
+GOAL = typer.Option(
+    ...,
+    "--goal",
+    metavar="X Y [YAW]",
+    help="Goal X Y in metres; plan also takes a heading YAW in radians as a third value (--goal 3 2 1.57).",
+)
+GOAL_YAW = typer.Option(None, "--goal-yaw", help="Goal heading in radians (the same as a third --goal value).")
+TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given before it is stopped.")
+MCAP = typer.Option(
+    None,
+    "--mcap",
+    help="Also write a rosbag2 MCAP here that Foxglove opens (a driven run's: commands, poses, wheels; mplog extract "
+    "reads it).",
+)
+RESOLUTION = typer.Option(
+    0.05,
+    "--resolution",
+    help="Grid cell size in metres: of the map (extract), of a --world's ground truth (plan), of the lattice "
+    "(library export: your costmap's).",
+)
+LOCALIZATION = typer.Option(
+    None,
+    "--localization",
+    metavar="|".join(LOCALIZATIONS),
+    help="Where every navigator's pose comes from: ground-truth (the simulator's), wheel-odometry (the encoders) or "
+    "kiss-icp (KISS-ICP on the simulated VLP-16). Default: navigate and bench give mp ground truth and the "
+    "baselines wheel odometry (their stacks' default); experiments give every method ground truth.",
+)
+CONSISTENCY_XY = typer.Option(DEFAULT_XY, "--consistency-xy", help="CCDMP/CCCMP position threshold (m), measured.")
+CONSISTENCY_YAW = typer.Option(DEFAULT_YAW, "--consistency-yaw", help="CCDMP/CCCMP heading threshold (rad), measured.")
+
+
+def localization_for(localization: str | None, default: str) -> str:
+    """The ``--localization`` name, or ``default`` where none was given; a one-line error for an unknown one."""
+    name = default if localization is None else localization
+    if name not in LOCALIZATIONS:
+        raise InputError(f"--localization must be one of {', '.join(LOCALIZATIONS)}, got '{name}'")
+    return name
+
+
+def goal_from_options(goal: tuple[float, float], extra_args: list[str], goal_yaw: float | None) -> list[float]:
+    """X Y and, where one was given (a third --goal value or --goal-yaw, not both), the heading.
+
+    Click has no option of two or three values, so a heading arrives as a leftover argument of a command that
+    allows extra arguments."""
+    xy_yaw = list(goal)
+    if extra_args and goal_yaw is not None:
+        raise InputError("give the goal heading once: as a third --goal value or as --goal-yaw")
+    if extra_args:
+        extras = " ".join(extra_args)
+        try:
+            (extra,) = (float(a) for a in extra_args)
+        except ValueError:
+            if any(a.startswith("--") for a in extra_args):
+                raise InputError(f"no such option in '{extras}'; see --help") from None
+            raise InputError(f"unexpected arguments '{extras}': --goal takes X Y and an optional YAW") from None
+        xy_yaw.append(extra)
+    elif goal_yaw is not None:
+        xy_yaw.append(goal_yaw)
+    return xy_yaw
+
+
+GOAL_ARGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["-h", "--help"]}
+"""Context settings of a command that takes ``GOAL``: a goal heading arrives as an extra argument."""

@@ -6,23 +6,17 @@ from pathlib import Path
 
 import typer
 
+from mplog.cli import options
 from mplog.cli.app import app
 
 LIBRARY = typer.Option(
     ..., "--library", help="Library to plan with (mplog.library; or an mplog.primitives file, all enabled)."
 )
-GOAL = typer.Option(
-    ..., "--goal", help="Goal X Y in metres, optionally followed by a heading YAW in radians: --goal 3 2 1.57."
-)
 OUTPUT = typer.Option(Path("plan.json"), "--output", "-o", help="Plan file to write (mplog.plan JSON).")
 MAP_FILE = typer.Option(None, "--map", help="Map to plan on: a map_server MAP.yaml (with its PGM).")
 WORLD = typer.Option(None, "--world", help="Or plan on a world's ground truth: lab, open or a .toml file.")
 START = typer.Option((0.0, 0.0, 0.0), "--start", help="Start X Y YAW (metres, radians); default the origin facing +x.")
-GOAL_YAW = typer.Option(None, "--goal-yaw", help="Goal heading in radians (same as a third --goal value).")
 PLOT = typer.Option(None, "--plot", help="Also draw the plan on the map into this PNG.")
-MCAP = typer.Option(
-    None, "--mcap", help="Also write an MCAP (nav_msgs/Path, expected Odometry, the map) Foxglove opens."
-)
 PENALTY = typer.Option(None, "--penalty", help="Start from a saved beta penalty grid (mplog.penalty).")
 ROBOT = typer.Option(
     None, "--robot", help="Robot whose footprint is checked; default the library's own (jackal for MP files)."
@@ -42,26 +36,22 @@ HEURISTIC_WEIGHT = typer.Option(
 XY_CELL = typer.Option(0.15, "--xy-cell", help="Closed-set cell size (m).")
 YAW_BINS = typer.Option(72, "--yaw-bins", help="Closed-set heading bins.")
 MAX_EXPANSIONS = typer.Option(200_000, "--max-expansions", help="Give up after this many expansions.")
-TIME_LIMIT = typer.Option(10.0, "--time-limit", help="Give up after this many seconds of search.")
+SEARCH_TIME_LIMIT = typer.Option(10.0, "--search-time-limit", help="Give up after this many seconds of search.")
 UNKNOWN = typer.Option("blocked", "--unknown", help="Unknown map cells are 'blocked' or 'free'.")
-RESOLUTION = typer.Option(0.05, "--resolution", help="Cell size (m) of a --world's ground-truth grid.")
 
 
-@app.command(
-    "plan",
-    context_settings={"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": ["-h", "--help"]},
-)
+@app.command("plan", context_settings=options.GOAL_ARGS)
 def plan_command(
     ctx: typer.Context,
     library: Path = LIBRARY,
-    goal: tuple[float, float] = GOAL,
+    goal: tuple[float, float] = options.GOAL,
     output: Path = OUTPUT,
     map_file: Path = MAP_FILE,
     world: str = WORLD,
     start: tuple[float, float, float] = START,
-    goal_yaw: float = GOAL_YAW,
+    goal_yaw: float = options.GOAL_YAW,
     plot: Path = PLOT,
-    mcap: Path = MCAP,
+    mcap: Path = options.MCAP,
     penalty: Path = PENALTY,
     robot: str = ROBOT,
     xy_tolerance: float = XY_TOLERANCE,
@@ -73,31 +63,16 @@ def plan_command(
     xy_cell: float = XY_CELL,
     yaw_bins: int = YAW_BINS,
     max_expansions: int = MAX_EXPANSIONS,
-    time_limit: float = TIME_LIMIT,
+    search_time_limit: float = SEARCH_TIME_LIMIT,
     unknown: str = UNKNOWN,
-    resolution: float = RESOLUTION,
+    resolution: float = options.RESOLUTION,
 ) -> None:
     """Plan a path made of the library's motion primitives, with the commands that drive it."""
-    from mplog.errors import InputError
     from mplog.planning.astar import PlannerSettings
     from mplog.planning.pipeline import plan_from_files, write_plan_outputs
     from mplog.progress import task
 
-    goal_xy_yaw = list(goal)
-    if ctx.args and goal_yaw is not None:
-        raise InputError("give the goal heading once: as a third --goal value or as --goal-yaw")
-    if ctx.args:
-        # Click has no option of two or three values, so a goal heading arrives as a leftover argument.
-        extras = " ".join(ctx.args)
-        try:
-            (extra,) = (float(a) for a in ctx.args)
-        except ValueError:
-            if any(a.startswith("--") for a in ctx.args):
-                raise InputError(f"no such option in '{extras}'; see mplog plan --help") from None
-            raise InputError(f"unexpected arguments '{extras}': --goal takes X Y and an optional YAW") from None
-        goal_xy_yaw.append(extra)
-    elif goal_yaw is not None:
-        goal_xy_yaw.append(goal_yaw)
+    goal_xy_yaw = options.goal_from_options(goal, ctx.args, goal_yaw)
     settings = PlannerSettings(
         xy_cell=xy_cell,
         yaw_bins=yaw_bins,
@@ -108,7 +83,7 @@ def plan_command(
         heuristic=heuristic,  # type: ignore[arg-type]
         heuristic_weight=heuristic_weight,
         max_expansions=max_expansions,
-        time_limit=time_limit,
+        time_limit=search_time_limit,
     )
     with task("planning (expansions)", total=None) as advance:
         result = plan_from_files(
