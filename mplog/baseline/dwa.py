@@ -103,7 +103,7 @@ class DwaSettings:
         (``DWA_ACC_LIM_X``, ``DWA_ACC_LIM_THETA``), or the description's if lower. The description's own
         (the Jackal's controller ramps at 20 m/s^2 and 25 rad/s^2) would make the window one control period
         wide +-1 m/s, and with 3 vx samples nothing between 0 and 0.5 m/s is ever tried: the robot cannot
-        creep up to a goal (see the README for what that did, measured).
+        creep up to a goal (the baselines page of the manual gives what that did, measured).
         """
         limits = cls(
             max_vel_x=robot.max_linear_speed,

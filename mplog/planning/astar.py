@@ -65,7 +65,7 @@ class PlannerSettings:
     yaw_bins: int = 72
     """Number of heading bins of the closed set. The defaults (0.15 m, 72 bins, weight 1.05) were chosen
     with ``mplog bench plan --sweep`` (10 start/goal pairs in lab and open, 40 designed primitives; its
-    table is in the README): larger cells and fewer bins are faster and slightly costlier."""
+    table is in the planning page of the manual): larger cells and fewer bins are faster and slightly costlier."""
     xy_tolerance: float = 0.25
     """The goal is reached within this distance, metres."""
     yaw_tolerance: float = 0.35
