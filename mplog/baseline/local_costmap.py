@@ -7,8 +7,8 @@ cell's centre to the nearest obstacle cell's centre, which ``Costmap.clearance``
 obstacles are exactly those the global planner and the motion-primitive planner see.
 
 The map is the world's ground truth, static and fully known: nothing is marked or cleared from sensor data
-(the baselines page of the manual says how this differs from move_base). The rolling local window of a local costmap is a
-square of side ``window`` around the robot (``LocalCostmap.window_contains``).
+(the baselines page of the manual says how this differs from move_base). The rolling local window of a local
+costmap is a square of side ``window`` around the robot (``LocalCostmap.window_contains``).
 """
 
 from __future__ import annotations
