@@ -50,6 +50,7 @@ from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
 if TYPE_CHECKING:
+    from mplog.sim.record import SimRecord
     from mplog.sim.run_log import RunLog
 
 Localization = Literal["wheel-odometry", "ground-truth", "kiss-icp"]
@@ -146,13 +147,7 @@ def run_dwa(
             sent.append((t, cycle.v, cycle.w))
             chunk = sim.step(cycle.v, cycle.w * scale, min(period, task.time_limit - t))
             odometry.update(chunk)
-            if run_log is not None:
-                run_log.command(t, cycle.v, cycle.w)
-                run_log.localization(t, pose)
-                run_log.states(chunk)
-                run_log.flush()
-            if on_progress is not None:
-                on_progress(sim.time - t)
+            record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
 
     t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
     details = {
@@ -182,6 +177,27 @@ def run_dwa(
 
 def _trajectory(believed: list[tuple[float, FloatArray]]) -> Trajectory:
     return Trajectory(np.array([t for t, _ in believed]), np.stack([p for _, p in believed]))
+
+
+def record_cycle(
+    run_log: RunLog | None,
+    on_progress: Callable[[float], None] | None,
+    t: float,
+    v: float,
+    w: float,
+    pose: FloatArray,
+    chunk: SimRecord,
+    elapsed: float,
+) -> None:
+    """One control cycle of a baseline into its run log (command, belief, the simulated states) and progress
+    (``elapsed`` simulated seconds)."""
+    if run_log is not None:
+        run_log.command(t, v, w)
+        run_log.localization(t, pose)
+        run_log.states(chunk)
+        run_log.flush()
+    if on_progress is not None:
+        on_progress(elapsed)
 
 
 def with_headings(xy: FloatArray) -> FloatArray:

@@ -31,7 +31,7 @@ from mplog.baseline.mppi.nav2 import Nav2, Nav2Settings
 from mplog.baseline.mppi.optimizer import Optimizer
 from mplog.baseline.mppi.settings import MppiSettings
 from mplog.baseline.mppi.window import RollingWindow
-from mplog.baseline.navigator import default_calibration, with_headings
+from mplog.baseline.navigator import default_calibration, record_cycle, with_headings
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
 from mplog.localization import LidarLocalizer, Localizer, localizer_for
@@ -137,13 +137,7 @@ def run_mppi(
             sent.append((t, cycle.v, cycle.w))
             chunk = sim.step(cycle.v, cycle.w * scale, min(cycle.period, task.time_limit - t))
             odometry.update(chunk)
-            if run_log is not None:
-                run_log.command(t, cycle.v, cycle.w)
-                run_log.localization(t, pose)
-                run_log.states(chunk)
-                run_log.flush()
-            if on_progress is not None:
-                on_progress(sim.time - t)
+            record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
 
     t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
     estimate = None
