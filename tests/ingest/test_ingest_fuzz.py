@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 import traceback
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,6 +98,19 @@ def test_outcomes_are_classified(code, stderr, status):
     assert classify(code, stderr)[0] == status
 
 
+def _wait_until_reading(pid: int, bag: Path, timeout: float = 60.0) -> None:
+    """Until process ``pid`` has ``bag`` open (extraction under way: reading the bag takes seconds more)."""
+    fds, target = Path(f"/proc/{pid}/fd"), str(bag.resolve())
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with contextlib.suppress(OSError):
+            if any(os.readlink(fd) == target for fd in fds.iterdir()):
+                return
+        time.sleep(0.01)
+    pytest.fail(f"mplog extract never opened {bag}")
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to see when extraction starts")
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize("existed", [True, False])
 def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tmp_path, signum, existed):
@@ -114,7 +128,7 @@ def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tm
         stderr=subprocess.PIPE,
         env=env,
     )
-    time.sleep(4.0)  # imported and reading or registering scans
+    _wait_until_reading(proc.pid, bag)
     proc.send_signal(signum)
     proc.wait(timeout=60)
     if proc.returncode == 0:
