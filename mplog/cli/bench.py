@@ -18,7 +18,7 @@ bench = typer.Typer(
 app.add_typer(bench, name="bench")
 
 SIM_TARGET_RTF = 50.0
-"""Issue 2: the DART part alone runs at least 50 times faster than real time."""
+"""Target: the DART part alone runs at least 50 times faster than real time."""
 
 
 DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of varied commands per run.")
@@ -78,7 +78,7 @@ def bench_sim(
 
 
 SYNTH_TARGET_RTF = 1.0
-"""Issue 2: synthesizing a log at the default lidar resolution runs faster than real time."""
+"""Target: synthesizing a log at the default lidar resolution runs faster than real time."""
 SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
 SYNTH_AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees.")
 SYNTH_FORMAT = typer.Option("mcap", "--format", help="Bag format to write: mcap, db3 or bag1.")
@@ -191,7 +191,7 @@ def bench_friction(
 CLUSTER_TARGET_SECONDS = 60.0
 CLUSTER_TARGET_PEAK_MB = 2048.0
 CLUSTER_TARGET_LOSS = 0.10
-"""Issue 4: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
+"""Target: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
 CLUSTER_SIZES = typer.Option(
     None, "--n", help="Numbers of MPs to cluster, repeatable [default: 500 1000 2000 5000 10000 30000 100000]."
 )

@@ -10,7 +10,7 @@ from mplog.cli import options
 from mplog.cli.bench import bench
 
 NAVIGATE_TARGET_RTF = 10.0
-"""Issue 6: navigation with ground-truth localization runs at least 10 times faster than real time."""
+"""Target: navigation with ground-truth localization runs at least 10 times faster than real time."""
 
 LIBRARY = typer.Option(
     None, "--library", help="Library to navigate with (mplog.library); default the designed library of the robot."

@@ -31,7 +31,7 @@ MIN_POINTS = 100
 @dataclass(frozen=True)
 class OdometryConfig:
     voxel_size: float = 0.5
-    """Metres. 0.5 m gave 2.4 cm ATE in a 10 m room with a VLP-16 at about 7 ms a scan (DESIGN.md)."""
+    """Metres. 0.5 m gave 2.4 cm ATE in a 10 m room with a VLP-16 at about 7 ms a scan."""
     max_range: float = 100.0
     min_range: float = 0.5
     """Metres; returns closer than this (the robot's own body) are ignored."""
