@@ -3,7 +3,7 @@
 A seeded operator drives in segments of 1 to 4 s: straight ahead, arcs, turns in place, short
 reverses and stops, with first-order ramps between set points and joystick jitter. The robot
 answers like a skid steer: it follows the commands with a lag, turns only ``yaw_efficiency`` of the
-commanded yaw rate (wheel scrub: a simulated skid steer makes about 0.67 of it) with noise on both speeds,
+commanded yaw rate (wheel scrub; 0.76 by default, where the simulated Jackal makes 0.67) with noise on both speeds,
 and its poses carry localisation noise. The log is cut into back-to-back windows of K samples and
 windows where the robot was told to stand still are dropped, as extraction does.
 
