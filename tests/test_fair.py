@@ -213,6 +213,19 @@ def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) 
     (out / "runs" / "002-dwa.json").unlink()
     run_hard(settings, out, tmp_path, "mplog experiment hard --n 4")
     assert calls == [("dwa", drawn[2].scenario.goal)]
+    # A world file edited under the same name (here the lab's boxes grow taller) reuses none of its runs.
+    calls.clear()
+    real_load = hard_module.World.load
+
+    def edited(name):
+        world = real_load(name)
+        taller = tuple(dataclasses.replace(b, size=(*b.size[:2], b.size[2] + 0.5)) for b in world.boxes)
+        return dataclasses.replace(world, boxes=taller) if name == "lab" else world
+
+    monkeypatch.setattr(hard_module.World, "load", staticmethod(edited))
+    run_hard(settings, out, tmp_path, "mplog experiment hard --n 4")
+    lab = {h.scenario.goal for h in drawn if h.scenario.world == "lab"}
+    assert sorted(calls) == sorted((arm, goal) for arm in ("ours", "dwa") for goal in lab)
 
 
 @pytest.mark.parametrize(

@@ -188,10 +188,12 @@ def _task(world: World, robot: Robot, s: Scenario, settings: HardSettings, start
     )
 
 
-def _key(scenario: HardScenario, arm: str, settings: HardSettings, healthy: HealthyLog) -> str:
-    """What a finished run's file must match to be reused: the scenario, the arm, the rules, the library."""
+def _key(scenario: HardScenario, arm: str, settings: HardSettings, healthy: HealthyLog, world: World) -> str:
+    """What a finished run's file must match to be reused: the scenario, the world's description (an edited world
+    file of the same name must not reuse old runs), the arm, the rules, the library."""
     doc = {
         "scenario": scenario.to_dict(),
+        "world": world.to_dict(),
         "arm": arm,
         "rules": settings.rules(),
         "library": healthy.spec.to_dict(),
@@ -223,7 +225,11 @@ def run_hard(settings: HardSettings, output: str | Path, cache: str | Path, comm
                 tuple(_task(world, robot, s, settings, ws, wg, wl) for ws, wg, wl in hs.warmups),
             )
         )
-    keys = {(i, arm): _key(hs, arm, settings, healthy) for i, hs in enumerate(scenarios) for arm in settings.arms}
+    keys = {
+        (i, arm): _key(hs, arm, settings, healthy, worlds[hs.scenario.world])
+        for i, hs in enumerate(scenarios)
+        for arm in settings.arms
+    }
     rows: dict[tuple[int, str], dict[str, Any]] = {}
     for (i, arm), key in keys.items():
         path = runs_dir / f"{i:03d}-{arm}.json"
