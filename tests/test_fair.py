@@ -253,6 +253,30 @@ def test_every_family_has_a_command_line_name() -> None:
     assert sorted(FAMILIES.values()) == sorted(FAMILY_NAMES)
 
 
+def test_the_command_line_defaults_are_the_experiments_own() -> None:
+    from mplog.cli import experiment as cli
+
+    settings = HardSettings()
+    assert cli.HARD_N.default == settings.n
+    assert tuple(cli.WORLDS.default.split(",")) == settings.worlds
+    assert tuple(cli.FAMILIES.default.split(",")) == settings.families
+    assert all(name in cli.FAMILIES.help for name in FAMILIES)
+
+
+def test_a_mid_run_fault_starts_inside_the_run_and_scales_the_time_limit_as_if_there_from_the_start() -> None:
+    from mplog.experiments.scenarios import FaultRanges, draw_faults, speed_fraction
+
+    ranges = FaultRanges(cap=(3.0, 3.0), onset=(5.0, 20.0))
+    faults, words = draw_faults("one side capped mid-run", np.random.default_rng(1), ranges)
+    (schedule,) = faults.schedule
+    assert schedule.name in ("left_speed_cap", "right_speed_cap") and schedule.value == 3.0
+    assert 5.0 <= schedule.start <= 20.0 and "from" in words
+    assert faults.left_speed_cap is None and faults.right_speed_cap is None  # healthy before it starts
+    assert getattr(faults.at(schedule.start + 10.0, ROBOT.max_wheel_speed), schedule.name) == 3.0
+    capped, _ = draw_faults("one side capped", np.random.default_rng(1), ranges)
+    assert speed_fraction(faults, ROBOT) == speed_fraction(capped, ROBOT) < 1.0
+
+
 def test_the_warehouse_aisles_and_the_office_doorways_are_as_described() -> None:
     """Shelving aisles 1.0 to 1.4 m wide between the rows; 0.9 m doorways the robot's disk can pass."""
     warehouse = World.load("warehouse")

@@ -11,7 +11,16 @@ import pytest
 from adapt_helpers import observed_library
 from planning_helpers import arc_library, empty_grid, with_cells
 
-from mplog.adapt.navigate import NavigatorSettings, _greedy_plan, _record_failure, _Run, run_adaptive
+from mplog.adapt.navigate import (
+    QUICK_WEIGHT,
+    NavigatorSettings,
+    _ahead,
+    _greedy_plan,
+    _plan,
+    _record_failure,
+    _Run,
+    run_adaptive,
+)
 from mplog.errors import ConfigError
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
@@ -25,10 +34,11 @@ from mplog.world import World
 RADIUS = 0.3
 
 
-def _planner(grid=None) -> MotionPlanner:
+def _planner(grid=None, settings: PlannerSettings | None = None) -> MotionPlanner:
     grid = empty_grid() if grid is None else grid
     costmap = Costmap.from_grid(grid, RADIUS)
-    return MotionPlanner(PrimitiveSet.from_pairs(arc_library(), costmap.sample_spacing), costmap, PlannerSettings())
+    primitives = PrimitiveSet.from_pairs(arc_library(), costmap.sample_spacing)
+    return MotionPlanner(primitives, costmap, settings or PlannerSettings())
 
 
 def _sim_record(xs: np.ndarray, collision: np.ndarray) -> SimRecord:
@@ -109,6 +119,51 @@ def test_too_close_to_plan_from_the_greedy_step_clears_away_or_gives_up() -> Non
     assert clear[-1] == clear.max() > clear[0] and clear.min() >= clear[0]  # away from the wall, whatever the goal
     inside = np.array([0.61, 0.0, 0.0])
     assert _greedy_plan(planner, inside, np.array([-2.0, 1.0]), PenaltyGrid.covering(grid)) is None
+
+
+def _starved(weight: float = 1.05) -> MotionPlanner:
+    """A planner whose budget (one expansion) fails every search that does not start in the goal region."""
+    return _planner(settings=PlannerSettings(max_expansions=1, heuristic_weight=weight))
+
+
+def test_a_failed_replan_keeps_to_the_last_searched_plan_from_where_the_robot_is() -> None:
+    pose, goal = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0])
+    penalty = PenaltyGrid.covering(empty_grid())
+    searched = _planner().plan(pose, goal)
+    assert len(searched.steps) >= 3
+    ahead = _ahead(searched, 0, ())
+    assert ahead == searched.steps[1:]
+    here = searched.steps[0].end_pose + np.array([0.05, -0.03, 0.04])  # where the robot really ended
+    kept = _plan([_starved(), _starved(QUICK_WEIGHT)], here, goal, penalty, first=False, ahead=ahead)
+    assert kept.settings["kept"] and not kept.settings.get("greedy") and "fallback" in kept.settings
+    (step,) = kept.steps
+    assert step.cluster_id == ahead[0].cluster_id
+    np.testing.assert_allclose(step.start_pose, here)  # driven from the observed pose, not the planned one
+    assert _ahead(kept, 0, ahead) == ahead[1:]
+    greedy = _plan([_starved(), _starved(QUICK_WEIGHT)], here, goal, penalty, first=False, ahead=())
+    assert greedy.settings["greedy"] and _ahead(greedy, 0, ahead) == ()
+
+
+def test_a_kept_step_that_would_collide_from_where_the_robot_is_gives_way_to_the_greedy_step() -> None:
+    """The last plan's next primitive crosses a wall once the robot has drifted towards it: not kept."""
+    pose, goal = np.array([0.0, 0.0, 0.0]), np.array([2.0, 0.0])
+    searched = _planner().plan(pose, goal)
+    ahead = _ahead(searched, 0, ())
+    wall = with_cells(empty_grid(), [(r, c) for r in range(0, 120) for c in (72, 73)])  # a wall at x = 0.6 m
+    penalty = PenaltyGrid.covering(wall)
+    starved = [_planner(wall, PlannerSettings(max_expansions=1, heuristic_weight=w)) for w in (1.05, QUICK_WEIGHT)]
+    plan = _plan(starved, np.array([0.0, 0.0, 0.0]), goal, penalty, first=False, ahead=ahead)
+    assert plan.settings["greedy"]
+    assert bool(starved[0].costmap.is_traversable(plan.steps[0].end_pose[:2]))
+
+
+def test_the_quick_search_follows_a_failed_tight_one() -> None:
+    """Tight search out of budget, the weighted one within it: its plan, to the task's tolerance."""
+    pose, goal = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0])
+    quick = _planner(settings=PlannerSettings(xy_tolerance=0.25, heuristic_weight=QUICK_WEIGHT))
+    plan = _plan([_starved(), quick], pose, goal, PenaltyGrid.covering(empty_grid()), first=False)
+    assert plan.steps and plan.settings["heuristic_weight"] == QUICK_WEIGHT
+    assert np.hypot(*(plan.steps[-1].end_pose[:2] - goal)) <= 0.25
 
 
 def _replans_only_after_inconsistent_primitives(run) -> None:

@@ -17,8 +17,10 @@ command for ``STOP_TIME`` seconds to come to rest.
 but ended runs 0.21 to 0.23 m from the goal, where a few centimetres of localization error miss it.) Plans aim at
 ``PlannerSettings.xy_tolerance`` (``DEFAULT_PLAN_TOLERANCE``), tighter than the task's tolerance, so that a
 plan that lands at its edge still succeeds; where that search runs out of its budget (``REPLAN_EXPANSIONS``,
-near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance, and where
-that fails too it takes one greedy step: the collision-free primitive that ends nearest the goal. Budgets are
+near the goal with long primitives it can take seconds) the navigator plans to the task's tolerance; where that
+fails too it keeps to the last plan a search found (its next step, driven from where the robot is, while that is
+collision-free), as a navigator follows its last path while a replan fails; with no such step it takes one greedy
+step: the collision-free primitive that ends nearest the goal. Budgets are
 counted in expansions, not seconds, so a run is the same on a busy or a slow machine. A robot that drifted
 nearer to an obstacle than the planner can start from takes a clearing step instead (never nearer to any
 obstacle; away from it first while the footprint's disk overlaps it).
@@ -69,6 +71,14 @@ REPLAN_EXPANSIONS = 3000
 to a greedy step). The planner expands about 13,000 states a second on this 2-core machine (median over 18
 random lab and open queries with a 41-cluster library; 4,300 at the slowest), so two searches and a rebuild
 stay under one primitive's second; a count, unlike a clock, gives the same run on any machine."""
+
+QUICK_WEIGHT = 1.5
+"""Heuristic weight of the search that follows a failed replan (to the task's tolerance, same budget): weighted A*
+trades plan cost for expansions. Measured on the first plans of 12 hard-benchmark routes (warehouse, office, lab,
+open; 5 to 30 m; 41-cluster learned library): weight 1.05 took 88 to 70,610 expansions (median 7,552; 13,905 to
+70,610 in the warehouse and the office), weight 1.5 took 29 to 4,361 (median 201) for plans 2 to 30% costlier
+(median 8%), weight 2 took 27 to 2,946 for plans 3 to 53% costlier (median 17%). The robot replans after every
+primitive, so a costlier plan costs at most one primitive's detour before the next search."""
 
 FIRST_PLAN_EXPANSIONS = PlannerSettings().max_expansions
 """Expansions the first plan of a run may take (the robot is at rest): the planner's own default."""
@@ -246,6 +256,8 @@ def _drive(
     planned_with: tuple[int, ...] | None = None
     plan: Plan | None = None
     index = 0
+    ahead: tuple[PlanStep, ...] = ()
+    """The steps of the last plan a search found that are not driven yet (what a replan that fails can keep to)."""
     while True:
         distance = float(np.hypot(*(pose[:2] - goal)))
         if distance <= task.stop_tolerance:
@@ -261,10 +273,11 @@ def _drive(
             if ids != planned_with:
                 primitives = PrimitiveSet.from_pairs(enabled, costmap.sample_spacing)
                 loose = replace(settings.planner, xy_tolerance=max(task.xy_tolerance, settings.planner.xy_tolerance))
-                planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, loose)]
+                quick = replace(loose, heuristic_weight=max(QUICK_WEIGHT, loose.heuristic_weight))
+                planners = [MotionPlanner(primitives, costmap, s) for s in (settings.planner, quick)]
                 planned_with = ids
             try:
-                plan = _plan(planners, pose, goal, penalty, first=not state.plans)
+                plan = _plan(planners, pose, goal, penalty, first=not state.plans, ahead=ahead)
             except PlanningError as exc:
                 if not state.plans:
                     raise  # before anything was driven or learned: the request itself cannot be planned
@@ -340,6 +353,7 @@ def _drive(
             run_log.flush()
         if stopped:
             return stopped, sim.time if stopped == "goal reached" else None
+        ahead = _ahead(plan, index, ahead)
         index += 1
         if settings.execution == "replan" or not consistent or collided:
             plan = None
@@ -372,12 +386,21 @@ def _has(library: Library, cluster_id: int) -> bool:
     return any(c.id == cluster_id for c in library.clusters)
 
 
-def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid, first: bool) -> Plan:
-    """A plan to the tight tolerance; failing that (within its time limit) to the task's own; failing that, the
-    one collision-free primitive that ends nearest the goal (so the robot keeps moving and learning).
+def _plan(
+    planners: list[MotionPlanner],
+    pose: FloatArray,
+    goal: FloatArray,
+    penalty: PenaltyGrid,
+    first: bool,
+    ahead: tuple[PlanStep, ...] = (),
+) -> Plan:
+    """A plan to the tight tolerance; failing that (within its budget) to the task's own; failing that, the next
+    step of the last plan a search found (``ahead``) if it is still collision-free from here, as a navigator keeps
+    its last path while a replan fails; failing that, the one collision-free primitive that ends nearest the goal
+    (so the robot keeps moving and learning).
 
-    The first plan of a run is made at rest, before anything was learned: it gets the planner's full time
-    limit instead of a greedy step, and if it still fails the request is at fault (a blocked goal...), so the
+    The first plan of a run is made at rest, before anything was learned: it gets the planner's full
+    budget instead of a greedy step, and if it still fails the request is at fault (a blocked goal...), so the
     ``PlanningError`` is raised.
     """
     tight, loose = planners
@@ -393,10 +416,55 @@ def _plan(planners: list[MotionPlanner], pose: FloatArray, goal: FloatArray, pen
                 loose.primitives, loose.costmap, replace(loose.settings, max_expansions=FIRST_PLAN_EXPANSIONS)
             )
             return patient.plan(pose, goal, penalty=penalty)
+        kept = _kept_plan(loose, pose, goal, ahead)
+        if kept is not None:
+            return replace(kept, settings={**kept.settings, "fallback": str(exc)})
         step = _greedy_plan(loose, pose, goal, penalty)
         if step is None:
             raise
         return replace(step, settings={**step.settings, "fallback": str(exc)})
+
+
+def _ahead(plan: Plan, index: int, ahead: tuple[PlanStep, ...]) -> tuple[PlanStep, ...]:
+    """What is left of the last searched plan once step ``index`` of ``plan`` is driven: the rest of ``plan`` if a
+    search found it, the rest of ``ahead`` if ``plan`` kept to it, nothing after a greedy step."""
+    if plan.settings.get("greedy"):
+        return ()
+    if plan.settings.get("kept"):
+        return ahead[1:]
+    return plan.steps[index + 1 :]
+
+
+def _kept_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, ahead: tuple[PlanStep, ...]) -> Plan | None:
+    """A one-step plan: the next step of the last searched plan, driven from ``pose`` (where the robot really is,
+    not where that plan expected it), if its primitive is still enabled and collision-free from here; or None."""
+    if not ahead:
+        return None
+    idx, ends = planner.successors(pose)
+    hit = np.flatnonzero(planner.primitives.ids[idx] == ahead[0].cluster_id)
+    if hit.size == 0:
+        return None
+    return _one_step(planner, pose, goal, int(idx[hit[0]]), ends[hit[0]], {"kept": True})
+
+
+def _one_step(
+    planner: MotionPlanner, pose: FloatArray, goal: FloatArray, i: int, end: FloatArray, flags: dict[str, Any]
+) -> Plan:
+    """The plan of primitive ``i`` of the planner's set alone, from ``pose``; ``flags`` go into its settings."""
+    start = time.perf_counter()
+    prims = planner.primitives
+    mp = prims.primitives[i]
+    step = PlanStep(
+        cluster_id=int(prims.ids[i]),
+        start_pose=pose,
+        end_pose=end,
+        commands=mp.commands,
+        dt=mp.dt,
+        path=se2_compose(pose, mp.path),
+        length=float(prims.lengths[i]),
+    )
+    settings = {**planner.settings.to_dict(), **flags}
+    return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
 
 
 def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, penalty: PenaltyGrid) -> Plan | None:
@@ -407,7 +475,6 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
     the primitives that never take it nearer than it is (``_clearing``); the settings of such a plan say
     ``"clearing": True``.
     """
-    start = time.perf_counter()
     idx, ends = planner.successors(pose)
     score = np.hypot(ends[:, 0] - goal[0], ends[:, 1] - goal[1])
     clearing = idx.size == 0
@@ -417,19 +484,7 @@ def _greedy_plan(planner: MotionPlanner, pose: FloatArray, goal: FloatArray, pen
         return None
     score = score + penalty.value_at(ends[:, :2])
     best = int(np.argmin(score))
-    i, prims = int(idx[best]), planner.primitives
-    mp = prims.primitives[i]
-    step = PlanStep(
-        cluster_id=int(prims.ids[i]),
-        start_pose=pose,
-        end_pose=ends[best],
-        commands=mp.commands,
-        dt=mp.dt,
-        path=se2_compose(pose, mp.path),
-        length=float(prims.lengths[i]),
-    )
-    settings = {**planner.settings.to_dict(), "greedy": True, "clearing": clearing}
-    return Plan(pose, (float(goal[0]), float(goal[1]), None), (step,), 0.0, 0, time.perf_counter() - start, settings)
+    return _one_step(planner, pose, goal, int(idx[best]), ends[best], {"greedy": True, "clearing": clearing})
 
 
 def _clearing(planner: MotionPlanner, pose: FloatArray, goal: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
@@ -460,6 +515,7 @@ def _record_plan(state: _Run, run_log: Any, t: float, plan: Plan, replan_time: f
         "xy_tolerance": plan.settings.get("xy_tolerance"),
         "greedy": bool(plan.settings.get("greedy", False)),
         "clearing": bool(plan.settings.get("clearing", False)),
+        "kept": bool(plan.settings.get("kept", False)),
         "steps": [s.cluster_id for s in plan.steps],
         "length": plan.length,
         "expected_duration": plan.duration,

@@ -142,19 +142,20 @@ def suite_command(
 HARD_OUTPUT = typer.Option(
     Path("reports/hard"), "--output", "-o", help="Folder for hard.md, hard.json, runs/, figures/."
 )
-HARD_N = typer.Option(28, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
+HARD_N = typer.Option(40, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
 ARMS = typer.Option(
     "ours,ours-no-adapt,dwa",
     "--arms",
     help="Comma-separated arms: ours, ours-no-adapt, ours-paper, ours-designed, ours-kept, dwa, mppi.",
 )
 WORLDS = typer.Option(
-    "warehouse,office,lab,open", "--worlds", help="Comma-separated worlds the scenarios take turns in."
+    "warehouse,office,lab,open,yard", "--worlds", help="Comma-separated worlds the scenarios take turns in."
 )
 FAMILIES = typer.Option(
-    "cap-one,cap-both,soft-tyre,payload,flat-battery,low-friction,compound",
+    "cap-one,cap-both,soft-tyre,payload,flat-battery,low-friction,compound,mid-run",
     "--families",
-    help="Comma-separated fault families: cap-one, cap-both, soft-tyre, payload, flat-battery, low-friction, compound.",
+    help="Comma-separated fault families: cap-one, cap-both, soft-tyre, payload, flat-battery, low-friction, compound, "
+    "mid-run (one side capped from a moment in the run).",
 )
 
 

@@ -50,8 +50,7 @@ from mplog.world import World
 
 HARD_FORMAT_VERSION = 1
 RUN_ROW_VERSION = 1
-WORLDS = ("warehouse", "office", "lab", "open")
-"""The yard (ramps, low-friction patches) joins once the simulator has terrain."""
+WORLDS = ("warehouse", "office", "lab", "open", "yard")
 FAMILIES = {
     "cap-one": "one side capped",
     "cap-both": "both capped",
@@ -60,9 +59,12 @@ FAMILIES = {
     "flat-battery": "flat battery",
     "low-friction": "low friction",
     "compound": "compound",
+    "mid-run": "one side capped mid-run",
 }
-"""Command-line name -> fault family. A fault that starts mid-run joins once the simulator has fault schedules."""
-RANGES = FaultRanges(cap=(2.0, 7.0), tyre=(0.8, 0.95), payload=(5.0, 20.0), torque=(0.4, 0.8), friction=(0.3, 0.6))
+"""Command-line name -> fault family."""
+RANGES = FaultRanges(
+    cap=(2.0, 7.0), tyre=(0.8, 0.95), payload=(5.0, 20.0), torque=(0.4, 0.8), friction=(0.3, 0.6), onset=(5.0, 20.0)
+)
 ROUTE = (5.0, 30.0)
 """Metres along the grid check's path from start to goal."""
 WARMUP_ROUTE = (3.0, 12.0)
@@ -85,7 +87,7 @@ class HardScenario:
 
 @dataclass(frozen=True)
 class HardSettings:
-    n: int = 28
+    n: int = 40
     seed: int = 0
     arms: tuple[str, ...] = DEFAULT_ARMS
     worlds: tuple[str, ...] = WORLDS

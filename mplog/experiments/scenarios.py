@@ -20,7 +20,7 @@ from mplog.errors import InputError, PlanningError
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
 from mplog.robot import Robot
-from mplog.sim.faults import NOMINAL_FRICTION, Faults
+from mplog.sim.faults import NOMINAL_FRICTION, Faults, FaultSchedule
 from mplog.world import World
 
 CLEARANCE = 0.3
@@ -45,6 +45,8 @@ class FaultRanges:
     """Scale of the motors' torque limit (a flat battery)."""
     friction: tuple[float, float] = (0.3, 0.6)
     """Ground-wheel friction (the healthy floor's is 0.8)."""
+    onset: tuple[float, float] = (5.0, 20.0)
+    """Seconds into the run at which a mid-run fault starts."""
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -73,6 +75,13 @@ def draw_faults(family: str, rng: np.random.Generator, ranges: FaultRanges | Non
     if family == "low friction":
         mu = round(float(rng.uniform(*r.friction)), 2)
         return Faults(friction=mu), f"friction {mu:.2f}"
+    if family == "one side capped mid-run":
+        side = str(rng.choice(["left", "right"]))
+        cap = round(float(rng.uniform(*r.cap)), 2)
+        start = round(float(rng.uniform(*r.onset)), 1)
+        name = f"{side}_speed_cap"
+        faults = Faults(schedule=(FaultSchedule(name, cap, start, ONSET_RAMP),))
+        return faults, f"{side} side capped at {cap:.2f} rad/s from {start:g} s (over {ONSET_RAMP:g} s)"
     if family == "compound":
         cap_side, tyre_side = (str(s) for s in rng.choice(["left", "right"], size=2))
         cap = round(float(rng.uniform(*r.cap)), 2)
@@ -91,9 +100,11 @@ FAMILY_NAMES = (
     "flat battery",
     "low friction",
     "compound",
+    "one side capped mid-run",
 )
-"""Every family ``draw_faults`` knows. A fault that starts mid-run becomes one more once the simulator has fault
-schedules."""
+"""Every family ``draw_faults`` knows."""
+ONSET_RAMP = 2.0
+"""Seconds over which a mid-run fault comes in (a motor overheating, not a switch)."""
 
 
 def _soft_side(side: str, scale: float) -> dict[str, float]:
@@ -108,9 +119,11 @@ MIN_SPEED_FRACTION = 0.25
 
 def speed_fraction(faults: Faults, robot: Robot) -> float:
     """What share of a healthy robot's progress the faulty one can still make, for scaling time limits: a capped
-    side's top rim speed against ``CRUISE_SPEED``, the torque scale (a flat battery), the friction against the
-    healthy floor's; the smallest, at least ``MIN_SPEED_FRACTION``. Tyres and payloads count as 1."""
+    side's top rim speed against ``CRUISE_SPEED`` (a cap that comes in mid-run counts as if there from the start),
+    the torque scale (a flat battery), the friction against the healthy floor's; the smallest, at least
+    ``MIN_SPEED_FRACTION``. Tyres and payloads count as 1."""
     caps = [c for c in (faults.left_speed_cap, faults.right_speed_cap) if c is not None]
+    caps += [float(s.value) for s in faults.schedule if s.name in ("left_speed_cap", "right_speed_cap") and s.value]
     shares = [1.0, faults.torque_scale, faults.friction / NOMINAL_FRICTION]
     shares += [c * robot.wheel_radius / CRUISE_SPEED for c in caps]
     return max(MIN_SPEED_FRACTION, min(1.0, *shares))
