@@ -33,6 +33,17 @@ def file_hash(*paths: str | Path) -> str:
     return h.hexdigest()
 
 
+def code_hash() -> str:
+    """sha256 of every Python source file of the installed mplog package (path and bytes, in path order): what a
+    cached experiment result must match to be reused, so a change to the code re-runs it."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
 def world_record(world: World) -> dict[str, Any]:
     doc = world.to_dict()
     return {"name": world.name, "source": world.source, "sha256": content_hash(doc), "description": doc}

@@ -226,6 +226,25 @@ def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) 
     run_hard(settings, out, tmp_path, "mplog experiment hard --n 4")
     lab = {h.scenario.goal for h in drawn if h.scenario.world == "lab"}
     assert sorted(calls) == sorted((arm, goal) for arm in ("ours", "dwa") for goal in lab)
+    # Changed code reuses nothing.
+    calls.clear()
+    monkeypatch.setattr(hard_module, "code_hash", lambda: "another version of the code")
+    run_hard(settings, out, tmp_path, "mplog experiment hard --n 4")
+    assert len(calls) == 8
+
+
+def test_the_code_hash_follows_every_source_file(tmp_path, monkeypatch) -> None:
+    import mplog.provenance as provenance
+
+    package = tmp_path / "mplog"
+    (package / "sub").mkdir(parents=True)
+    (package / "provenance.py").write_text("x = 1\n")
+    (package / "sub" / "a.py").write_text("y = 2\n")
+    monkeypatch.setattr(provenance, "__file__", str(package / "provenance.py"))
+    before = provenance.code_hash()
+    assert provenance.code_hash() == before
+    (package / "sub" / "a.py").write_text("y = 3\n")
+    assert provenance.code_hash() != before
 
 
 @pytest.mark.parametrize(

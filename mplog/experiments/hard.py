@@ -8,7 +8,8 @@ scales with what the faulty robot can still do: ``BASE_TIME + TIME_PER_METRE * r
 faults and one library before the measured run.
 
 Every run's headline numbers are written to ``runs/<scenario>-<arm>.json`` as it finishes; a run whose file
-is there with the same scenario, rules and library is not run again, so an interrupted experiment resumes.
+is there with the same scenario, world, rules, library and code is not run again, so an interrupted experiment
+resumes, and one run on changed code starts over.
 The report (``hard.md``, ``hard.json`` as ``mplog.hard``, one figure per family and an ablation figure) is
 written from every finished run.
 """
@@ -44,6 +45,7 @@ from mplog.io.atomic import write_text
 from mplog.io.jsonfile import read_document, write_document
 from mplog.planning.costmap import Costmap
 from mplog.progress import task
+from mplog.provenance import code_hash
 from mplog.robot import Robot
 from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
 from mplog.world import World
@@ -190,9 +192,9 @@ def _task(world: World, robot: Robot, s: Scenario, settings: HardSettings, start
     )
 
 
-def _key(scenario: HardScenario, arm: str, settings: HardSettings, healthy: HealthyLog, world: World) -> str:
+def _key(scenario: HardScenario, arm: str, settings: HardSettings, healthy: HealthyLog, world: World, code: str) -> str:
     """What a finished run's file must match to be reused: the scenario, the world's description (an edited world
-    file of the same name must not reuse old runs), the arm, the rules, the library."""
+    file of the same name must not reuse old runs), the arm, the rules, the library and mplog's code."""
     doc = {
         "scenario": scenario.to_dict(),
         "world": world.to_dict(),
@@ -200,6 +202,7 @@ def _key(scenario: HardScenario, arm: str, settings: HardSettings, healthy: Heal
         "rules": settings.rules(),
         "library": healthy.spec.to_dict(),
         "mplog": __version__,
+        "code": code,
     }
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
@@ -227,8 +230,9 @@ def run_hard(settings: HardSettings, output: str | Path, cache: str | Path, comm
                 tuple(_task(world, robot, s, settings, ws, wg, wl) for ws, wg, wl in hs.warmups),
             )
         )
+    code = code_hash()
     keys = {
-        (i, arm): _key(hs, arm, settings, healthy, worlds[hs.scenario.world])
+        (i, arm): _key(hs, arm, settings, healthy, worlds[hs.scenario.world], code)
         for i, hs in enumerate(scenarios)
         for arm in settings.arms
     }
