@@ -33,6 +33,7 @@ SHARED = (
     "--seed",
     "--stop-tolerance",
     "--xy-tolerance",
+    "--scheduler",
 )
 """Options defined once in ``mplog.cli.options``: the same help, word for word, in every command."""
 DIFFERENT = {

@@ -314,3 +314,31 @@ def test_the_warehouse_aisles_and_the_office_doorways_are_as_described() -> None
         assert len(doors) == 5 and all(hi - lo == pytest.approx(0.9) for lo, hi in doors)
         for lo, hi in doors:
             assert bool(check.costmap.is_traversable([0.5 * (lo + hi), y]))
+
+
+@pytest.mark.slow
+def test_runs_on_a_dask_scheduler_are_the_runs_of_local_processes() -> None:
+    """The same trial and arms by a scheduler's address (a LocalCluster of one worker process, as a remote cluster
+    would run them) and in this process: the same run, number for number."""
+    from distributed import LocalCluster
+
+    task = dataclasses.replace(LAB_TASK, time_limit=3.0)
+    inputs = ArmInput(task, "ground-truth", designed_library(ROBOT).to_dict())
+    trials = [Trial("0", task, {})]
+    [local] = run_trials(trials, ("ours-no-adapt", "dwa"), inputs)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        [remote] = run_trials(trials, ("ours-no-adapt", "dwa"), inputs, scheduler=cluster.scheduler_address)
+    assert set(remote) == set(local) == {"ours-no-adapt", "dwa"}
+    for arm, run in local.items():
+        np.testing.assert_array_equal(remote[arm].trajectory.poses, run.trajectory.poses)
+        assert remote[arm].end_reason == run.end_reason and remote[arm].success == run.success
+
+
+def test_an_experiment_on_a_scheduler_refuses_local_jobs_and_an_unreachable_address() -> None:
+    from mplog.errors import ConfigError, InputError
+
+    inputs = ArmInput(LAB_TASK, "ground-truth", designed_library(ROBOT).to_dict())
+    with pytest.raises(ConfigError, match="--jobs is for processes on this machine"):
+        run_trials([Trial("0", LAB_TASK, {})], ("dwa",), inputs, jobs=2, scheduler="tcp://127.0.0.1:9")
+    with pytest.raises(InputError, match="cannot reach a Dask scheduler"):
+        run_trials([Trial("0", LAB_TASK, {})], ("dwa",), inputs, scheduler="tcp://127.0.0.1:9")

@@ -179,6 +179,7 @@ def hard_command(
     clusters: int = CLUSTERS,
     azimuth_step: float = AZIMUTH_STEP,
     jobs: int = JOBS,
+    scheduler: str | None = options.SCHEDULER,
     cache: Path = CACHE,
 ) -> None:
     """Every arm on the same hard scenarios (tight worlds, severe faults) under one set of rules, with statistics;
@@ -198,6 +199,7 @@ def hard_command(
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,
+        scheduler=scheduler,
     )
     result = run_hard(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())

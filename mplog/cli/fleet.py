@@ -32,9 +32,7 @@ def fleet_extract(
         int | None,
         typer.Option("--workers", help="Worker processes of the local Dask cluster, one thread each (default: cores)."),
     ] = None,
-    scheduler: Annotated[
-        str | None, typer.Option("--scheduler", help="Use a running Dask scheduler (tcp://HOST:PORT) instead.")
-    ] = None,
+    scheduler: str | None = options.SCHEDULER,
     cmd_topic: Annotated[str | None, typer.Option("--cmd-topic", help="Velocity command topic of the bags.")] = None,
     pose_topic: Annotated[
         str | None, typer.Option("--pose-topic", help="Use this localization topic instead of lidar odometry.")

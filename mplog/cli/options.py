@@ -109,6 +109,12 @@ GOAL = typer.Option(
     help="Goal X Y in metres; plan also takes a heading YAW in radians as a third value (--goal 3 2 1.57).",
 )
 GOAL_YAW = typer.Option(None, "--goal-yaw", help="Goal heading in radians (the same as a third --goal value).")
+SCHEDULER = typer.Option(
+    None,
+    "--scheduler",
+    metavar="tcp://HOST:PORT",
+    help="Run the tasks on this running Dask scheduler's workers instead of on this machine.",
+)
 TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given before it is stopped.")
 MCAP = typer.Option(
     None,

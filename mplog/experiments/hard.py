@@ -100,6 +100,8 @@ class HardSettings:
     stop_tolerance: float = DEFAULT_STOP_TOLERANCE
     xy_tolerance: float = DEFAULT_XY_TOLERANCE
     jobs: int = 1
+    scheduler: str | None = None
+    """A running Dask scheduler's address: the runs go to its workers instead of ``jobs`` local processes."""
 
     def __post_init__(self) -> None:
         if self.n < 1:
@@ -271,7 +273,15 @@ def run_hard(settings: HardSettings, output: str | Path, cache: str | Path, comm
     )
     todo = len(keys) - resumed
     with task("hard: runs", total=todo) as advance:
-        run_trials(trials, settings.arms, inputs, settings.jobs, on_run=finished, skip=lambda i, a: (i, a) in rows)
+        run_trials(
+            trials,
+            settings.arms,
+            inputs,
+            settings.jobs,
+            on_run=finished,
+            skip=lambda i, a: (i, a) in rows,
+            scheduler=settings.scheduler,
+        )
     ordered = [rows[(i, arm)] for i in range(len(scenarios)) for arm in settings.arms]
     for i in range(len(scenarios)):
         check_same_rules({arm: rows[(i, arm)]["rules"] for arm in settings.arms}, f"{i:03d}")

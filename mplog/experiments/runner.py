@@ -66,15 +66,20 @@ def run_trials(
     jobs: int = 1,
     on_run: Callable[[int, str, RunResult], None] | None = None,
     skip: Callable[[int, str], bool] | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, RunResult]]:
     """Every arm on every trial, in trial order: ``[{arm: run, ...}, ...]``; each trial's runs checked for the same
     rules. ``inputs`` carries the localization and libraries (its task is replaced by each trial's).
 
-    ``jobs`` > 1 runs that many processes; ``on_run(trial_index, arm, run)`` is called as each run finishes (to
-    write it, for progress); ``skip(trial_index, arm)`` leaves runs out (already done), and those are absent.
+    ``jobs`` > 1 runs that many processes; ``scheduler`` (a running Dask scheduler's address) runs every run as a
+    Dask task on its workers instead, where a run whose worker dies is rerun by Dask. ``on_run(trial_index, arm,
+    run)`` is called as each run finishes (to write it, for progress); ``skip(trial_index, arm)`` leaves runs out
+    (already done), and those are absent.
     """
     if jobs < 1:
         raise ConfigError(f"--jobs must be at least 1, got {jobs}")
+    if scheduler is not None and jobs > 1:
+        raise ConfigError("--jobs is for processes on this machine; a Dask cluster (--scheduler) has its own workers")
     work = [(i, a) for i in range(len(trials)) for a in arms if skip is None or not skip(i, a)]
     results: list[dict[str, RunResult]] = [{} for _ in trials]
 
@@ -86,7 +91,9 @@ def run_trials(
         if on_run is not None:
             on_run(i, arm, run)
 
-    if jobs == 1:
+    if scheduler is not None:
+        _run_on_dask(scheduler, work, given, done)
+    elif jobs == 1:
         for i, arm in work:
             done(i, arm, run_arm(arm, given(i)))
     else:
@@ -101,6 +108,29 @@ def run_trials(
     for trial, runs in zip(trials, ordered, strict=True):
         check_same_rules({a: rules_of(r) for a, r in runs.items()}, trial.name)
     return ordered
+
+
+def _run_on_dask(
+    scheduler: str,
+    work: list[tuple[int, str]],
+    given: Callable[[int], ArmInput],
+    done: Callable[[int, str, RunResult], None],
+) -> None:
+    """Each run as a Dask task on the scheduler's workers (``mplog.fleet.engine``); a run that failed raises here."""
+    import uuid
+
+    from mplog.fleet.engine import dask_client, map_tasks
+
+    batch = uuid.uuid4().hex[:8]  # task keys unique on a scheduler that outlives this invocation
+    keys = {f"mplog-run-{batch}-{i}-{arm}": (i, arm) for i, arm in work}
+
+    def finished(key: str, result: Any) -> None:
+        if isinstance(result, BaseException):
+            raise result
+        done(*keys[key], result)
+
+    with dask_client(scheduler=scheduler) as client:
+        map_tasks(client, run_arm, [(arm, given(i)) for i, arm in work], list(keys), finished)
 
 
 def run_row(run: RunResult) -> dict[str, Any]:
