@@ -37,7 +37,6 @@ SHARED = (
 )
 """Options defined once in ``mplog.cli.options``: the same help, word for word, in every command."""
 DIFFERENT = {
-    ("--xy-tolerance", "mplog plan"): "the search's goal tolerance, not the judgement of a run's end",
     ("--seed", "mplog bench consistency"): "seeds the start/goal pairs only, 1 by default",
     ("--headings", "mplog bench friction"): "a list of headings in degrees, not a count of lattice headings",
     ("--stop-tolerance", "mplog bench mppi"): "the benchmark keeps Nav2's goal checker default, 0.25 m",
@@ -89,6 +88,12 @@ def test_a_shared_option_reads_the_same_everywhere(name: str) -> None:
     assert len(helps) == 1, f"{name} differs across {[w for w, _ in OPTIONS[name]]}: {helps}"
 
 
+def test_a_plan_s_goal_tolerance_has_one_name() -> None:
+    """The search's goal tolerance is --plan-tolerance in plan and navigate; --xy-tolerance judges a run's end."""
+    assert {w for w, _ in OPTIONS["--plan-tolerance"]} >= {"mplog plan", "mplog navigate"}
+    assert "mplog plan" not in {w for w, _ in OPTIONS["--xy-tolerance"]}
+
+
 def test_goals_are_x_y_everywhere() -> None:
     assert {p.nargs for _, p in OPTIONS["--goal"]} == {2}  # type: ignore[attr-defined]
 
@@ -127,3 +132,9 @@ def test_navigate_refuses_a_goal_heading_as_plan_would_take_it(monkeypatch, caps
             main()
         err = capsys.readouterr().err
         assert exit_info.value.code == 2 and "not a goal heading" in err and err.count("\n") == 1
+
+
+def test_help_shows_toml_tables_as_written() -> None:
+    """Square brackets in help are rich markup unless escaped: the faults file's [[schedule]] must show."""
+    help_text = CliRunner().invoke(app, ["synth", "--help"], env={"COLUMNS": "250"}).stdout
+    assert "[[schedule]]" in help_text

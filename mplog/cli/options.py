@@ -76,7 +76,7 @@ def input_options(
 FAULTS_FILE = typer.Option(
     None,
     "--faults",
-    help="A TOML file of faults (NAME = VALUE lines, [[schedule]] tables of name, value, start, ramp, end); "
+    help="A TOML file of faults (NAME = VALUE lines, \\[\\[schedule]] tables of name, value, start, ramp, end); "
     "--fault overrides it.",
 )
 

@@ -21,7 +21,7 @@ PENALTY = typer.Option(None, "--penalty", help="Start from a saved beta penalty 
 ROBOT = typer.Option(
     None, "--robot", help="Robot whose footprint is checked; default the library's own (jackal for MP files)."
 )
-XY_TOLERANCE = typer.Option(0.25, "--xy-tolerance", help="Goal reached within this distance (m).")
+PLAN_TOLERANCE = typer.Option(0.25, "--plan-tolerance", help="Plans aim this close to the goal (m).")
 YAW_TOLERANCE = typer.Option(
     0.35, "--yaw-tolerance", help="...and within this heading error (rad), when a goal heading is given."
 )
@@ -55,7 +55,7 @@ def plan_command(
     mcap: Path = options.MCAP,
     penalty: Path = PENALTY,
     robot: str = ROBOT,
-    xy_tolerance: float = XY_TOLERANCE,
+    plan_tolerance: float = PLAN_TOLERANCE,
     yaw_tolerance: float = YAW_TOLERANCE,
     cost: str = COST,
     turn_penalty: float = TURN_PENALTY,
@@ -78,7 +78,7 @@ def plan_command(
     settings = PlannerSettings(
         xy_cell=xy_cell,
         yaw_bins=yaw_bins,
-        xy_tolerance=xy_tolerance,
+        xy_tolerance=plan_tolerance,
         yaw_tolerance=yaw_tolerance,
         cost=cost,  # type: ignore[arg-type]
         turn_penalty=turn_penalty,
