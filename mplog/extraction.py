@@ -18,7 +18,7 @@ received before it (it arrived late, out of order) is skipped and counted.
 from __future__ import annotations
 
 import time
-from collections import Counter
+from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -131,7 +131,7 @@ class ExtractResult:
 
 class _Timer:
     def __init__(self) -> None:
-        self.seconds: Counter[str] = Counter()
+        self.seconds: defaultdict[str, float] = defaultdict(float)
 
     def add(self, stage: str, since: float) -> float:
         now = time.perf_counter()

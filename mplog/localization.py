@@ -30,6 +30,7 @@ from mplog.sim.lidar import Vlp16
 from mplog.world import World
 
 if TYPE_CHECKING:
+    from mplog.odometry.ground import Ground
     from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.dart_robot import SkidSteerSim
     from mplog.sim.run_result import NavigationTask
@@ -96,7 +97,7 @@ class LidarLocalizer:
         self.extrinsic = robot.lidar_extrinsic
         self.odometry = LidarOdometry(odometry)
         self.scan_sink: Callable[[float, np.ndarray], None] | None = None
-        self._ground = None
+        self._ground: Ground | None = None
         self._next_scan = 0.0
         self._anchor = np.eye(4)
         self._pose = np.zeros(3)

@@ -86,8 +86,8 @@ class Robot:
                 **{k: float(v) for k, v in doc["kinematics"].items()},
                 **{k: float(v) for k, v in doc["body"].items()},
                 **{k: float(v) for k, v in doc["limits"].items()},
-                lidar_xyz=tuple(float(x) for x in lidar.get("xyz", (0.0, 0.0, 0.4))),
-                lidar_rpy=tuple(float(x) for x in lidar.get("rpy", (0.0, 0.0, 0.0))),
+                lidar_xyz=_three(lidar.get("xyz", (0.0, 0.0, 0.4))),
+                lidar_rpy=_three(lidar.get("rpy", (0.0, 0.0, 0.0))),
                 source=source,
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -146,3 +146,9 @@ class Robot:
         left = np.asarray(left, dtype=float) * self.wheel_radius
         right = np.asarray(right, dtype=float) * self.wheel_radius
         return np.stack([0.5 * (left + right), (right - left) / (self.track_width * track_scale)], axis=-1)
+
+
+def _three(values: Any) -> tuple[float, float, float]:
+    """Three numbers (x y z or roll pitch yaw); a ValueError for any other count."""
+    a, b, c = (float(v) for v in values)
+    return a, b, c

@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mplog.errors import InputError
 from mplog.geometry import FloatArray, wrap_angle
@@ -51,7 +52,7 @@ class Trajectory:
         """Distance travelled in the plane, in metres."""
         return float(np.sum(np.hypot(*np.diff(self.poses[:, :2], axis=0).T))) if len(self) > 1 else 0.0
 
-    def interpolate(self, t: FloatArray) -> FloatArray:
+    def interpolate(self, t: ArrayLike) -> FloatArray:
         """Poses at times ``t`` (linear in x, y and in unwrapped yaw), clamped to the time span."""
         t = np.asarray(t, dtype=float)
         yaw = np.unwrap(self.poses[:, 2])
@@ -96,7 +97,7 @@ class Commands:
     def __len__(self) -> int:
         return int(self.t.shape[0])
 
-    def at(self, t: FloatArray) -> FloatArray:
+    def at(self, t: ArrayLike) -> FloatArray:
         """The commands in force at times ``t`` (zero-order hold; zero before the first), as (..., 2)."""
         t = np.asarray(t, dtype=float)
         i = np.searchsorted(self.t, t, side="right") - 1
@@ -132,7 +133,7 @@ class WheelSpeeds:
     left: FloatArray
     right: FloatArray
 
-    def at(self, t: FloatArray) -> FloatArray:
+    def at(self, t: ArrayLike) -> FloatArray:
         """Left and right speeds (..., 2) at times ``t``, linearly interpolated (zero outside the span)."""
         t = np.asarray(t, dtype=float)
         return np.stack(

@@ -115,7 +115,7 @@ class World:
                 name=str(doc.get("name", Path(source).stem if source else "world")),
                 boxes=tuple(boxes),
                 cylinders=tuple(cylinders),
-                bounds=bounds,  # type: ignore[arg-type]
+                bounds=bounds,
                 ramps=tuple(ramps),
                 patches=tuple(patches),
                 description=str(doc.get("description", "")),

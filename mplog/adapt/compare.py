@@ -97,12 +97,15 @@ def draw_fault(family: str, rng: np.random.Generator) -> Faults:
     side = ("left", "right")[int(rng.integers(2))]
     other = "right" if side == "left" else "left"
     if family == "one side 2-3":
-        return Faults(**{f"{side}_speed_cap": float(rng.uniform(2.0, 3.0))})
+        return Faults.from_dict({f"{side}_speed_cap": float(rng.uniform(2.0, 3.0))})
     if family == "compound":
         wheel = f"wheel_radius_scale_{('f', 'r')[int(rng.integers(2))]}{other[0]}"
-        return Faults(
-            **{f"{side}_speed_cap": float(rng.uniform(3.0, 4.0)), wheel: float(rng.uniform(0.85, 0.9))},
-            payload_kg=float(rng.uniform(10.0, 20.0)),
+        return Faults.from_dict(
+            {
+                f"{side}_speed_cap": float(rng.uniform(3.0, 4.0)),
+                wheel: float(rng.uniform(0.85, 0.9)),
+                "payload_kg": float(rng.uniform(10.0, 20.0)),
+            }
         )
     raise ConfigError(f"unknown fault family {family!r}: choose from {', '.join(FAMILIES)}")
 

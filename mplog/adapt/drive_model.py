@@ -74,7 +74,7 @@ def fit_drive_model(robot: Robot, pairs: Sequence[tuple[MotionPrimitive, MotionP
     top = commanded.max(axis=0) + 1e-3
     observed = np.array([o.end_pose for _, o in pairs])
 
-    groups = {}  # primitives of one sample count, stacked, so one call predicts them all
+    groups: dict[int, list[int]] = {}  # primitives of one sample count, stacked, so one call predicts them all
     for i, (e, _) in enumerate(pairs):
         groups.setdefault(e.samples, []).append(i)
     stacks = [

@@ -180,7 +180,7 @@ def run_adaptive(
     else:
         recorder = contextlib.nullcontext()
     with recorder as run_log:
-        if lidar and run_log is not None:
+        if run_log is not None and isinstance(localizer, LidarLocalizer):
             localizer.scan_sink = run_log.scan
         end_reason, reached_at = _drive(
             task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress

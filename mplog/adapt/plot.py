@@ -52,7 +52,8 @@ def plot_run(
     ax.add_patch(Circle((gx, gy), run.xy_tolerance, fill=False, ec="#c00000", ls="--"))
     ax.plot(*run.end_point[:2], "x", color="#1f5fbf", ms=9, mew=2)
     pad = 1.0
-    every = np.vstack([xy[:, :2], [[gx, gy]]] + ([np.asarray(planned)[:, :2]] if planned is not None else []))
+    parts: list[ArrayLike] = [xy[:, :2], [[gx, gy]]]
+    every = np.vstack(parts + ([np.asarray(planned)[:, :2]] if planned is not None else []))
     lo, hi = every.min(axis=0) - pad, every.max(axis=0) + pad
     ax.set_xlim(max(lo[0], grid.extent[0]), min(hi[0], grid.extent[1]))
     ax.set_ylim(max(lo[1], grid.extent[2]), min(hi[1], grid.extent[3]))

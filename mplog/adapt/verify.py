@@ -109,7 +109,7 @@ def verify_plan(
 
     consistency = consistency or ConsistencySettings()
     wall = time.perf_counter()
-    sim = SkidSteerSim(task.robot, task.world, task.faults, start=plan.start)
+    sim = SkidSteerSim(task.robot, task.world, task.faults, start=tuple(plan.start))
     sent: list[tuple[float, float, float]] = []
     checks = []
     for i, step in enumerate(plan.steps):

@@ -167,7 +167,7 @@ def velocity_range(low: float, high: float, samples: int) -> FloatArray:
 
 def sample_velocities(settings: DwaSettings, vel: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """The (v, w) samples of the dynamic window around the measured velocity ``vel`` (v, w), x outer."""
-    v0, w0 = (float(x) for x in vel)
+    v0, w0 = (float(x) for x in np.asarray(vel, dtype=float))
     dt = settings.sim_period
     vx = velocity_range(
         max(settings.min_vel_x, v0 - settings.acc_lim_x * dt),
@@ -185,31 +185,31 @@ def sample_velocities(settings: DwaSettings, vel: ArrayLike) -> tuple[FloatArray
 
 def rollout(settings: DwaSettings, pose: ArrayLike, v: ArrayLike, w: ArrayLike) -> Rollouts:
     """Trajectories of the samples that may move, held for ``sim_time`` on the unicycle model (Euler steps)."""
-    v = np.asarray(v, dtype=float).reshape(-1)
-    w = np.asarray(w, dtype=float).reshape(-1)
-    speed = np.abs(v)
-    too_slow = (speed + _EPS < settings.min_vel_trans) & (np.abs(w) + _EPS < settings.min_vel_theta)
+    vs = np.asarray(v, dtype=float).reshape(-1)
+    ws = np.asarray(w, dtype=float).reshape(-1)
+    speed = np.abs(vs)
+    too_slow = (speed + _EPS < settings.min_vel_trans) & (np.abs(ws) + _EPS < settings.min_vel_theta)
     too_fast = speed - _EPS > settings.max_vel_trans
     steps = np.ceil(
         np.maximum(
             speed * settings.sim_time / settings.sim_granularity,
-            np.abs(w) * settings.sim_time / settings.angular_sim_granularity,
+            np.abs(ws) * settings.sim_time / settings.angular_sim_granularity,
         )
     ).astype(np.int64)
     keep = ~too_slow & ~too_fast & (steps > 0)
-    v, w, steps = v[keep], w[keep], steps[keep]
-    x0, y0, th0 = (float(p) for p in pose)
+    vs, ws, steps = vs[keep], ws[keep], steps[keep]
+    x0, y0, th0 = (float(p) for p in np.asarray(pose, dtype=float))
     k_max = int(steps.max()) if steps.size else 1
     dt = settings.sim_time / np.maximum(steps, 1)
     k = np.arange(k_max)
-    theta = th0 + (w * dt)[:, None] * k
+    theta = th0 + (ws * dt)[:, None] * k
     # Point k is the pose before step k: x_k = x0 + sum_{j<k} v cos(theta_j) dt.
-    step_x = (v * dt)[:, None] * np.cos(theta)
-    step_y = (v * dt)[:, None] * np.sin(theta)
-    x = x0 + np.concatenate([np.zeros((len(v), 1)), np.cumsum(step_x, axis=1)[:, :-1]], axis=1)
-    y = y0 + np.concatenate([np.zeros((len(v), 1)), np.cumsum(step_y, axis=1)[:, :-1]], axis=1)
+    step_x = (vs * dt)[:, None] * np.cos(theta)
+    step_y = (vs * dt)[:, None] * np.sin(theta)
+    x = x0 + np.concatenate([np.zeros((len(vs), 1)), np.cumsum(step_x, axis=1)[:, :-1]], axis=1)
+    y = y0 + np.concatenate([np.zeros((len(vs), 1)), np.cumsum(step_y, axis=1)[:, :-1]], axis=1)
     mask = k < steps[:, None]
-    return Rollouts(v, w, np.stack([x, y, theta], axis=-1), mask, steps - 1)
+    return Rollouts(vs, ws, np.stack([x, y, theta], axis=-1), mask, steps - 1)
 
 
 class OscillationFlags:

@@ -79,7 +79,8 @@ class GlobalPlanner:
         if not bool(grid.contains(self.goal)):
             raise PlanningError(f"global planner: goal ({gx:.2f}, {gy:.2f}) is off the map")
         self._enter = traversal_costs(costmap.costs, self.settings)
-        goal_rc = tuple(int(v) for v in grid.cell_of(self.goal))
+        row, col = grid.cell_of(self.goal)
+        goal_rc = (int(row), int(col))
         if not np.isfinite(self._enter[goal_rc]):
             raise PlanningError(
                 f"global planner: goal ({gx:.2f}, {gy:.2f}) is inside an obstacle or within the robot's inscribed "
@@ -97,7 +98,8 @@ class GlobalPlanner:
         grid = self.costmap.grid
         if not bool(grid.contains(xy)):
             raise PlanningError(f"global planner: start ({xy[0]:.2f}, {xy[1]:.2f}) is off the map")
-        start_rc = tuple(int(v) for v in grid.cell_of(xy))
+        row, col = grid.cell_of(xy)
+        start_rc = (int(row), int(col))
         cost = float(self.potential[start_rc])
         if not math.isfinite(cost):
             raise PlanningError(

@@ -72,7 +72,7 @@ class LocalPlanner:
 
     def goal_reached(self, pose: ArrayLike, vel: ArrayLike) -> bool:
         """At the goal position and standing still by odometry (DWAPlannerROS::isGoalReached)."""
-        v, w = (abs(float(x)) for x in vel)
+        v, w = (abs(float(x)) for x in np.asarray(vel, dtype=float))
         stopped = v <= self.settings.trans_stopped_vel and w <= self.settings.theta_stopped_vel
         return self.position_reached(pose) and stopped
 

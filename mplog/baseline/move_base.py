@@ -81,7 +81,7 @@ class RotateRecovery:
     def step(self, pose: ArrayLike) -> tuple[float, bool]:
         """This cycle's yaw rate, and whether the behaviour has ended (turned round, or blocked)."""
         s = self.settings
-        x, y, yaw = (float(p) for p in pose)
+        x, y, yaw = (float(p) for p in np.asarray(pose, dtype=float))
         if self.half_way:
             left = abs(float(wrap_angle(self.start_yaw - yaw)))
             if left <= s.rotate_yaw_tolerance:

@@ -61,7 +61,7 @@ def run_dwa(
     *,
     log: Path | None = None,
     on_progress: Callable[[float], None] | None = None,
-    localization: Localization | Localizer = "wheel-odometry",
+    localization: str | Localizer = "wheel-odometry",
     calibration: TrackCalibration | None = None,
     dwa: DwaSettings | None = None,
     move_base: MoveBaseSettings | None = None,
@@ -149,7 +149,7 @@ def run_dwa(
             odometry.update(chunk)
             record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
 
-    t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
+    t_sent, v_sent, w_sent = np.array(sent, dtype=float).reshape(-1, 3).T
     details = {
         "outcome": end_reason,
         "cycles": len(sent),

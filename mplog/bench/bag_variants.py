@@ -18,6 +18,7 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
+from rosbags.interfaces import ConnectionExtRosbag1
 from rosbags.rosbag1 import Reader as Reader1
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.typesys.msg import denormalize_msgtype
@@ -32,6 +33,7 @@ def ros1_compressed(source: Path, target: Path, compression: str) -> Path:
     with Reader1(source) as reader, writer:
         conns = {}
         for c in reader.connections:
+            assert isinstance(c.ext, ConnectionExtRosbag1)  # a ROS1 reader's connections carry ROS1 fields
             conns[c.id] = writer.add_connection(
                 c.topic,
                 c.msgtype,

@@ -57,9 +57,9 @@ def planar_from_vlp16(source: Path, target: Path, azimuth_step_deg: float) -> Pa
     columns = int(np.ceil(360.0 / azimuth_step_deg - 1e-9))
     period = 0.1
     with open_bag(source) as bag, BagWriter(target) as out:
-        for name, topic in bag.topics.items():
+        for name, info in bag.topics.items():
             if name != POINTS:
-                out.add_topic(name, topic.msgtype, latched=name in (TF_STATIC, TRUTH))
+                out.add_topic(name, info.msgtype, latched=name in (TF_STATIC, TRUTH))
         out.add_topic(SCAN_TOPIC, "sensor_msgs/msg/LaserScan")
         for topic, t_ns, raw in bag.raw_messages(list(bag.topics)):
             if topic != POINTS:

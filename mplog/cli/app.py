@@ -17,9 +17,9 @@ app = typer.Typer(
 )
 
 
-def _flag_type(option: TyperOption, ctx: Context) -> str | None:
+def _flag_type(self: TyperOption, ctx: Context) -> str | None:
     """A flag takes no value, so its help shows no ``<bool>`` (typer shows one, and ``--json true`` then fails)."""
-    return None if option.is_flag else _value_type(option, ctx)
+    return None if self.is_flag else _value_type(self, ctx)
 
 
 _value_type = TyperOption.display_type_rich

@@ -50,6 +50,8 @@ def demo(output: Path = DEMO_OUTPUT, duration: float = DEMO_DURATION, seed: int 
     extracted = extract(log.output)
     folder = output / "extract"
     library = learn_library(extracted, folder)
+    if library is None:
+        raise InputError(f"the demo log {log.output} gave no motion primitives to cluster")
     write_outputs(extracted, folder, library)
     s = extracted.summary
     typer.echo(

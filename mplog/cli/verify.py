@@ -55,7 +55,7 @@ def verify_command(
         world=replay_world(plan, the_plan.planned_on, world),
         robot=replay_robot(plan, the_plan.planned_on, robot),
         goal=the_plan.goal[:2],
-        start=tuple(the_plan.start),  # type: ignore[arg-type]
+        start=tuple(the_plan.start),
         faults=options.faults_from_options(faults_file, fault),
         time_limit=max(the_plan.duration, 1e-3),
         xy_tolerance=xy_tolerance,

@@ -137,6 +137,7 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
 def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Sequence[str], tolerance: float) -> Path:
     """Success rate per fault family and method (bars), and the distance to goal of every run (points, log)."""
     plt = _pyplot()
+    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -171,7 +172,7 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     ax_dist.set_ylabel("distance to goal at the end (m, log scale)")
     ax_dist.set_title("distance to goal of every run (black bar: median)", fontsize=11)
     ax_dist.grid(True, axis="y", color="#dddddd", lw=0.4, which="both")
-    handles = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "ours")]
+    handles: list[Artist] = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "ours")]
     handles.append(Line2D([], [], color=CAP, ls="--", label=f"success tolerance {tolerance:g} m"))
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 1))

@@ -107,8 +107,8 @@ def healthy_library(spec: HealthyLogSpec, cache: str | Path) -> HealthyLog:
     if marker.is_file():
         stored = read_document(marker, "experiment_cache", SPEC_FORMAT_VERSION)
         if stored.get("spec") == spec.to_dict():
-            library = Library.load(folder / "extract" / "library.json")
-            return HealthyLog(spec, folder, library, True, time.perf_counter() - start)
+            cached = Library.load(folder / "extract" / "library.json")
+            return HealthyLog(spec, folder, cached, True, time.perf_counter() - start)
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir(parents=True)
     robot = Robot.load(spec.robot)

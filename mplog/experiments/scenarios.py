@@ -56,14 +56,14 @@ def draw_faults(family: str, rng: np.random.Generator, ranges: FaultRanges | Non
     if family == "one side capped":
         side = str(rng.choice(["left", "right"]))
         cap = round(float(rng.uniform(*r.cap)), 2)
-        return Faults(**{f"{side}_speed_cap": cap}), f"{side} side capped at {cap:.2f} rad/s"
+        return Faults.from_dict({f"{side}_speed_cap": cap}), f"{side} side capped at {cap:.2f} rad/s"
     if family == "both capped":
         cap = round(float(rng.uniform(*r.cap)), 2)
         return Faults(left_speed_cap=cap, right_speed_cap=cap), f"both sides capped at {cap:.2f} rad/s"
     if family == "soft tyres, one side":
         side = str(rng.choice(["left", "right"]))
         scale = round(float(rng.uniform(*r.tyre)), 3)
-        return Faults(**_soft_side(side, scale)), f"{side} tyres at {scale:.3f} radius"
+        return Faults.from_dict(_soft_side(side, scale)), f"{side} tyres at {scale:.3f} radius"
     if family == "payload":
         kg = round(float(rng.uniform(*r.payload)), 1)
         return Faults(payload_kg=kg), f"{kg:.1f} kg payload"
@@ -78,7 +78,7 @@ def draw_faults(family: str, rng: np.random.Generator, ranges: FaultRanges | Non
         cap = round(float(rng.uniform(*r.cap)), 2)
         scale = round(float(rng.uniform(*r.tyre)), 3)
         kg = round(float(rng.uniform(*r.payload)), 1)
-        faults = Faults(**{f"{cap_side}_speed_cap": cap, **_soft_side(tyre_side, scale)}, payload_kg=kg)
+        faults = Faults.from_dict({f"{cap_side}_speed_cap": cap, **_soft_side(tyre_side, scale), "payload_kg": kg})
         return faults, f"{cap_side} side capped at {cap:.2f} rad/s, {tyre_side} tyres at {scale:.3f}, {kg:.1f} kg"
     raise InputError(f"fault family '{family}': use one of {', '.join(FAMILY_NAMES)}")
 

@@ -64,7 +64,7 @@ CONDITIONS: dict[str, tuple[str, Faults]] = {
 """The paper's conditions in its order: name on the command line -> (the paper's label, faults)."""
 GOALS: tuple[tuple[float, float], ...] = ((3.0, 2.0), (3.0, -2.0))
 
-PAPER: dict[tuple[str, str, tuple[float, float]], tuple[float, tuple[float, float], float, float, int]] = {
+PAPER: dict[tuple[str, str, tuple[float, ...]], tuple[float, tuple[float, float], float, float, int]] = {
     ("normal", "dwa", (3.0, 2.0)): (3.35, (3.05, 2.22), 6.87, 0.22, 1),
     ("normal", "dwa", (3.0, -2.0)): (3.27, (2.52, -1.81), 6.67, 0.51, 1),
     ("normal", "ours", (3.0, 2.0)): (3.91, (3.17, 2.03), 7.62, 0.27, 1),
@@ -242,7 +242,7 @@ def _row(trial: Trial, method: str, runs: dict[str, RunResult]) -> dict[str, Any
 
 def _library_doc(healthy: HealthyLog) -> dict[str, Any]:
     history = healthy.library.provenance.get("history", [])
-    clustering = next((h for h in history if h.get("action") == "cluster"), {})
+    clustering: dict[str, Any] = next((h for h in history if h.get("action") == "cluster"), {})
     return {
         "spec": healthy.spec.to_dict(),
         "primitives": healthy.library.member_count,

@@ -70,8 +70,8 @@ def _read_pgm(path: Path) -> np.ndarray:
             raise InputError(f"{path}: 16-bit PGM maps are not supported")
         pixels = np.frombuffer(data, dtype=np.uint8, count=rows * cols, offset=pos + 1)
     elif magic == b"P2":
-        pixels = np.loadtxt(io.BytesIO(data[pos:]), dtype=np.int64).reshape(-1)[: rows * cols]
-        pixels = np.round(pixels * (255.0 / maxval)).astype(np.uint8)
+        levels = np.loadtxt(io.BytesIO(data[pos:]), dtype=np.int64).reshape(-1)[: rows * cols]
+        pixels = np.round(levels * (255.0 / maxval)).astype(np.uint8)
     else:
         raise InputError(f"{path}: not a PGM image (magic {magic!r})")
     if pixels.size != rows * cols:

@@ -136,7 +136,7 @@ class Ros1ScanStorage:
         by_topic: dict[str, list[int]] = {}
         for cid, conn in self._connections.items():
             by_topic.setdefault(conn.topic, []).append(cid)
-        self._ids = by_topic
+        self._ids: dict[str, list[int]] = by_topic
         self.channels = {
             topic: Channel(topic, self._connections[ids[0]].msgtype, sum(counts[i] for i in ids), "ros1")
             for topic, ids in by_topic.items()

@@ -174,7 +174,9 @@ class OccupancyMapper:
         hits, free = self._hits, self._free
         seen = (hits + free) > 0
         if not seen.any():
-            return OccupancyGrid(np.full((1, 1), UNKNOWN, dtype=np.int8), res, tuple(self._origin))
+            return OccupancyGrid(
+                np.full((1, 1), UNKNOWN, dtype=np.int8), res, (float(self._origin[0]), float(self._origin[1]))
+            )
         occupied = (hits > 0) & (hits >= self.config.occupied_ratio * (hits + free))
         data = np.full(hits.shape, UNKNOWN, dtype=np.int8)
         data[seen] = FREE

@@ -9,9 +9,8 @@ the last ``velocity_window`` seconds (diff_drive_controller: 10 samples at 50 Hz
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mplog.geometry import FloatArray, wrap_angle
 from mplog.robot import Robot
@@ -26,7 +25,7 @@ class WheelOdometry:
     """Integrates the encoders of simulator records, chunk after chunk, from a known start pose."""
 
     def __init__(
-        self, robot: Robot, track_scale: float, start: Sequence[float], velocity_window: float = VELOCITY_WINDOW
+        self, robot: Robot, track_scale: float, start: ArrayLike, velocity_window: float = VELOCITY_WINDOW
     ) -> None:
         self.robot = robot
         self.track_scale = float(track_scale)

@@ -17,6 +17,7 @@ import resource
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -59,7 +60,8 @@ def strewn_world(side: float, seed: int = 0) -> World:
     within 1.5 m of the corners (-0.4, -0.4) and (0.4, 0.4) x side where the benchmark starts and ends."""
     rng = np.random.default_rng(seed)
     keep_clear = np.array([[-0.4, -0.4], [0.4, 0.4]]) * side
-    boxes, cylinders = [], []
+    boxes: list[dict[str, Any]] = []
+    cylinders: list[dict[str, Any]] = []
     while len(boxes) + len(cylinders) < round(side * side / 10.0):
         xy = rng.uniform(-0.5 * side + 0.8, 0.5 * side - 0.8, 2)
         if np.min(np.hypot(*(keep_clear - xy).T)) < 1.5:
@@ -296,7 +298,7 @@ def benchmark_plan(
     large_pairs: int = 50,
     settings: PlannerSettings | None = None,
     sweep: bool = False,
-    advance: Callable[[float], None] = lambda amount=1: None,
+    advance: Callable[[float], None] = lambda amount: None,
     library: Sequence[tuple[int, MotionPrimitive]] | None = None,
     library_name: str = "",
     checked: int = 10,

@@ -55,7 +55,9 @@ def corner_field(open_cells: NDArray[np.bool_], sources: NDArray[np.bool_], cell
     rows, cols = open_cells.shape
     ids = np.arange((rows + 1) * (cols + 1)).reshape(rows + 1, cols + 1)
     padded = np.pad(open_cells, 1, constant_values=False)  # padded[r + 1, c + 1] is cell (r, c)
-    src, dst, weight = [], [], []
+    src: list[NDArray[np.int64]] = []
+    dst: list[NDArray[np.int64]] = []
+    weight: list[FloatArray] = []
 
     def connect(a: NDArray[np.int64], b: NDArray[np.int64], ok: NDArray[np.bool_], length: float) -> None:
         src.extend((a[ok], b[ok]))
@@ -173,7 +175,9 @@ def _step_graph(enter: FloatArray) -> csr_matrix:
     rows, cols = enter.shape
     ids = np.arange(rows * cols).reshape(rows, cols)
     open_ = np.isfinite(enter)
-    src, dst, weight = [], [], []
+    src: list[NDArray[np.int64]] = []
+    dst: list[NDArray[np.int64]] = []
+    weight: list[FloatArray] = []
     for dr, dc in _MOVES:
         (r_from, r_to), (c_from, c_to) = _shifted(rows, dr), _shifted(cols, dc)
         ok = open_[r_to, c_to]

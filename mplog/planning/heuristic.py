@@ -49,7 +49,7 @@ class ObstacleBound:
         rc, cc = math.ceil(rows / f), math.ceil(cols / f)
         reachable = np.zeros((rc * f, cc * f), dtype=bool)
         reachable[:rows, :cols] = costmap.clearance >= costmap.robot_radius - res / math.sqrt(2.0)
-        self.open = reachable.reshape(rc, f, cc, f).any(axis=(1, 3))
+        self.open = np.asarray(reachable.reshape(rc, f, cc, f).any(axis=(1, 3)))
         self._tables: OrderedDict[tuple[float, float, float], FloatArray] = OrderedDict()
 
     def table(self, goal_xy: FloatArray, tolerance: float) -> FloatArray:

@@ -127,7 +127,7 @@ class PenaltyGrid:
         """A grid saved by ``save``; a one-line error for anything else."""
         doc = read_document(path, "penalty", PENALTY_FORMAT_VERSION)
         try:
-            grid = cls(float(doc["resolution"]), tuple(doc["origin"]), tuple(doc["shape"]))  # type: ignore[arg-type]
+            grid = cls(float(doc["resolution"]), tuple(doc["origin"]), tuple(doc["shape"]))
             for f in doc["failures"]:
                 grid.add_failure(f["xy"], float(f["strength"]), float(f["radius"]))
         except (KeyError, TypeError, ValueError) as exc:

@@ -50,7 +50,9 @@ def plot_plan(
             ax.add_patch(Polygon(outline, closed=True, fill=False, ec="#1f5fbf", lw=0.4, alpha=0.35))
         ax.plot(*step.end_pose[:2], "o", ms=3.5, color="#1f5fbf", zorder=5)
         if len(plan.steps) <= 40:
-            ax.annotate(str(step.cluster_id), step.end_pose[:2], xytext=(3, 3), textcoords="offset points", fontsize=7)
+            ax.annotate(
+                str(step.cluster_id), tuple(step.end_pose[:2]), xytext=(3, 3), textcoords="offset points", fontsize=7
+            )
         if i == 0:
             ax.add_patch(Polygon(se2_transform_points(step.start_pose, footprint), closed=True, fill=False, ec="g"))
     ax.add_patch(Polygon(se2_transform_points(plan.end_pose, footprint), closed=True, fill=False, ec="#1f5fbf", lw=1.5))

@@ -416,8 +416,8 @@ def update_library(
     idx, dist = nearest(features, feature_matrix([c.exemplar for c in pool], settings.scales))
     fits = dist <= radius
     for i in np.flatnonzero(fits):
-        library.add_member(pool[idx[i]].id, primitives[i], dist[i])
-    rest = [primitives[i] for i in np.flatnonzero(~fits)]
+        library.add_member(pool[int(idx[i])].id, primitives[int(i)], float(dist[i]))
+    rest = [primitives[int(i)] for i in np.flatnonzero(~fits)]
     new_clusters: list[Cluster] = []
     if rest:
         made = [h for h in library.provenance.get("history", []) if h.get("action") == "cluster"]

@@ -130,7 +130,7 @@ def extract_primitives(
             if reason:
                 stats.dropped[reason] += 1
                 continue
-            edges = t0 + step * np.arange(config.samples + 1)
+            edges = t0 + step * np.arange(config.samples + 1, dtype=float)
             poses = trajectory.interpolate(edges)
             fine = np.linspace(t0, t0 + config.duration, 4 * config.samples + 1)
             mean_pitch = 0.0 if pitch is None else float(np.mean(np.interp(fine, trajectory.t, pitch)))

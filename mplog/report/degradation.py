@@ -398,13 +398,14 @@ def _fit(response: Response, robot: Robot, config: DegradationConfig) -> tuple[F
         costs = [both.cost(p, config.robust_scale) for p in trial]
         caps0.append(float(grid[int(np.argmin(costs))]))
     p = both.solve(np.concatenate([start, caps0]), config.robust_scale)
-    caps_free = tuple(
+    left_free, right_free = (
         _seconds_past(response, side, p[3 + side], config) >= config.min_saturated_seconds for side in range(2)
     )
+    caps_free = (left_free, right_free)
     if caps_free == (True, True):
         return p, caps_free
     kept = np.concatenate([p[:3], [p[3 + s] for s in range(2) if caps_free[s]]])
-    return _Problem(response, robot, caps_free, weights).solve(kept, config.robust_scale), caps_free  # type: ignore[arg-type]
+    return _Problem(response, robot, caps_free, weights).solve(kept, config.robust_scale), caps_free
 
 
 def _seconds_past(response: Response, side: int, cap: float, config: DegradationConfig) -> float:

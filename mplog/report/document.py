@@ -198,9 +198,9 @@ def _estimates_table(c: ReportContent) -> list[str]:
     for name in SIDES:
         side = e.side(name)
         value, interval = _top(side)
-        base = _top(ref.side(name))[0] if ref is not None else f"{robot.max_wheel_speed:g} (motor limit)"
+        reference = _top(ref.side(name))[0] if ref is not None else f"{robot.max_wheel_speed:g} (motor limit)"
         rim = f"; {side.cap.value * side.effective_radius.value:.2f} m/s at the rim" if side.cap is not None else ""
-        rows.append(f"| {name} top wheel speed (rad/s{rim}) | {value} | {interval} | {base} | | saturation |")
+        rows.append(f"| {name} top wheel speed (rad/s{rim}) | {value} | {interval} | {reference} | | saturation |")
     for name in SIDES:
         side = e.side(name)
         value, interval = _fmt(side.effective_radius, 4)

@@ -26,7 +26,7 @@ from mplog.io.tum import read_tum
 from mplog.odometry.trajectory import pitch_of
 from mplog.primitives.cluster import ClusterSettings
 from mplog.primitives.library import Library
-from mplog.primitives.primitive import load_primitives
+from mplog.primitives.primitive import MotionPrimitive, load_primitives
 from mplog.report.inputs import LogData
 from mplog.robot import Robot
 from mplog.timeseries import Trajectory
@@ -83,7 +83,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         )
     if len(commands) == 0:
         raise InputError(f"{folder}: the log has no velocity commands; a report compares commands with motion")
-    primitives = ()
+    primitives: tuple[MotionPrimitive, ...] = ()
     if (folder / "primitives.json").is_file():
         primitives = tuple(load_primitives(folder / "primitives.json")[0])
     library = Library.load(folder / "library.json") if (folder / "library.json").is_file() else None

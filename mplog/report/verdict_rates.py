@@ -103,12 +103,12 @@ def simulate_log(robot: Robot, world: World, duration: float, seed: int, faults:
         times.append(chunk.t[1:])
         poses.append(chunk.poses[1:])
     truth = Trajectory(np.concatenate(times), np.concatenate(poses))
-    t = np.arange(0.0, truth.t[-1] + 1e-9, 1.0 / POSE_RATE)
-    poses = truth.interpolate(t)
+    stamps = np.arange(0.0, truth.t[-1] + 1e-9, 1.0 / POSE_RATE)
+    observed = truth.interpolate(stamps)
     rng = np.random.default_rng(noise_seed)
-    poses[:, :2] += rng.normal(0.0, POSE_NOISE[0], (len(t), 2))
-    poses[:, 2] += rng.normal(0.0, POSE_NOISE[1], len(t))
-    return Trajectory(t, poses), Commands(cmd[:, 0], cmd[:, 1], cmd[:, 2])
+    observed[:, :2] += rng.normal(0.0, POSE_NOISE[0], (len(stamps), 2))
+    observed[:, 2] += rng.normal(0.0, POSE_NOISE[1], len(stamps))
+    return Trajectory(stamps, observed), Commands(cmd[:, 0], cmd[:, 1], cmd[:, 2])
 
 
 def conditions(count: int) -> list[tuple[str, int]]:

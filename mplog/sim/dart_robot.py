@@ -310,8 +310,8 @@ class SkidSteerSim:
 
 def _to_record(samples: list[tuple[float, FloatArray, list[float], FloatArray, bool]]) -> SimRecord:
     """Skeleton states (positions: free joint rotation vector, translation, wheel angles) as a record."""
-    t, positions, cmd, velocities, hit = zip(*samples, strict=True)
-    positions = np.stack(positions)
+    t, per_sample, cmd, velocities, hit = zip(*samples, strict=True)
+    positions = np.stack(per_sample)
     pose = np.zeros((len(t), 4, 4))
     pose[:, :3, :3] = Rotation.from_rotvec(positions[:, :3]).as_matrix()
     pose[:, :3, 3] = positions[:, 3:6]

@@ -109,7 +109,13 @@ class FaultSchedule:
         start, plus, ramp = when.partition("+")
         if not value.strip() or not start.strip() or (plus and not ramp.strip()) or (until and not end.strip()):
             raise ConfigError(f"fault '{name}={spec}': give VALUE@START[+RAMP][..END] in seconds, e.g. {name}=5@12+3")
-        return cls(name, value.strip(), start.strip(), ramp.strip() or 0.0, end.strip() or None)
+        return cls(
+            name,
+            value.strip(),
+            _number(f"{name} start", start.strip()),
+            _number(f"{name} ramp", ramp.strip()) if ramp.strip() else 0.0,
+            _number(f"{name} end", end.strip()) if end.strip() else None,
+        )
 
 
 @dataclass(frozen=True)
@@ -170,7 +176,7 @@ class Faults:
     @property
     def wheel_radius_scales(self) -> tuple[float, float, float, float]:
         """Radius scales in wheel order fl, fr, rl, rr."""
-        return tuple(getattr(self, f"wheel_radius_scale_{w}") for w in WHEELS)  # type: ignore[return-value]
+        return tuple(getattr(self, f"wheel_radius_scale_{w}") for w in WHEELS)
 
     @property
     def wheel_speed_caps(self) -> tuple[float | None, float | None, float | None, float | None]:
@@ -241,7 +247,9 @@ class Faults:
         unknown = sorted(set(doc) - set(cls.names()))
         if unknown:
             raise ConfigError(f"unknown fault '{unknown[0]}': valid names are {', '.join(cls.names())}")
-        values = {k: (None if k in _CAPS and str(v).strip().lower() in _NO_CAP else v) for k, v in doc.items()}
+        values: dict[str, Any] = {
+            k: (None if k in _CAPS and str(v).strip().lower() in _NO_CAP else v) for k, v in doc.items()
+        }
         base = base or cls()
         schedule = base.schedule + tuple(FaultSchedule.from_dict(entry) for entry in entries)
         return replace(base, **values, schedule=schedule)

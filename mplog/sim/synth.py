@@ -255,13 +255,14 @@ def synthesize(
             points = s.lidar.scan(s.world, lambda tq: states.pose_at(tq) @ extrinsic, t0, lidar_rng)
             if s.habits.lidar_dropout:
                 points = points[dropout_keep(points, s.lidar.max_range, habits_rng)]
+            kept: np.ndarray | None = points
             if s.habits.scan_drop and habits_rng.random() < s.habits.scan_drop:
-                points = None
+                kept = None
             toc = time.perf_counter()
             timings["lidar"] += toc - tic
             t_states = t0 + np.arange(states_per_scan) / STATE_RATE
             path_length += states.path_length(t0, t0 + period)
-            _write_period(bag, s, commands, t0, points, t_states, states, stamps, imu)
+            _write_period(bag, s, commands, t0, kept, t_states, states, stamps, imu)
             states.forget_before(t0 + period - 2.0 / STATE_RATE)
             timings["write"] += time.perf_counter() - toc
             if on_progress is not None:

@@ -191,7 +191,12 @@ class TyreForces:
         fl, fr, rl, rr = raw
         if fl and fr and rl and rr:
             warp = 0.25 * (fl - fr - rl + rr)
-            target = (max(fl - warp, 0.0), max(fr + warp, 0.0), max(rl + warp, 0.0), max(rr - warp, 0.0))
+            target: Sequence[float] = (
+                max(fl - warp, 0.0),
+                max(fr + warp, 0.0),
+                max(rl + warp, 0.0),
+                max(rr - warp, 0.0),
+            )
         else:
             target = raw  # three wheels or fewer on the ground: the loads are determined
         loads, blend = self._loads, self._load_blend

@@ -88,12 +88,12 @@ class CriticData:
         return self._path_valid
 
 
-def _add(data: CriticData, term: Array, weight: float, power: int) -> None:
+def _add(data: CriticData, term: NDArray[np.floating], weight: float, power: int) -> None:
     weighted = (term * np.float32(weight)).astype(np.float32)
     data.costs += weighted**power if power > 1 else weighted
 
 
-def _angle(a: Array) -> Array:
+def _angle(a: Array | np.float32) -> NDArray[np.floating] | np.floating:
     """Angles wrapped to [-pi, pi)."""
     return (a + np.float32(np.pi)) % np.float32(2 * np.pi) - np.float32(np.pi)
 
@@ -173,7 +173,9 @@ def path_align_critic(data: CriticData, s: MppiSettings) -> None:
     _add(data, term, c.cost_weight, c.cost_power)
 
 
-def closest_path_point(along: FloatArray, distance: FloatArray, start: NDArray[np.int64]) -> NDArray[np.int64]:
+def closest_path_point(
+    along: NDArray[np.floating], distance: NDArray[np.floating], start: NDArray[np.int64]
+) -> NDArray[np.int64]:
     """utils::findClosestPathPt for many queries: the path point whose distance along the path is nearest
     ``distance``, searching forward from ``start`` (never before it, the point after it at the least)."""
     size = len(along)

@@ -19,7 +19,7 @@ from mplog.baseline.mppi.settings import MppiSettings
 Array = NDArray[np.float32]
 
 
-def clamp_by_accel(last: Array, current: Array, min_delta: float, max_delta: float) -> Array:
+def clamp_by_accel(last: Array | np.float32, current: Array | np.float32, min_delta: float, max_delta: float) -> Array:
     """utils::clampVelocityByAccel, elementwise: ``current`` within one step's change of ``last``, with the
     bounds mirrored for a negative ``last`` (so decelerating always means towards zero)."""
     forward = last >= 0

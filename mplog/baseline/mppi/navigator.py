@@ -139,7 +139,7 @@ def run_mppi(
             odometry.update(chunk)
             record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
 
-    t_sent, v_sent, w_sent = (np.array(c, dtype=float) for c in zip(*sent, strict=True)) if sent else ([], [], [])
+    t_sent, v_sent, w_sent = np.array(sent, dtype=float).reshape(-1, 3).T
     estimate = None
     if source.name != "ground-truth":
         estimate = Trajectory(np.array([b[0] for b in believed]), np.stack([b[1] for b in believed]))
