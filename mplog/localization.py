@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from mplog.defaults import LOCALIZATIONS
 from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2, wrap_angle
 from mplog.odometry.trajectory import sensor_to_base
@@ -156,10 +157,6 @@ class WheelOdometryLocalizer:
             self.odometry.update(sim.record.slice(self._integrated_to, sim.time))
             self._integrated_to = sim.time
         return self.odometry.pose
-
-
-LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
-"""What ``localizer_for`` builds: the simulator's pose, wheel odometry, KISS-ICP on the simulated VLP-16."""
 
 
 def localizer_for(name: str, task: NavigationTask, azimuth_step: float = 1.0) -> Localizer:

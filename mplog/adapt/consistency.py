@@ -29,15 +29,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mplog.defaults import DEFAULT_XY, DEFAULT_YAW
 from mplog.errors import ConfigError
 from mplog.geometry import wrap_angle
 
 PERCENTILE = 99.0
 """The thresholds are this percentile of the healthy robot's end-pose errors (rounded up)."""
-DEFAULT_XY = 0.09
-"""Metres: the 99th percentile of healthy end-position errors was 0.081 m (see the module docstring)."""
-DEFAULT_YAW = 0.17
-"""Radians: the 99th percentile of healthy end-heading errors was 0.167 rad."""
 
 
 @dataclass(frozen=True)

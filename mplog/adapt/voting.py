@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from mplog.adapt.consistency import ConsistencySettings, cccmp, ccdmp, end_pose_error
+from mplog.defaults import DISABLE_AT, PROMOTE_AT, VOTE_CAP
 from mplog.errors import ConfigError
 from mplog.primitives.features import FeatureScales, feature_matrix
 from mplog.primitives.library import Cluster, Library
@@ -60,11 +61,11 @@ class VotingSettings:
     """Votes a consistent motion adds to its cluster, or a matching one to its candidate."""
     downvote: int = 1
     """Votes an inconsistent motion takes from its cluster."""
-    vote_cap: int = 3
+    vote_cap: int = VOTE_CAP
     """Votes never rise above this."""
-    disable_at: int = -2
+    disable_at: int = DISABLE_AT
     """A cluster whose votes fall to this (or below) is disabled."""
-    promote_at: int = 2
+    promote_at: int = PROMOTE_AT
     """A candidate whose votes reach this is promoted to a cluster the planner uses (its birth counts one)."""
     reenable_at: int = 0
     """A disabled cluster whose votes climb back to this is enabled again (from ``disable_at``, two

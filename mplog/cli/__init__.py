@@ -9,8 +9,6 @@ from __future__ import annotations
 import sys
 
 import typer
-from rich.console import Console
-from rich.text import Text
 
 # typer 0.29 vendors click; its exceptions are not re-exported elsewhere.
 from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
@@ -46,7 +44,13 @@ from mplog.cli import (
 from mplog.cli.app import app
 from mplog.errors import MplogError
 
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+def _say(message: str, prefix: str = "") -> None:
+    """One line on stderr (rich, imported here so that ``mplog --help`` does not load it); ``prefix`` in bold red."""
+    from rich.console import Console
+    from rich.text import Text
+
+    Console(stderr=True, highlight=False, soft_wrap=True).print(Text(prefix, style="bold red") + Text(message))
 
 
 def _version(value: bool) -> None:
@@ -82,7 +86,7 @@ def main() -> None:
     except ClickException as exc:
         _fail(exc.format_message(), exc.exit_code)
     except Abort:
-        err_console.print("mplog: aborted")
+        _say("mplog: aborted")
         sys.exit(1)
     except MplogError as exc:
         _fail(str(exc), exc.exit_code)
@@ -90,12 +94,12 @@ def main() -> None:
         where = f"{exc.filename}: " if exc.filename else ""
         _fail(f"{where}{exc.strerror or exc}", 2)
     except KeyboardInterrupt as exc:
-        err_console.print("mplog: terminated" if isinstance(exc, Terminated) else "mplog: interrupted")
+        _say("mplog: terminated" if isinstance(exc, Terminated) else "mplog: interrupted")
         sys.exit(143 if isinstance(exc, Terminated) else 130)
     if isinstance(code, int) and code:
         sys.exit(code)
 
 
 def _fail(message: str, code: int) -> None:
-    err_console.print(Text("mplog: error: ", style="bold red") + Text(" ".join(message.split())))
+    _say(" ".join(message.split()), prefix="mplog: error: ")
     sys.exit(code)

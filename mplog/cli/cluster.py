@@ -3,23 +3,25 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.defaults import CLUSTER_DAMPING, CLUSTER_MAX_ITER, CLUSTER_METHODS, PRECLUSTERS, TWO_STAGE_ABOVE
 from mplog.errors import InputError
-from mplog.primitives.cluster import METHODS, TWO_STAGE_ABOVE, ClusterSettings
-from mplog.primitives.features import FeatureScales
-from mplog.primitives.library import Library, source_record
-from mplog.primitives.primitive import MotionPrimitive, load_primitives
 from mplog.text import counted
 
-_DEFAULTS = ClusterSettings()
+if TYPE_CHECKING:
+    from mplog.primitives.library import Library
+    from mplog.primitives.primitive import MotionPrimitive
 
 
 def _load_all(paths: list[Path]) -> tuple[list[MotionPrimitive], list[dict[str, Any]]]:
+    from mplog.primitives.library import source_record
+    from mplog.primitives.primitive import load_primitives
+
     primitives: list[MotionPrimitive] = []
     sources = []
     for path in paths:
@@ -58,17 +60,15 @@ def cluster(
         int | None, typer.Option("--clusters", help="Aim at about this many clusters (searches the preference).")
     ] = None,
     method: Annotated[
-        str, typer.Option("--method", help=f"{', '.join(METHODS)}; auto: exact up to {TWO_STAGE_ABOVE} MPs.")
+        str, typer.Option("--method", help=f"{', '.join(CLUSTER_METHODS)}; auto: exact up to {TWO_STAGE_ABOVE} MPs.")
     ] = "auto",
-    preclusters: Annotated[
-        int, typer.Option("--preclusters", help="Pre-clustering groups (two-stage).")
-    ] = _DEFAULTS.preclusters,
+    preclusters: Annotated[int, typer.Option("--preclusters", help="Pre-clustering groups (two-stage).")] = PRECLUSTERS,
     damping: Annotated[
         float, typer.Option("--damping", help="Affinity propagation damping, 0.5 to 1.")
-    ] = _DEFAULTS.damping,
+    ] = CLUSTER_DAMPING,
     max_iter: Annotated[
         int, typer.Option("--max-iter", help="Affinity propagation iterations at most.")
-    ] = _DEFAULTS.max_iter,
+    ] = CLUSTER_MAX_ITER,
     scale: Annotated[
         list[str] | None,
         typer.Option(
@@ -84,7 +84,9 @@ def cluster(
     seed: int = options.SEED,
 ) -> None:
     """Cluster motion primitives into a library with affinity propagation (exact or two-stage)."""
-    from mplog.primitives.cluster import build_library, update_library
+    from mplog.primitives.cluster import ClusterSettings, build_library, update_library
+    from mplog.primitives.features import FeatureScales
+    from mplog.primitives.library import Library
     from mplog.robot import Robot
 
     default = primitives[0].parent / "library.json"

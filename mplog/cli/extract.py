@@ -6,7 +6,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
 from mplog.cli import options
 from mplog.cli.app import app
@@ -86,6 +85,8 @@ def extract(
     if not no_library:
         learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description)
     write_outputs(result, out, learned)
+    from rich.console import Console
+
     err = Console(stderr=True, highlight=False, soft_wrap=True)
     for note in result.notes:
         err.print(f"note: {note}")

@@ -8,8 +8,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from mplog.cli import options
 from mplog.cli.app import app
@@ -39,6 +37,9 @@ def info(
     if as_json:
         typer.echo(json.dumps(overview, indent=1))
         return
+    from rich.console import Console
+    from rich.table import Table
+
     # Off a terminal rich would cut the table at 80 columns, and with it the topic names people copy.
     console = Console(highlight=False, width=None if sys.stdout.isatty() else 1_000)
     table = Table(title=f"{bag} ({overview['storage']}, {overview['duration']:.2f} s)", title_justify="left")

@@ -10,9 +10,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
-from mplog.primitives.export import FORMATS
-from mplog.primitives.kinematic import DEFAULT_SAMPLE_DT, DEFAULT_SAMPLES, DEFAULT_SPEEDS, DEFAULT_TURN_RATES
-from mplog.primitives.library import Library
+from mplog.defaults import DEFAULT_SAMPLE_DT, DEFAULT_SAMPLES, DEFAULT_SPEEDS, DEFAULT_TURN_RATES, EXPORT_FORMATS
 
 library_app = typer.Typer(help="Show, design and export motion primitive libraries.", no_args_is_help=True)
 app.add_typer(library_app, name="library")
@@ -38,6 +36,8 @@ def show(
     from rich import box
     from rich.console import Console
     from rich.table import Table
+
+    from mplog.primitives.library import Library
 
     library = Library.load(library_file)
     sources = library.provenance.get("sources", [])
@@ -110,13 +110,14 @@ def from_kinematics(
 @library_app.command("export")
 def export(
     library_file: Annotated[Path, typer.Argument(help="Library file (format mplog.library).")],
-    fmt: Annotated[str, typer.Option("--format", help=f"Target planner: {' or '.join(FORMATS)}.")],
+    fmt: Annotated[str, typer.Option("--format", help=f"Target planner: {' or '.join(EXPORT_FORMATS)}.")],
     output: Annotated[Path, typer.Option("--output", "-o", help="File to write (.json for nav2, .mprim for sbpl).")],
     resolution: float = options.RESOLUTION,
     headings: Annotated[int, typer.Option("--headings", help="Lattice headings (a multiple of 8 for nav2).")] = 16,
 ) -> None:
     """Export the enabled exemplars as a Nav2 Smac State Lattice or SBPL .mprim primitives file."""
     from mplog.primitives.export import export_library
+    from mplog.primitives.library import Library
 
     report = export_library(Library.load(library_file), output, fmt, resolution, headings)
     dropped = f", left out {len(report.dropped)} that snap to no motion" if report.dropped else ""

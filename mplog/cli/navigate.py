@@ -12,7 +12,7 @@ from pathlib import Path
 
 import typer
 
-from mplog.adapt.voting import VotingSettings
+from mplog import defaults
 from mplog.cli import options
 from mplog.cli.app import app
 
@@ -54,18 +54,18 @@ AZIMUTH_STEP = typer.Option(
     rich_help_panel=MP,
 )
 PROMOTE_AT = typer.Option(
-    VotingSettings.promote_at,
+    defaults.PROMOTE_AT,
     "--promote-at",
     help="A candidate with this many votes becomes a cluster.",
     rich_help_panel=MP,
 )
 DISABLE_AT = typer.Option(
-    VotingSettings.disable_at,
+    defaults.DISABLE_AT,
     "--disable-at",
     help="A cluster whose votes fall to this is disabled.",
     rich_help_panel=MP,
 )
-VOTE_CAP = typer.Option(VotingSettings.vote_cap, "--vote-cap", help="Votes never rise above this.", rich_help_panel=MP)
+VOTE_CAP = typer.Option(defaults.VOTE_CAP, "--vote-cap", help="Votes never rise above this.", rich_help_panel=MP)
 NO_ADAPT = typer.Option(
     False, "--no-adapt", help="Replan from the observed pose but never vote (for comparison).", rich_help_panel=MP
 )

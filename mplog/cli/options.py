@@ -8,15 +8,15 @@ turns them into the keyword arguments of ``ExtractOptions``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
 
-from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW
+from mplog.defaults import DEFAULT_STOP_TOLERANCE, DEFAULT_XY, DEFAULT_XY_TOLERANCE, DEFAULT_YAW, LOCALIZATIONS
 from mplog.errors import InputError
-from mplog.localization import LOCALIZATIONS
-from mplog.sim.faults import Faults
-from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE
+
+if TYPE_CHECKING:
+    from mplog.sim.faults import Faults
 
 ROBOT = typer.Option("jackal", "--robot", help="Robot: a built-in name (jackal) or a robot .toml file.")
 WORLD = typer.Option("lab", "--world", help="World: a built-in name (lab, open) or a world .toml file.")
@@ -92,12 +92,16 @@ STOP_TOLERANCE = typer.Option(
     "the true pose against --xy-tolerance.",
 )
 XY_TOLERANCE = typer.Option(
-    0.25, "--xy-tolerance", help="Success: the true end pose within this distance of the goal (m), and no collision."
+    DEFAULT_XY_TOLERANCE,
+    "--xy-tolerance",
+    help="Success: the true end pose within this distance of the goal (m), and no collision.",
 )
 
 
 def faults_from_options(faults_file: Path | None, fault: list[str] | None) -> Faults:
     """The faults that ``--faults FILE`` and the repeated ``--fault NAME=VALUE`` describe together."""
+    from mplog.sim.faults import Faults
+
     base = Faults.load(faults_file) if faults_file is not None else None
     return Faults.parse(fault or [], base=base)
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from mplog.defaults import CLUSTER_DAMPING, CLUSTER_MAX_ITER, CLUSTER_METHODS, PRECLUSTERS, TWO_STAGE_ABOVE
 from mplog.errors import ConfigError, InputError, MplogError
 from mplog.geometry import FloatArray
 from mplog.primitives.features import FeatureScales, common_samples, feature_matrix
@@ -38,13 +39,6 @@ from mplog.robot import Robot
 
 IntArray = NDArray[np.int64]
 
-METHODS = ("auto", "exact", "two-stage")
-TWO_STAGE_ABOVE = 2000
-"""MPs above which ``auto`` clusters in two stages. Chosen with ``mplog bench cluster``: exact AP took
-2.5 s and 261 MB at 2000 MPs but 32 s and 913 MB at 5000 (N x N growth), while two-stage was
-faster from 3000 MPs on and within 2% of exact's mean member distance at 5000."""
-PRECLUSTERS = 2000
-"""At most this many pre-clustering groups in two-stage mode (and at least four MPs per group on average)."""
 _PAIRS_FOR_MEDIAN = 200_000
 
 
@@ -61,15 +55,15 @@ class ClusterSettings:
     """``exact``, ``two-stage``, or ``auto`` (two-stage above ``two_stage_above`` MPs)."""
     two_stage_above: int = TWO_STAGE_ABOVE
     preclusters: int = PRECLUSTERS
-    damping: float = 0.9
+    damping: float = CLUSTER_DAMPING
     """Measured: 0.7 failed to converge in 1000 iterations at 30,000 and 100,000 MPs; 0.9 converged."""
-    max_iter: int = 1000
+    max_iter: int = CLUSTER_MAX_ITER
     convergence_iter: int = 15
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ConfigError(f"clustering method '{self.method}': use one of {', '.join(METHODS)}")
+        if self.method not in CLUSTER_METHODS:
+            raise ConfigError(f"clustering method '{self.method}': use one of {', '.join(CLUSTER_METHODS)}")
         if self.preference is not None and not (math.isfinite(self.preference) and self.preference <= 0):
             raise ConfigError(f"preference must be a similarity, a number <= 0, got {self.preference}")
         if self.clusters is not None and self.clusters < 1:

@@ -40,13 +40,13 @@ from typing import Any
 
 import numpy as np
 
+from mplog.defaults import EXPORT_FORMATS
 from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray, wrap_angle
 from mplog.io.atomic import write_text
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive
 
-FORMATS = ("nav2", "sbpl")
 NAV2_FILE_VERSION = 1.0
 
 
@@ -261,8 +261,8 @@ def export_library(
     library: Library, path: str | Path, fmt: str, resolution: float = 0.05, headings: int = 16
 ) -> ExportReport:
     """Write the enabled exemplars of ``library`` as a Nav2 (``nav2``) or SBPL (``sbpl``) lattice file."""
-    if fmt not in FORMATS:
-        raise ConfigError(f"export format '{fmt}': use one of {', '.join(FORMATS)}")
+    if fmt not in EXPORT_FORMATS:
+        raise ConfigError(f"export format '{fmt}': use one of {', '.join(EXPORT_FORMATS)}")
     path = Path(path)
     angles = nav2_headings(headings) if fmt == "nav2" else uniform_headings(headings)
     exemplars = library.enabled_exemplars()

@@ -15,20 +15,12 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from mplog.defaults import DEFAULT_SAMPLE_DT, DEFAULT_SAMPLES, DEFAULT_SPEEDS, DEFAULT_TURN_RATES
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray, wrap_angle
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
-
-DEFAULT_SAMPLES = 5
-"""K, the samples of an MP (the paper's 5), as extracted MPs have by default."""
-DEFAULT_SAMPLE_DT = 0.2
-"""Seconds per sample: 5 samples make the paper's 1 s primitive."""
-DEFAULT_SPEEDS = (-0.3, 0.0, 0.25, 0.5, 0.75, 1.0)
-"""Linear speeds (m/s) of the designed grid: teleoperation's range, with one reverse speed."""
-DEFAULT_TURN_RATES = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)
-"""Yaw rates (rad/s) of the designed grid."""
 
 
 def integrate_twists(twists: ArrayLike, dt: ArrayLike) -> FloatArray:

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from mplog.defaults import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE
 from mplog.errors import InputError, MplogError
 from mplog.geometry import FloatArray
 from mplog.io.jsonfile import read_document, write_document
@@ -36,11 +37,6 @@ from mplog.timeseries import Commands, Trajectory
 from mplog.world import World
 
 RUN_FORMAT_VERSION = 1
-DEFAULT_XY_TOLERANCE = 0.25
-"""Metres: a run succeeds when it really ends this close to the goal, without having touched an obstacle."""
-DEFAULT_STOP_TOLERANCE = 0.15
-"""Metres: every navigator stops when its own localization puts it this close to the goal (tighter than the
-success radius, so that a few centimetres of localization error do not turn a stop into a miss)."""
 
 
 @dataclass(frozen=True)
