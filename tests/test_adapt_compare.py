@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from mplog.adapt.compare import FAMILIES, Outcome, compare_arms, doorway_world, draw_scenarios, summarize
+from mplog.bench.adapt import FAMILIES, Outcome, compare_arms, doorway_world, draw_scenarios, summarize
 from mplog.cli import main
 from mplog.errors import ConfigError
 from mplog.planning.costmap import Costmap

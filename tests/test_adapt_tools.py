@@ -8,9 +8,9 @@ import numpy as np
 from adapt_helpers import observed_library
 from typer.testing import CliRunner
 
-from mplog.adapt.benchmark import benchmark_navigate
-from mplog.adapt.calibrate import measure_errors
 from mplog.adapt.demo import verify_under_fault
+from mplog.bench.consistency import measure_errors
+from mplog.bench.navigate import benchmark_navigate
 from mplog.cli import app
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import RunResult

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from mplog.bench.sim import heading_sweep
 from mplog.errors import InputError
 from mplog.robot import Robot
-from mplog.sim.dart_bench import heading_sweep
 from mplog.sim.dart_robot import SkidSteerSim
 from mplog.sim.faults import Faults
 from mplog.timeseries import Commands

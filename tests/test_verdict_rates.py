@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import json
 
+from mplog.bench.verdict import Outcome, rate_table
 from mplog.report.verdict import Finding, Unknown, Verdict
-from mplog.report.verdict_rates import Outcome, rate_table
 
 
 def _v(findings=(), unknowns=()) -> Verdict:

@@ -7,7 +7,7 @@ Both compare end poses relative to where the motion started (the frame primitive
 - **CCCMP** (consistency check with a candidate motion primitive): the observed motion against a
   candidate made of the same commands, within ``candidate_xy`` and ``candidate_yaw``.
 
-The defaults come from measurement (``mplog bench consistency``, ``mplog/adapt/calibrate.py``): with the
+The defaults come from measurement (``mplog bench consistency``, ``mplog/bench/consistency.py``): with the
 library learned from a healthy 200 s synthesized lab teleop log (``mplog synth --duration 200 --seed 0
 --azimuth-step 1``, ``mplog extract``, ``mplog cluster --clusters 40``: 186 MPs, 41 clusters), 30 plans
 between random free poses in each of ``lab`` and ``open`` were replayed open loop on the healthy DART robot,

@@ -42,9 +42,9 @@ def bench_sim(
     output: Path = OUTPUT,
 ) -> None:
     """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
+    from mplog.bench.sim import benchmark_sim
     from mplog.io.jsonfile import write_document
     from mplog.robot import Robot
-    from mplog.sim.dart_bench import benchmark_sim
     from mplog.world import World
 
     steps = _floats(compare, "--compare")
@@ -161,8 +161,8 @@ def bench_friction(
 ) -> None:
     """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence),
     and how the turn's rate depends on the heading (it should not: the floor has no preferred direction)."""
+    from mplog.bench.sim import friction_sweep, heading_sweep
     from mplog.robot import Robot
-    from mplog.sim.dart_bench import friction_sweep, heading_sweep
 
     mus = _floats(frictions, "--frictions")
     angles = _floats(headings, "--headings")

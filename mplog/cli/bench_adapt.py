@@ -34,7 +34,7 @@ def bench_adapt(
     """Every arm on the same seeded doorway scenarios: successes (no collision), Wilson 95%, paired with no-adapt."""
     from dataclasses import asdict
 
-    from mplog.adapt.compare import compare_arms, draw_scenarios, summarize
+    from mplog.bench.adapt import compare_arms, draw_scenarios, summarize
     from mplog.io.jsonfile import write_document
     from mplog.progress import task
 

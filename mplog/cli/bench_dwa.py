@@ -16,8 +16,8 @@ def bench_dwa(
     localization: str = options.LOCALIZATION,
 ) -> None:
     """The DWA baseline to (3, 2) and (3, -2), healthy and under the paper's caps: real-time factor and cycle time."""
-    from mplog.adapt.benchmark import FAULT_SETS, GOALS
-    from mplog.baseline.benchmark import benchmark_dwa
+    from mplog.bench.baseline import benchmark_dwa
+    from mplog.bench.navigate import FAULT_SETS, GOALS
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World

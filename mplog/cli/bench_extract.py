@@ -22,7 +22,7 @@ def bench_extract(
     world: str = options.WORLD,
 ) -> None:
     """Wall time of `mplog extract` against bare KISS-ICP register_frame over the same decoded scans."""
-    from mplog.extraction_bench import OVERHEAD_TARGET, benchmark_extract
+    from mplog.bench.extract import OVERHEAD_TARGET, benchmark_extract
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.sim.synth import SynthSettings, synthesize

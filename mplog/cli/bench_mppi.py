@@ -25,11 +25,11 @@ def bench_mppi(
     """Nav2 with MPPI to (3, 2) and (3, -2), healthy and under the paper's caps: cycle time and real-time factor."""
     import numpy as np
 
-    from mplog.adapt.benchmark import FAULT_SETS, GOALS
-    from mplog.baseline.benchmark import benchmark_baseline
     from mplog.baseline.mppi import run_mppi
     from mplog.baseline.mppi.settings import MppiSettings
     from mplog.baseline.navigator import default_calibration
+    from mplog.bench.baseline import benchmark_baseline
+    from mplog.bench.navigate import FAULT_SETS, GOALS
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World

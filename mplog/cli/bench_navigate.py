@@ -39,8 +39,8 @@ def bench_navigate(
     no_adapt: bool = NO_ADAPT,
 ) -> None:
     """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""
-    from mplog.adapt.benchmark import FAULT_SETS, GOALS, benchmark_navigate
     from mplog.adapt.navigate import NavigatorSettings
+    from mplog.bench.navigate import FAULT_SETS, GOALS, benchmark_navigate
     from mplog.progress import task
     from mplog.world import World
 
@@ -88,8 +88,8 @@ def bench_consistency(
     """The healthy robot's end-pose errors replaying a healthy library's plans: where the CCDMP thresholds come from."""
     import numpy as np
 
-    from mplog.adapt.calibrate import StepErrors, measure_errors
     from mplog.adapt.consistency import PERCENTILE
+    from mplog.bench.consistency import StepErrors, measure_errors
     from mplog.primitives.library import Library
     from mplog.progress import task
     from mplog.world import World

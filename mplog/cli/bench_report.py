@@ -41,9 +41,9 @@ def bench_report(
     import numpy as np
     from rich.console import Console
 
+    from mplog.bench.report import CAP_TOLERANCE, CASES, RATIO_TOLERANCE, validate
     from mplog.io.jsonfile import write_document
     from mplog.progress import task
-    from mplog.report.validation import CAP_TOLERANCE, CASES, RATIO_TOLERANCE, validate
     from mplog.report.verdict import Thresholds
     from mplog.robot import Robot
     from mplog.world import World

@@ -28,12 +28,12 @@ def bench_verdict(
     """Judge seeded healthy and faulty logs of each length; print how often the verdict is right, wrong or unsure."""
     import time
 
+    from mplog.bench.verdict import FAULTS, measure, rate_table
     from mplog.cli.bench import _floats
     from mplog.errors import InputError
     from mplog.io.jsonfile import write_document
     from mplog.progress import task
     from mplog.report.degradation import DegradationConfig
-    from mplog.report.verdict_rates import FAULTS, measure, rate_table
     from mplog.robot import Robot
     from mplog.world import World
 
