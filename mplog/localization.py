@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
+from mplog.defaults import LOCALIZATIONS
 from mplog.errors import ConfigError, InputError
 from mplog.geometry import FloatArray, se2_to_se3, se3_to_se2, wrap_angle
 from mplog.odometry.trajectory import sensor_to_base
@@ -30,6 +31,7 @@ from mplog.sim.lidar import Vlp16
 from mplog.world import World
 
 if TYPE_CHECKING:
+    from mplog.odometry.ground import Ground
     from mplog.odometry.lidar import OdometryConfig
     from mplog.sim.dart_robot import SkidSteerSim
     from mplog.sim.run_result import NavigationTask
@@ -96,7 +98,7 @@ class LidarLocalizer:
         self.extrinsic = robot.lidar_extrinsic
         self.odometry = LidarOdometry(odometry)
         self.scan_sink: Callable[[float, np.ndarray], None] | None = None
-        self._ground = None
+        self._ground: Ground | None = None
         self._next_scan = 0.0
         self._anchor = np.eye(4)
         self._pose = np.zeros(3)
@@ -155,10 +157,6 @@ class WheelOdometryLocalizer:
             self.odometry.update(sim.record.slice(self._integrated_to, sim.time))
             self._integrated_to = sim.time
         return self.odometry.pose
-
-
-LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
-"""What ``localizer_for`` builds: the simulator's pose, wheel odometry, KISS-ICP on the simulated VLP-16."""
 
 
 def localizer_for(name: str, task: NavigationTask, azimuth_step: float = 1.0) -> Localizer:
