@@ -108,7 +108,8 @@ def time_per_expansion() -> None:
             except PlanningError as exc:
                 total += int(str(exc).split("stopped after ")[1].split()[0]) if "stopped after" in str(exc) else 0
         runs.append(1e6 * (time.process_time() - c0) / total)
-    print(f"{sorted(runs)[1]:.1f} us per expansion (CPU, median of 3 runs of {len(all_cases)} plans, {total} expansions)")
+    median = sorted(runs)[1]
+    print(f"{median:.1f} us per expansion (CPU, median of 3 runs of {len(all_cases)} plans, {total:,} expansions)")
 
 
 def record() -> None:

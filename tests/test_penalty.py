@@ -32,6 +32,22 @@ def test_failures_add_up():
     assert len(pg.failures) == 2
 
 
+@pytest.mark.parametrize("origin", [(-2.0, -2.0), (-0.73, 0.41), (-5.0, -4.0)])
+def test_the_padded_copy_the_planner_reads_equals_value_at_everywhere_on_the_map(origin):
+    """A penalty grid shifted against the map, smaller or larger than it: the flat lookup gives ``value_at``."""
+    pg = PenaltyGrid(0.1, origin, (30, 45) if origin != (-5.0, -4.0) else (90, 100))
+    pg.add_failure((0.0, 0.3), strength=1.5, radius=0.8)
+    pg.add_failure((1.1, -0.9))
+    extent = (-2.0, 2.0, -1.5, 1.5)
+    values, width, r0, c0 = pg.padded_over(extent)
+    rng = np.random.default_rng(0)
+    xy = np.vstack([rng.uniform((extent[0], extent[2]), (extent[1], extent[3]), (4000, 2)), [[-2.0, -1.5]],
+                    [[np.nextafter(2.0, 0), np.nextafter(1.5, 0)]]])  # fmt: skip
+    rows = np.floor((xy[:, 1] - pg.origin[1]) / pg.resolution).astype(np.int64) + r0
+    cols = np.floor((xy[:, 0] - pg.origin[0]) / pg.resolution).astype(np.int64) + c0
+    np.testing.assert_array_equal(values[rows * width + cols], pg.value_at(xy))
+
+
 def test_save_and_load_give_the_same_grid(tmp_path):
     pg = PenaltyGrid.covering(empty_grid(size=4.0, origin=(-2.0, -2.0)))
     pg.add_failure((0.3, -0.2), strength=1.5, radius=0.8)

@@ -109,34 +109,70 @@ class PlannerSettings:
 
 
 class _Nodes:
-    """Search nodes in growing arrays: pose, cost so far, closed-set key, parent and the primitive that led here."""
+    """Search nodes in Python lists (the loop reads one node at a time, where lists beat arrays): pose, cost so far,
+    closed-set key, parent and the primitive that led here."""
 
-    def __init__(self, capacity: int = 4096) -> None:
-        self.pose = np.empty((capacity, 3))
-        self.g = np.empty(capacity)
-        self.key = np.empty(capacity, dtype=np.int64)
-        self.parent = np.empty(capacity, dtype=np.int64)
-        self.prim = np.empty(capacity, dtype=np.int64)
-        self.count = 0
+    def __init__(self) -> None:
+        self.x: list[float] = []
+        self.y: list[float] = []
+        self.yaw: list[float] = []
+        self.g: list[float] = []
+        self.key: list[int] = []
+        self.parent: list[int] = []
+        self.prim: list[int] = []
 
-    def add(self, pose: FloatArray, g: FloatArray, key: NDArray[np.int64], parent: int, prim: NDArray[np.int64]) -> int:
+    def add(self, x: list, y: list, yaw: list, g: list, key: list, parent: int, prim: list) -> int:
         """Append ``len(g)`` nodes; returns the id of the first."""
-        n, first = len(g), self.count
-        if first + n > len(self.g):
-            size = max(2 * len(self.g), first + n)
-            for name in ("pose", "g", "key", "parent", "prim"):
-                old = getattr(self, name)
-                new = np.empty((size, *old.shape[1:]), dtype=old.dtype)
-                new[:first] = old[:first]
-                setattr(self, name, new)
-        end = first + n
-        self.pose[first:end] = pose
-        self.g[first:end] = g
-        self.key[first:end] = key
-        self.parent[first:end] = parent
-        self.prim[first:end] = prim
-        self.count = end
+        first = len(self.g)
+        self.x += x
+        self.y += y
+        self.yaw += yaw
+        self.g += g
+        self.key += key
+        self.parent += [parent] * len(g)
+        self.prim += prim
         return first
+
+    def pose(self, n: int) -> FloatArray:
+        return np.array([self.x[n], self.y[n], self.yaw[n]])
+
+
+class _Estimate:
+    """The heuristic of one plan call on successor coordinates: the straight line to the goal region, the larger
+    of it and the obstacle-aware bound, plus beta, times the weight and the least cost per metre. Tables are
+    flattened and padded so a lookup is integer arithmetic on the coordinates, as the closed-set keys are."""
+
+    def __init__(self, planner: MotionPlanner, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> None:
+        s = planner.settings
+        self.scale = s.heuristic_weight * planner.cost_per_metre
+        self.straight = s.heuristic != "none"
+        self.gx, self.gy, self.tol = goal_xy[0], goal_xy[1], s.xy_tolerance
+        self.table: FloatArray | None = None
+        if s.heuristic == "grid":
+            bound = planner._obstacle_bound
+            self.table = bound.flat_table(goal_xy, s.xy_tolerance)
+            self.t_origin, self.t_cell, self.t_width = bound.origin, bound.cell, bound.open.shape[1] + 2
+        # Without failures beta is zero everywhere: adding it would change nothing.
+        self.beta: FloatArray | None = None
+        if penalty is not None and penalty.failures and penalty.values.any():
+            self.beta, self.b_width, self.b_row, self.b_col = penalty.padded_over(planner.costmap.grid.extent)
+            self.b_origin, self.b_res = penalty.origin, penalty.resolution
+
+    def __call__(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """Estimated cost to the goal region from map-frame points (n,) x, (n,) y on the map."""
+        h = np.maximum(np.hypot(x - self.gx, y - self.gy) - self.tol, 0.0) if self.straight else np.zeros(len(x))
+        if self.table is not None:
+            ox, oy = self.t_origin
+            # On the map the quotients are positive: truncation is the floor ``ObstacleBound.cell_of`` takes.
+            rows = ((y - oy) / self.t_cell).astype(np.int64)
+            cols = ((x - ox) / self.t_cell).astype(np.int64)
+            h = np.maximum(h, self.table[(rows + 1) * self.t_width + cols + 1])
+        if self.beta is not None:
+            ox, oy = self.b_origin
+            rows = np.floor((y - oy) / self.b_res).astype(np.int64) + self.b_row
+            cols = np.floor((x - ox) / self.b_res).astype(np.int64) + self.b_col
+            h = h + self.beta[rows * self.b_width + cols]
+        return self.scale * h
 
 
 class MotionPlanner:
@@ -167,10 +203,13 @@ class MotionPlanner:
         self._pad = math.ceil(self.primitives.reach / grid.resolution) + 2
         padded = np.pad(costmap.traversable, self._pad, constant_values=False)
         self._free = padded.ravel()
-        # Cells so deep in free space that every collision sample of every primitive from them is free: a cell
-        # centre within reach + a cell diagonal has clearance at least the required one (clearance is 1-Lipschitz).
-        deep = costmap.clearance >= costmap.required_clearance + self.primitives.reach + grid.resolution * math.sqrt(2)
-        self._deep = np.pad(deep, self._pad, constant_values=False).ravel()
+        # How far every collision sample may reach from a state in each cell and still be free: a cell centre
+        # within that plus a cell diagonal has clearance at least the required one (clearance is 1-Lipschitz). A
+        # primitive whose samples all lie within it of its start needs no lookups there.
+        slack = costmap.clearance - costmap.required_clearance - grid.resolution * math.sqrt(2)
+        self._slack = np.pad(slack, self._pad, constant_values=-1.0).ravel()
+        self._reach = np.max(np.hypot(self.primitives.points[..., 0], self.primitives.points[..., 1]), axis=1)
+        self._reach_all = float(self._reach.max())
         self._width = padded.shape[1]
         self._origin = (grid.origin[0] - self._pad * grid.resolution, grid.origin[1] - self._pad * grid.resolution)
         xmin, xmax, ymin, ymax = grid.extent
@@ -212,29 +251,35 @@ class MotionPlanner:
                 f"goal ({goal_xy[0]:.2f}, {goal_xy[1]:.2f}) cannot be reached from the start: no collision-free "
                 f"corridor joins them for a robot of radius {cm.robot_radius:.2f} m"
             )
-        heuristic = self._heuristic(goal_xy, penalty)
+        estimate = _Estimate(self, goal_xy, penalty)
         nx, ny, nb = self._cells
-        state = np.zeros(nx * ny * nb, dtype=np.int8)  # 0 unseen, 1 open, 2 closed (calloc: lazily paged)
+        # Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed (calloc: lazily paged). A
+        # successor is kept where it is unseen or cheaper than the open one: (best == 0) | (g < best).
         best = np.zeros(nx * ny * nb)
         nodes = _Nodes()
-        root = nodes.add(start_pose[None, :], np.zeros(1), np.array([self._key(*start_pose)]), -1, np.full(1, -1))
-        heap: list[tuple[float, float, int]] = [(float(heuristic(start_pose[None, :2])[0]), 0.0, root)]
+        sx, sy, syaw = start_pose.tolist()
+        root = nodes.add([sx], [sy], [syaw], [0.0], [self._key(sx, sy, syaw)], -1, [-1])
+        heap: list[tuple[float, float, int]] = [(float(estimate(start_pose[:1], start_pose[1:2])[0]), 0.0, root)]
         e0, e1, e2 = (np.ascontiguousarray(self.primitives.ends[:, i]) for i in range(3))
         costs = self.costs
         xmin, xmax, ymin, ymax = self._extent
+        reach = self._reach_all + 1e-6  # beyond any end (rounding included)
+        inner_x0, inner_x1, inner_y0, inner_y1 = xmin + reach, xmax - reach, ymin + reach, ymax - reach
         inv_cell, bin_scale, two_pi = 1.0 / s.xy_cell, nb / (2.0 * math.pi), 2.0 * math.pi
         gx, gy = float(goal_xy[0]), float(goal_xy[1])
         tol2 = s.xy_tolerance**2
-        expansions, closest, closest_xy = 0, math.inf, (float(start_pose[0]), float(start_pose[1]))
+        expansions, closest, closest_xy = 0, math.inf, (sx, sy)
         goal_node = -1
+        node_x, node_y, node_yaw, node_g, node_key = nodes.x, nodes.y, nodes.yaw, nodes.g, nodes.key
+        pop, push = heapq.heappop, heapq.heappush
         while heap:
-            _, _, n = heapq.heappop(heap)
-            key = int(nodes.key[n])
-            if state[key] == 2:
+            _, _, n = pop(heap)
+            key = node_key[n]
+            if best[key] < 0.0:
                 continue
-            state[key] = 2
+            best[key] = -1.0
             expansions += 1
-            x, y, yaw = nodes.pose[n].tolist()
+            x, y, yaw = node_x[n], node_y[n], node_yaw[n]
             d2 = (x - gx) ** 2 + (y - gy) ** 2
             if d2 < closest:
                 closest, closest_xy = d2, (x, y)
@@ -253,37 +298,44 @@ class MotionPlanner:
             ex = x + c * e0 - sn * e1
             ey = y + sn * e0 + c * e1
             eyaw = (yaw + e2 + math.pi) % two_pi - math.pi
-            on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
             kx = ((ex - xmin) * inv_cell).astype(np.int64)
             ky = ((ey - ymin) * inv_cell).astype(np.int64)
             kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
-            keys = np.where(on_map, (kx * ny + ky) * nb + kb, 0)
-            g2 = nodes.g[n] + costs
-            seen = state[keys]
-            idx = np.flatnonzero(on_map & ((seen == 0) | ((seen == 1) & (g2 < best[keys]))))
+            keys = (kx * ny + ky) * nb + kb
+            g2 = node_g[n] + costs
+            if inner_x0 <= x < inner_x1 and inner_y0 <= y < inner_y1:  # every end is on the map
+                known = best[keys]
+                idx = np.flatnonzero((known == 0.0) | (g2 < known))
+            else:
+                on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
+                keys[~on_map] = 0
+                known = best[keys]
+                idx = np.flatnonzero(on_map & ((known == 0.0) | (g2 < known)))
             if idx.size == 0:
                 continue
             idx = self._collision_free(x, y, c, sn, idx, escape=n == root)
             if idx.size == 0:
                 continue
-            k_new, g_new = keys[idx], g2[idx]
+            k_new = keys[idx]
             if idx.size > 1:
-                # Two primitives landing in one cell: keep the cheaper.
-                order = np.lexsort((g_new, k_new))
-                keep = order[np.concatenate([[True], k_new[order[1:]] != k_new[order[:-1]]])]
-                idx, k_new, g_new = idx[keep], k_new[keep], g_new[keep]
-            poses = np.empty((idx.size, 3))
-            poses[:, 0], poses[:, 1], poses[:, 2] = ex[idx], ey[idx], eyaw[idx]
-            f_new = g_new + heuristic(poses[:, :2])
+                # Successors in key order; of two primitives landing in one cell, the cheaper.
+                order = np.lexsort((g2[idx], k_new))
+                idx, k_new = idx[order], k_new[order]
+                repeated = k_new[1:] == k_new[:-1]
+                if repeated.any():
+                    keep = np.concatenate([[True], ~repeated])
+                    idx, k_new = idx[keep], k_new[keep]
+            g_new, px, py = g2[idx], ex[idx], ey[idx]
+            f_new = g_new + estimate(px, py)
             finite = np.isfinite(f_new)  # the grid heuristic proves some cells cannot reach the goal
             if not finite.all():
                 idx, k_new, g_new, f_new = idx[finite], k_new[finite], g_new[finite], f_new[finite]
-                poses = poses[finite]
-            state[k_new] = 1
+                px, py = px[finite], py[finite]
             best[k_new] = g_new
-            first = nodes.add(poses, g_new, k_new, n, idx)
-            for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_new.tolist(), strict=True)):
-                heapq.heappush(heap, (fj, -gj, first + j))
+            g_list = g_new.tolist()
+            first = nodes.add(px.tolist(), py.tolist(), eyaw[idx].tolist(), g_list, k_new.tolist(), n, idx.tolist())
+            for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_list, strict=True)):
+                push(heap, (fj, -gj, first + j))
         if goal_node < 0:
             self._fail_exhausted(expansions, closest, closest_xy, goal_xy)
         return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
@@ -304,15 +356,29 @@ class MotionPlanner:
         """The primitives among ``idx`` whose collision samples, placed at pose (x, y, atan2(s, c)), are all free.
         From the plan's start (``escape``) or a pose outside traversable space, a sample may instead be no nearer
         to an obstacle than the pose (the costmap's escape rule)."""
-        here = self._cell_index(x, y)
-        if not escape and self._deep[here]:
-            return idx
-        wx = x + c * self._px[idx] - s * self._py[idx]
-        wy = y + s * self._px[idx] + c * self._py[idx]
+        inv_res = 1.0 / self.costmap.resolution
+        ox, oy = self._origin
+        here = int((y - oy) * inv_res) * self._width + int((x - ox) * inv_res)
+        slack = self._slack[here]
+        if not escape and slack >= 0.0:
+            if slack >= self._reach_all:
+                return idx
+            near = self._reach[idx] > slack  # only these may reach a blocked cell
+            if not near.all():
+                ok = ~near
+                ok[near] = self._free[self._cell_index(*self._samples(x, y, c, s, idx[near]))].all(axis=1)
+                return idx[ok]
+        wx, wy = self._samples(x, y, c, s, idx)
         free = self._free[self._cell_index(wx, wy)]
         if not escape and bool(self._free[here]):
             return idx[free.all(axis=1)]
         return idx[self._escaping(x, y, wx, wy, free).all(axis=1)]
+
+    def _samples(self, x: float, y: float, c: float, s: float, idx: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
+        """Map-frame x and y (len(idx), S) of the collision samples of the primitives ``idx`` at pose
+        (x, y, atan2(s, c))."""
+        px, py = (self._px, self._py) if idx.size == len(self._px) else (self._px[idx], self._py[idx])
+        return x + c * px - s * py, y + s * px + c * py
 
     def _escaping(
         self, x: float, y: float, wx: FloatArray, wy: FloatArray, free: NDArray[np.bool_]
@@ -346,28 +412,6 @@ class MotionPlanner:
         ky = min(max(int((y - ymin) * inv_cell), 0), ny - 1)
         kb = int(np.rint((yaw + math.pi) * (nb / (2.0 * math.pi)))) % nb
         return (kx * ny + ky) * nb + kb
-
-    def _heuristic(self, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> Callable[[FloatArray], FloatArray]:
-        """A function of map-frame points (n, 2) -> (n,) estimated cost to the goal region."""
-        s = self.settings
-        scale = s.heuristic_weight * self.cost_per_metre
-        tol = s.xy_tolerance
-        bound = self._obstacle_bound if s.heuristic == "grid" else None
-        table = bound.table(goal_xy, tol) if bound is not None else None
-
-        def estimate(xy: FloatArray) -> FloatArray:
-            if s.heuristic == "none":
-                h = np.zeros(len(xy))
-            else:
-                h = np.maximum(np.hypot(xy[:, 0] - goal_xy[0], xy[:, 1] - goal_xy[1]) - tol, 0.0)
-            if bound is not None and table is not None:
-                rows, cols = bound.cell_of(xy)
-                h = np.maximum(h, table[np.clip(rows, 0, table.shape[0] - 1), np.clip(cols, 0, table.shape[1] - 1)])
-            if penalty is not None:
-                h = h + penalty.value_at(xy)
-            return scale * h
-
-        return estimate
 
     @cached_property
     def _obstacle_bound(self) -> ObstacleBound:
@@ -454,17 +498,17 @@ class MotionPlanner:
         n = goal_node
         while nodes.parent[n] >= 0:
             chain.append(n)
-            n = int(nodes.parent[n])
+            n = nodes.parent[n]
         steps = []
         for n in reversed(chain):
-            i = int(nodes.prim[n])
+            i = nodes.prim[n]
             prim = self.primitives.primitives[i]
-            begin = nodes.pose[int(nodes.parent[n])]
+            begin = nodes.pose(nodes.parent[n])
             steps.append(
                 PlanStep(
                     cluster_id=int(self.primitives.ids[i]),
                     start_pose=begin,
-                    end_pose=nodes.pose[n],
+                    end_pose=nodes.pose(n),
                     commands=prim.commands,
                     dt=prim.dt,
                     path=se2_compose(begin, prim.path),
@@ -475,7 +519,7 @@ class MotionPlanner:
             start=start_pose,
             goal=(float(goal_xy[0]), float(goal_xy[1]), goal_yaw),
             steps=tuple(steps),
-            cost=float(nodes.g[goal_node]),
+            cost=nodes.g[goal_node],
             expansions=expansions,
             planning_time=elapsed,
             settings=self.settings.to_dict(),

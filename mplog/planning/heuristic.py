@@ -51,6 +51,7 @@ class ObstacleBound:
         reachable[:rows, :cols] = costmap.clearance >= costmap.robot_radius - res / math.sqrt(2.0)
         self.open = reachable.reshape(rc, f, cc, f).any(axis=(1, 3))
         self._tables: OrderedDict[tuple[float, float, float], FloatArray] = OrderedDict()
+        self._flat: OrderedDict[tuple[float, float, float], FloatArray] = OrderedDict()
 
     def table(self, goal_xy: FloatArray, tolerance: float) -> FloatArray:
         """(rows, cols) of the coarse grid: a lower bound (metres, inf if unreachable) on the path length from any
@@ -74,6 +75,18 @@ class ObstacleBound:
         if len(self._tables) > CACHED_GOALS:
             self._tables.popitem(last=False)
         return result
+
+    def flat_table(self, goal_xy: FloatArray, tolerance: float) -> FloatArray:
+        """``table`` padded by one cell copying its edge and raveled, for the planner's inline lookup: the bound at
+        a point with coarse row ``r`` and column ``c`` (one off the grid at most) is at ``(r + 1) * (cols + 2) + c +
+        1``, the value of the nearest cell of the grid, as ``table`` clipped would give."""
+        key = (float(goal_xy[0]), float(goal_xy[1]), float(tolerance))
+        if key not in self._flat:
+            self._flat[key] = np.pad(self.table(goal_xy, tolerance), 1, mode="edge").ravel()
+            if len(self._flat) > CACHED_GOALS:
+                self._flat.popitem(last=False)
+        self._flat.move_to_end(key)
+        return self._flat[key]
 
     def cell_of(self, xy: FloatArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Row and column in the coarse grid of map-frame points (n, 2); may be off the grid."""

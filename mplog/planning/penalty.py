@@ -97,6 +97,19 @@ class PenaltyGrid:
         values = self.values[np.clip(rc[..., 0], 0, rows - 1), np.clip(rc[..., 1], 0, cols - 1)]
         return np.where(inside, values, 0.0)
 
+    def padded_over(self, extent: tuple[float, float, float, float]) -> tuple[FloatArray, int, int, int]:
+        """beta on a zero-padded copy of the grid that holds every cell of a point in ``extent`` (xmin, xmax, ymin,
+        ymax), raveled, with its width and the row and column of this grid's cell (0, 0) in it: the planner's
+        lookup without bounds handling, equal to ``value_at`` everywhere in ``extent``."""
+        rows, cols = self.shape
+        r_lo, c_lo = self._frame.cell_of([extent[0], extent[2]])
+        r_hi, c_hi = self._frame.cell_of([extent[1], extent[3]])
+        r0, c0 = max(0, 1 - int(r_lo)), max(0, 1 - int(c_lo))
+        height, width = max(rows, int(r_hi) + 2) + r0, max(cols, int(c_hi) + 2) + c0
+        padded = np.zeros((height, width))
+        padded[r0 : r0 + rows, c0 : c0 + cols] = self.values
+        return padded.ravel(), width, r0, c0
+
     def _lay(self, failure: Failure) -> None:
         """Add one failure's cone to the cells within its radius."""
         (x, y), r = failure.xy, failure.radius
