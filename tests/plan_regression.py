@@ -43,11 +43,12 @@ def cases() -> Iterator[Case]:
     """Every recorded query, with its planner (built once per map, library and settings)."""
     radius = Robot.load("jackal").footprint_radius
     libraries = {"designed": kinematic_library(40), "learned": learned_library(40)}
+    unclocked = {"time_limit": 1e9}  # bounded by expansions only, so a loaded machine plans the same
     variants = {
-        "grid": PlannerSettings(max_expansions=8000),
-        "euclidean": PlannerSettings(heuristic="euclidean", max_expansions=8000),
-        "weight1": PlannerSettings(heuristic_weight=1.0, max_expansions=8000),
-        "none": PlannerSettings(heuristic="none", max_expansions=1000),  # Dijkstra: the first query only
+        "grid": PlannerSettings(max_expansions=8000, **unclocked),
+        "euclidean": PlannerSettings(heuristic="euclidean", max_expansions=8000, **unclocked),
+        "weight1": PlannerSettings(heuristic_weight=1.0, max_expansions=8000, **unclocked),
+        "none": PlannerSettings(heuristic="none", max_expansions=1000, **unclocked),  # Dijkstra: the first query only
     }
     for seed, (world_name, apart) in enumerate((("lab", (2.5, 4.5)), ("open", (2.5, 6.0)), ("warehouse", (2.5, 6.0)))):
         costmap = Costmap.from_world(World.load(world_name), radius)
