@@ -10,8 +10,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-
-api = pytest.importorskip("mypy.api", reason="mypy is in the test extra: pip install -e '.[test]'")
+from mypy import api  # in the test extra: a missing mypy fails here rather than skipping the check
 
 REPO = Path(__file__).resolve().parents[1]
 
