@@ -32,6 +32,42 @@ def test_folder_layout_names_the_robot(tmp_path: Path) -> None:
         collect_logs([tmp_path])
 
 
+def _named_bag(path: Path, robot: str | None) -> Path:
+    """A tiny real bag whose metadata names ``robot`` (nothing for None)."""
+    from mplog.io.bag_writer import BagWriter
+
+    with BagWriter(path, custom_data={"robot_name": robot} if robot else None) as bag:
+        bag.add_topic("/cmd_vel", "geometry_msgs/msg/Twist")
+        bag.write("/cmd_vel", 1_000_000_000, bag.messages.twist(0.5, 0.0))
+    return path
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".db3"])
+def test_a_rosbag2_bag_names_its_robot_in_its_metadata(tmp_path: Path, suffix: str) -> None:
+    from mplog.io.bag_metadata import robot_name
+
+    named = _named_bag(tmp_path / f"named{suffix}", "delta")
+    plain = _named_bag(tmp_path / f"plain{suffix}", None)
+    assert robot_name(named) == "delta" and robot_name(plain) is None
+    logs = collect_logs([named, plain], robot_name="gamma")  # the bag's own name first, --robot-name for the rest
+    assert [(log.path.name, log.robot) for log in logs] == [(named.name, "delta"), (plain.name, "gamma")]
+    with pytest.raises(InputError, match="--custom-data robot_name=NAME"):
+        collect_logs([plain])
+
+
+def test_a_folder_layout_outranks_the_bag_s_metadata_and_damage_is_no_name(tmp_path: Path) -> None:
+    from mplog.io.bag_metadata import robot_name
+
+    _named_bag(tmp_path / "alpha" / "a.mcap", "delta")
+    (log,) = collect_logs([tmp_path])
+    assert log.robot == "alpha"
+    ros1 = _named_bag(tmp_path / "x.bag", None)
+    assert robot_name(ros1) is None
+    torn = tmp_path / "torn.mcap"
+    torn.write_bytes((tmp_path / "alpha" / "a.mcap").read_bytes()[:40])
+    assert robot_name(torn) is None
+
+
 def test_manifest_rows_dates_and_errors(tmp_path: Path) -> None:
     _bag(tmp_path / "logs" / "a.mcap")
     manifest = tmp_path / "manifest.csv"

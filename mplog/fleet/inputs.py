@@ -2,7 +2,8 @@
 
 Logs come from a manifest CSV (``path,robot,recorded_at``), from folders searched recursively (the
 robot is the first folder below the one given: ``FLEET/ROBOT/...``) or from single files, and the robot
-of a log found neither way is ``--robot-name``. A log's date is the manifest's, else the bag's own start
+of a log found neither way is the one its own metadata names (rosbag2 ``custom_data`` ``robot_name``), else
+``--robot-name``. A log's date is the manifest's, else the bag's own start
 time. Every problem with the list itself (an empty fleet, a missing file, a bad date, two robots claiming
 one log) is an ``InputError`` before any work starts.
 """
@@ -15,6 +16,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from mplog.errors import InputError
+from mplog.io import bag_metadata
 from mplog.report.logs import BAG_SUFFIXES
 
 MANIFEST_COLUMNS = ("path", "robot", "recorded_at")
@@ -98,11 +100,15 @@ def collect_logs(paths: list[Path], robot_name: str | None = None) -> list[Fleet
 
 
 def _robot_or_fail(bag: Path, robot_name: str | None) -> str:
+    """The robot the bag's own metadata names (``custom_data`` robot_name), else ``--robot-name``."""
+    named = bag_metadata.robot_name(bag)
+    if named:
+        return named
     if robot_name:
         return robot_name
     raise InputError(
-        f"{bag}: cannot tell which robot recorded it; put it under a ROBOT/ folder, list it in a manifest CSV "
-        "or give --robot-name"
+        f"{bag}: cannot tell which robot recorded it; put it under a ROBOT/ folder, list it in a manifest CSV, "
+        "record it with --custom-data robot_name=NAME or give --robot-name"
     )
 
 

@@ -85,8 +85,11 @@ class BagWriter:
     ...     bag.write("/cmd_vel", 1_000_000_000, bag.messages.twist(0.5, 0.0))
     """
 
-    def __init__(self, path: str | Path, fmt: str | None = None) -> None:
+    def __init__(self, path: str | Path, fmt: str | None = None, custom_data: dict[str, str] | None = None) -> None:
+        """``custom_data``: key-value metadata for rosbag2 bags (``robot_name``, as ``ros2 bag record --custom-data``
+        writes it); a ROS 1 bag has nowhere to keep it."""
         self.path = Path(path)
+        self.custom_data = dict(custom_data or {})
         self.format = bag_format_for(self.path, fmt)
         self.ros1 = self.format == "bag1"
         self.typestore = get_typestore(Stores.ROS1_NOETIC if self.ros1 else Stores.ROS2_HUMBLE)
@@ -111,6 +114,9 @@ class BagWriter:
             plugin = StoragePlugin.MCAP if self.format == "mcap" else StoragePlugin.SQLITE3
             self._writer = Writer2(self._tmpdir / self.path.stem, version=9, storage_plugin=plugin)
         self._writer.open()
+        if not self.ros1:
+            for key, value in self.custom_data.items():
+                self._writer.set_custom_data(key, value)
         return self
 
     def __exit__(

@@ -74,7 +74,12 @@ def synthesize_fleet(
         for day in range(days):
             seed = base.seed * 100_000 + index * 1000 + day
             path = Path(robot.name) / f"day{day:02d}.mcap"
-            synthesize(replace(base, seed=seed, faults=robot.faults(day)), output / path, "mcap")
+            synthesize(
+                replace(base, seed=seed, faults=robot.faults(day)),
+                output / path,
+                "mcap",
+                custom_data={"robot_name": robot.name},
+            )
             writer.writerow((path.as_posix(), robot.name, (FIRST_DAY + timedelta(days=day)).isoformat()))
             if on_log is not None:
                 on_log()

@@ -199,8 +199,10 @@ def synthesize(
     output: str | Path,
     fmt: str | None = None,
     on_progress: Callable[[float], None] | None = None,
+    custom_data: dict[str, str] | None = None,
 ) -> SynthSummary:
-    """Simulate ``settings`` and write the bag to ``output`` (format from ``fmt`` or the suffix)."""
+    """Simulate ``settings`` and write the bag to ``output`` (format from ``fmt`` or the suffix); ``custom_data``
+    goes into a rosbag2 bag's metadata (``BagWriter``)."""
     wall_start = time.perf_counter()
     timings = {"sim": 0.0, "driver": 0.0, "lidar": 0.0, "write": 0.0}
     s = settings
@@ -222,7 +224,7 @@ def synthesize(
     collisions = 0
     path_length = 0.0
     output = Path(output)
-    with BagWriter(output, fmt) as bag:
+    with BagWriter(output, fmt, custom_data) as bag:
         for topic, msgtype in s.topics().items():
             bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
         _write_latched(bag, s, extrinsic)
