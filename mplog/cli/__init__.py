@@ -20,6 +20,7 @@ from mplog.cli import (
     bench_adapt,  # noqa: F401
     bench_dwa,  # noqa: F401
     bench_extract,  # noqa: F401
+    bench_fleet,  # noqa: F401
     bench_fuzz,  # noqa: F401
     bench_mppi,  # noqa: F401
     bench_navigate,  # noqa: F401

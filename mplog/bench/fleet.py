@@ -1,0 +1,76 @@
+"""``mplog bench fleet``: what the Dask engine costs and gains over extracting a fleet's logs one after another.
+
+The same logs three ways, each into a fresh fleet folder: a plain loop calling the task function
+(``mplog.fleet.task.process_log``) in this process, then ``mplog fleet extract`` on a LocalCluster of each
+worker count asked for. Wall time (includes starting the cluster and each worker's first imports) and the
+tasks' own CPU time are reported; the speed-up is the 1-worker wall time over each one's, the engine's overhead
+is the 1-worker wall time over the loop's.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from mplog.fleet.inputs import FleetLog
+from mplog.fleet.store import FleetSettings, content_hash, log_folder
+
+
+@dataclass(frozen=True)
+class FleetTiming:
+    how: str
+    """``loop`` or ``dask, N workers``."""
+    workers: int
+    wall: float
+    task_cpu: float
+    failed: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def time_loop(logs: Sequence[FleetLog], settings: FleetSettings) -> FleetTiming:
+    """Every log through the task function, one after another, in this process."""
+    from mplog.fleet.task import process_log
+
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-fleet-loop-") as folder:
+        start = time.perf_counter()
+        outcomes = [
+            process_log(str(log.path), str(log_folder(Path(folder), content_hash(log.path), settings)), settings)
+            for log in logs
+        ]
+        wall = time.perf_counter() - start
+    return FleetTiming("loop", 1, wall, sum(o.seconds for o in outcomes), sum(not o.ok for o in outcomes))
+
+
+def time_dask(logs: Sequence[FleetLog], settings: FleetSettings, workers: int) -> FleetTiming:
+    """``mplog fleet extract`` on a fresh LocalCluster of ``workers`` processes, into a fresh fleet folder."""
+    from mplog.fleet.extract import fleet_extract
+
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-fleet-dask-") as folder:
+        run = fleet_extract(list(logs), Path(folder), settings, workers=workers)
+    return FleetTiming(f"dask, {workers} workers", workers, run.wall_seconds, run.task_cpu_seconds, len(run.failed))
+
+
+def summarize(timings: Sequence[FleetTiming]) -> dict[str, Any]:
+    """Speed-up of every Dask run over the 1-worker one and the 1-worker run's overhead over the loop (medians
+    over repeats of each)."""
+    import statistics
+
+    def median_wall(how: str) -> float | None:
+        walls = [t.wall for t in timings if t.how == how]
+        return statistics.median(walls) if walls else None
+
+    one = median_wall("dask, 1 workers")
+    loop = median_wall("loop")
+    hows = list(dict.fromkeys(t.how for t in timings))
+    walls = {how: median_wall(how) for how in hows}
+    return {
+        "median_wall": walls,
+        "speedup_over_1_worker": {h: one / w for h, w in walls.items() if one and w and h.startswith("dask")},
+        "overhead_of_1_worker_over_loop": (one / loop - 1.0) if one and loop else None,
+    }
