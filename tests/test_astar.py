@@ -272,16 +272,3 @@ def test_a_goal_behind_a_closed_wall_fails_at_once():
     with pytest.raises(PlanningError, match="no collision-free corridor joins them") as err:
         MotionPlanner(arc_library(), cm).plan((-1.0, 0.0, 0.0), (1.0, 0.0))
     assert "expansions" not in str(err.value)
-
-
-def test_a_search_stopped_at_a_limit_leaves_the_planner_as_new(lab):
-    """Searches share the planner's closed-set array; one that raised must not leak into the next."""
-    _, cm = lab
-    limited = MotionPlanner(arc_library(), cm, PlannerSettings(max_expansions=300, heuristic="none"))
-    with pytest.raises(PlanningError, match="max-expansions"):
-        limited.plan((0.0, 0.0, 0.0), (3.0, -2.0))
-    after = limited.plan((0.0, 0.0, 0.0), (1.0, 0.5))
-    fresh = MotionPlanner(arc_library(), cm, limited.settings).plan((0.0, 0.0, 0.0), (1.0, 0.5))
-    assert [s.cluster_id for s in after.steps] == [s.cluster_id for s in fresh.steps]
-    assert (after.cost, after.expansions) == (fresh.cost, fresh.expansions)
-    assert not limited._best.any()

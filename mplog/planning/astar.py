@@ -176,8 +176,7 @@ class _Estimate:
 
 
 class MotionPlanner:
-    """Plans with one primitive set on one costmap; build once, call ``plan`` for every start and goal (one at a
-    time: searches share the planner's closed-set array)."""
+    """Plans with one primitive set on one costmap; build once, call ``plan`` for every start and goal."""
 
     def __init__(
         self,
@@ -221,7 +220,6 @@ class MotionPlanner:
             self.settings.yaw_bins,
         )
         self._px, self._py = self.primitives.points[..., 0], self.primitives.points[..., 1]
-        self._best = np.zeros(self._cells[0] * self._cells[1] * self._cells[2])  # calloc: paged in where searched
 
     def plan(
         self,
@@ -273,11 +271,10 @@ class MotionPlanner:
         """The A* loop: the nodes, the goal node (-1 if the open list ran dry), the expansions and the closest
         approach (squared distance, point); raises ``PlanningError`` at a limit."""
         s = self.settings
-        _, ny, nb = self._cells
-        # Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed. A successor is kept where it
-        # is unseen or cheaper than the open one: (best == 0) | (g < best). The array is the planner's, zeroed
-        # where a search wrote: a new one per call would page in (and zero) up to 150 MB on a large map.
-        best = self._best
+        # Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed (calloc: lazily paged). A
+        # successor is kept where it is unseen or cheaper than the open one: (best == 0) | (g < best).
+        nx, ny, nb = self._cells
+        best = np.zeros(nx * ny * nb)
         nodes = _Nodes()
         sx, sy, syaw = start_pose.tolist()
         root = nodes.add([sx], [sy], [syaw], [0.0], [self._key(sx, sy, syaw)], -1, [-1])
@@ -294,75 +291,70 @@ class MotionPlanner:
         goal_node = -1
         node_x, node_y, node_yaw, node_g, node_key = nodes.x, nodes.y, nodes.yaw, nodes.g, nodes.key
         pop, push = heapq.heappop, heapq.heappush
-        touched = [np.array([node_key[root]])]
-        try:
-            while heap:
-                _, _, n = pop(heap)
-                key = node_key[n]
-                if best[key] < 0.0:
-                    continue
-                best[key] = -1.0
-                expansions += 1
-                x, y, yaw = node_x[n], node_y[n], node_yaw[n]
-                d2 = (x - gx) ** 2 + (y - gy) ** 2
-                if d2 < closest:
-                    closest, closest_xy = d2, (x, y)
-                if d2 <= tol2 and (goal_yaw is None or abs(float(wrap_angle(yaw - goal_yaw))) <= s.yaw_tolerance):
-                    goal_node = n
-                    break
-                if expansions >= s.max_expansions:
-                    self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
-                if expansions % 64 == 0:
-                    if time.perf_counter() - t0 > s.time_limit:
-                        self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
-                    if on_progress is not None and expansions % 256 == 0:
-                        on_progress(256)
-                # Every primitive's end pose and closed-set cell at once.
-                c, sn = math.cos(yaw), math.sin(yaw)
-                ex = x + c * e0 - sn * e1
-                ey = y + sn * e0 + c * e1
-                eyaw = (yaw + e2 + math.pi) % two_pi - math.pi
-                kx = ((ex - xmin) * inv_cell).astype(np.int64)
-                ky = ((ey - ymin) * inv_cell).astype(np.int64)
-                kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
-                keys = (kx * ny + ky) * nb + kb
-                g2 = node_g[n] + costs
-                if inner_x0 <= x < inner_x1 and inner_y0 <= y < inner_y1:  # every end is on the map
-                    known = best[keys]
-                    idx = np.flatnonzero((known == 0.0) | (g2 < known))
-                else:
-                    on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
-                    keys[~on_map] = 0
-                    known = best[keys]
-                    idx = np.flatnonzero(on_map & ((known == 0.0) | (g2 < known)))
-                if idx.size == 0:
-                    continue
-                idx = self._collision_free(x, y, c, sn, idx, escape=n == root)
-                if idx.size == 0:
-                    continue
-                k_new = keys[idx]
-                if idx.size > 1:
-                    # Successors in key order; of two primitives landing in one cell, the cheaper.
-                    order = np.lexsort((g2[idx], k_new))
-                    idx, k_new = idx[order], k_new[order]
-                    repeated = k_new[1:] == k_new[:-1]
-                    if repeated.any():
-                        keep = np.concatenate([[True], ~repeated])
-                        idx, k_new = idx[keep], k_new[keep]
-                g_new, px, py = g2[idx], ex[idx], ey[idx]
-                f_new = g_new + estimate(px, py)
-                finite = np.isfinite(f_new)  # the grid heuristic proves some cells cannot reach the goal
-                if not finite.all():
-                    idx, k_new, g_new, f_new = idx[finite], k_new[finite], g_new[finite], f_new[finite]
-                    px, py = px[finite], py[finite]
-                best[k_new] = g_new
-                touched.append(k_new)
-                g_list = g_new.tolist()
-                first = nodes.add(px.tolist(), py.tolist(), eyaw[idx].tolist(), g_list, k_new.tolist(), n, idx.tolist())
-                for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_list, strict=True)):
-                    push(heap, (fj, -gj, first + j))
-        finally:
-            best[np.concatenate(touched)] = 0.0
+        while heap:
+            _, _, n = pop(heap)
+            key = node_key[n]
+            if best[key] < 0.0:
+                continue
+            best[key] = -1.0
+            expansions += 1
+            x, y, yaw = node_x[n], node_y[n], node_yaw[n]
+            d2 = (x - gx) ** 2 + (y - gy) ** 2
+            if d2 < closest:
+                closest, closest_xy = d2, (x, y)
+            if d2 <= tol2 and (goal_yaw is None or abs(float(wrap_angle(yaw - goal_yaw))) <= s.yaw_tolerance):
+                goal_node = n
+                break
+            if expansions >= s.max_expansions:
+                self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
+            if expansions % 64 == 0:
+                if time.perf_counter() - t0 > s.time_limit:
+                    self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+                if on_progress is not None and expansions % 256 == 0:
+                    on_progress(256)
+            # Every primitive's end pose and closed-set cell at once.
+            c, sn = math.cos(yaw), math.sin(yaw)
+            ex = x + c * e0 - sn * e1
+            ey = y + sn * e0 + c * e1
+            eyaw = (yaw + e2 + math.pi) % two_pi - math.pi
+            kx = ((ex - xmin) * inv_cell).astype(np.int64)
+            ky = ((ey - ymin) * inv_cell).astype(np.int64)
+            kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
+            keys = (kx * ny + ky) * nb + kb
+            g2 = node_g[n] + costs
+            if inner_x0 <= x < inner_x1 and inner_y0 <= y < inner_y1:  # every end is on the map
+                known = best[keys]
+                idx = np.flatnonzero((known == 0.0) | (g2 < known))
+            else:
+                on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
+                keys[~on_map] = 0
+                known = best[keys]
+                idx = np.flatnonzero(on_map & ((known == 0.0) | (g2 < known)))
+            if idx.size == 0:
+                continue
+            idx = self._collision_free(x, y, c, sn, idx, escape=n == root)
+            if idx.size == 0:
+                continue
+            k_new = keys[idx]
+            if idx.size > 1:
+                # Successors in key order; of two primitives landing in one cell, the cheaper.
+                order = np.lexsort((g2[idx], k_new))
+                idx, k_new = idx[order], k_new[order]
+                repeated = k_new[1:] == k_new[:-1]
+                if repeated.any():
+                    keep = np.concatenate([[True], ~repeated])
+                    idx, k_new = idx[keep], k_new[keep]
+            g_new, px, py = g2[idx], ex[idx], ey[idx]
+            f_new = g_new + estimate(px, py)
+            finite = np.isfinite(f_new)  # the grid heuristic proves some cells cannot reach the goal
+            if not finite.all():
+                idx, k_new, g_new, f_new = idx[finite], k_new[finite], g_new[finite], f_new[finite]
+                px, py = px[finite], py[finite]
+            best[k_new] = g_new
+            g_list = g_new.tolist()
+            first = nodes.add(px.tolist(), py.tolist(), eyaw[idx].tolist(), g_list, k_new.tolist(), n, idx.tolist())
+            for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_list, strict=True)):
+                push(heap, (fj, -gj, first + j))
         return nodes, goal_node, expansions, closest, closest_xy
 
     def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
