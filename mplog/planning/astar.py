@@ -252,9 +252,28 @@ class MotionPlanner:
                 f"corridor joins them for a robot of radius {cm.robot_radius:.2f} m"
             )
         estimate = _Estimate(self, goal_xy, penalty)
-        nx, ny, nb = self._cells
+        nodes, goal_node, expansions, closest, closest_xy = self._search(
+            start_pose, goal_xy, goal_yaw, estimate, t0, on_progress
+        )
+        if goal_node < 0:
+            self._fail_exhausted(expansions, closest, closest_xy, goal_xy)
+        return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
+
+    def _search(
+        self,
+        start_pose: FloatArray,
+        goal_xy: FloatArray,
+        goal_yaw: float | None,
+        estimate: _Estimate,
+        t0: float,
+        on_progress: Callable[[int], None] | None,
+    ) -> tuple[_Nodes, int, int, float, tuple[float, float]]:
+        """The A* loop: the nodes, the goal node (-1 if the open list ran dry), the expansions and the closest
+        approach (squared distance, point); raises ``PlanningError`` at a limit."""
+        s = self.settings
         # Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed (calloc: lazily paged). A
         # successor is kept where it is unseen or cheaper than the open one: (best == 0) | (g < best).
+        nx, ny, nb = self._cells
         best = np.zeros(nx * ny * nb)
         nodes = _Nodes()
         sx, sy, syaw = start_pose.tolist()
@@ -336,9 +355,7 @@ class MotionPlanner:
             first = nodes.add(px.tolist(), py.tolist(), eyaw[idx].tolist(), g_list, k_new.tolist(), n, idx.tolist())
             for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_list, strict=True)):
                 push(heap, (fj, -gj, first + j))
-        if goal_node < 0:
-            self._fail_exhausted(expansions, closest, closest_xy, goal_xy)
-        return self._build_plan(nodes, goal_node, start_pose, goal_xy, goal_yaw, expansions, time.perf_counter() - t0)
+        return nodes, goal_node, expansions, closest, closest_xy
 
     def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
         """Indices into ``primitives`` of those whose whole path is free from ``pose`` as a plan's start (the
