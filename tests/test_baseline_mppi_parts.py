@@ -90,6 +90,42 @@ def test_cost_critic_treats_leaving_the_rolling_window_as_a_collision():
     assert data.costs[0] == 0.0 and data.costs[1] > 1000
 
 
+def test_the_window_holds_the_maps_costs_under_it_and_nothing_beyond():
+    rng = np.random.default_rng(3)
+    for center in [(3.5, 0.0), (-4.6, 4.4), (9.0, -9.0)]:  # beside the box, in a corner, off the map
+        window = _window(center)
+        xy = np.asarray(center) + rng.uniform(-2.0, 2.0, (4000, 2))
+        inside = COSTMAP.window_contains(center, xy)
+        assert inside.any() and not inside.all()
+        np.testing.assert_array_equal(window.contains(xy), inside)
+        expected = np.where(inside, COSTMAP.cost_at(xy), 255)
+        np.testing.assert_array_equal(window.cost_at(xy), expected)
+
+
+def test_cost_critic_lays_footprints_only_until_a_trajectory_collides_and_costs_what_laying_all_would():
+    window = _window((3.5, 0.0))
+    rng = np.random.default_rng(4)
+    trajectories = []
+    for _ in range(60):  # from beside the box towards it, at random speeds and headings
+        yaw = rng.uniform(-0.6, 0.6)
+        trajectories.append(_straight(rng.uniform(-0.9, 0.9), 3.1, v=rng.uniform(0.2, 1.2), yaw=yaw))
+    data = _data(trajectories, window=window, length=3.0)
+    step = S.cost_critic.trajectory_point_step
+    xs, ys, yaws = data.x[:, ::step], data.y[:, ::step], data.yaws[:, ::step]
+    cost = window.cost_at(np.stack([xs, ys], axis=-1)).astype(np.float32)
+    check = cost >= window.circumscribed_cost
+    every = cost == 255
+    every[check] |= window.footprint_cost(np.stack([xs[check], ys[check], yaws[check]], axis=-1)) < 0
+    laid = []
+    real = window.footprint_cost
+    window.footprint_cost = lambda poses: laid.append(len(poses)) or real(poses)  # type: ignore[method-assign]
+    found = critics._footprint_collisions(window, xs, ys, yaws, cost)
+    assert 0 < every.any(axis=1).sum() < len(trajectories)  # some collide, some do not
+    np.testing.assert_array_equal(found.any(axis=1), every.any(axis=1))
+    np.testing.assert_array_equal(found.argmax(axis=1), every.argmax(axis=1))  # the same first collision
+    assert sum(laid) < check.sum()  # poses after a collision were not laid
+
+
 def test_goal_critic_pulls_towards_the_path_end_near_the_goal_only():
     path = _straight(0.0, 0.0, v=1.0, n=20)  # 0.95 m long, ends at (1, 0)
     at_goal = np.tile([1.0, 0.0, 0.0], (T, 1))

@@ -64,7 +64,8 @@ class LocalCostmap:
         self._reach = float(np.max(np.hypot(*self.footprint.T)))
         self._costs_flat = self.costs.ravel()
         self._clearance_flat = costmap.clearance.ravel()
-        self._window_cells = round(self.settings.window / self.resolution)
+        self.window_cells = round(self.settings.window / self.resolution)
+        """Cells along a side of the rolling local window."""
 
     def cost_at(self, xy: ArrayLike) -> NDArray[np.uint8]:
         """Cost of the cells holding map-frame points (..., 2); no information off the map."""
@@ -120,7 +121,7 @@ class LocalCostmap:
         half = 0.5 * self.settings.window
         lo = self.grid.cell_of(np.asarray(center, dtype=float)[:2] - half)
         rc = self.grid.cell_of(xy) - lo
-        n = self._window_cells
+        n = self.window_cells
         return (rc[..., 0] >= 0) & (rc[..., 0] < n) & (rc[..., 1] >= 0) & (rc[..., 1] < n)
 
 

@@ -130,7 +130,9 @@ def run_row(run: RunResult) -> dict[str, Any]:
         row["warmups"] = run.details["warmups"]
     if "recoveries" in run.details:
         row["recoveries"] = list(run.details["recoveries"])
-        row["local_planner_failures"] = run.details["local_planner_failures"]
+        for failures in ("local_planner_failures", "controller_failures"):  # move_base's, Nav2's
+            if failures in run.details:
+                row[failures] = run.details[failures]
         failed = [e for e in run.details.get("events", []) if e.get("event") == "planning failed"]
         row["planning_failures"] = len(failed)
         row["last_planning_failure"] = failed[-1].get("reason", "") if failed else ""

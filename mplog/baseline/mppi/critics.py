@@ -110,11 +110,7 @@ def cost_critic(data: CriticData, s: MppiSettings) -> None:
     xs, ys, yaws = data.x[:, ::step], data.y[:, ::step], data.yaws[:, ::step]
     cost = data.window.cost_at(np.stack([xs, ys], axis=-1)).astype(np.float32)
     if c.consider_footprint:
-        check = (cost >= 1) & ((cost >= data.window.circumscribed_cost) | (data.window.circumscribed_cost < 1))
-        collide = cost == NO_INFORMATION
-        if check.any():
-            laid = data.window.footprint_cost(np.stack([xs[check], ys[check], yaws[check]], axis=-1))
-            collide[check] |= laid < 0  # -1 lethal under an edge, -2 unknown
+        collide = _footprint_collisions(data.window, xs, ys, yaws, cost)
     else:
         collide = (cost == LETHAL) | (cost == INSCRIBED) | (cost == NO_INFORMATION)
     collided = collide.any(axis=1)
@@ -126,6 +122,40 @@ def cost_critic(data: CriticData, s: MppiSettings) -> None:
     repulsive = np.where(collided, np.float32(c.collision_cost), repulsive)
     _add(data, repulsive / np.float32(xs.shape[1]), c.cost_weight / 254.0, c.cost_power)
     data.fail_flag = bool(collided.all())
+
+
+FOOTPRINT_BLOCK = 4
+"""Poses per trajectory whose footprints are laid at once before dropping the trajectories that collided."""
+
+
+def _footprint_collisions(window: RollingWindow, xs: Array, ys: Array, yaws: Array, cost: Array) -> NDArray[np.bool_]:
+    """(B, P) whether each pose collides with the footprint considered: unknown (off the window), or a footprint
+    that touches a lethal cell or unknown space, laid only where the point's cost says it could (at or above
+    the circumscribed cost).
+
+    CostCritic::score stops a trajectory at its first collision, so a footprint is laid only for poses that
+    come before every collision found so far (poses go in blocks of ``FOOTPRINT_BLOCK``): later poses cannot
+    change the trajectory's cost. In a narrow aisle most sampled trajectories collide, and this saves most of
+    the footprints; a pose left unchecked is marked free, which no cost reads.
+    """
+    circumscribed = window.circumscribed_cost
+    collide = cost == NO_INFORMATION
+    check = (cost >= 1) & ((cost >= circumscribed) | (circumscribed < 1))
+    steps = np.arange(cost.shape[1])
+    first_unknown = np.where(collide.any(axis=1), collide.argmax(axis=1), cost.shape[1])
+    check &= steps < first_unknown[:, None]
+    alive = check.any(axis=1)
+    for start in range(0, cost.shape[1], FOOTPRINT_BLOCK):
+        block = slice(start, start + FOOTPRINT_BLOCK)
+        need = check[:, block] & alive[:, None]
+        if not need.any():
+            continue
+        laid = window.footprint_cost(np.stack([xs[:, block][need], ys[:, block][need], yaws[:, block][need]], -1))
+        hit = np.zeros_like(need)
+        hit[need] = laid < 0  # -1 lethal under an edge, -2 unknown
+        collide[:, block] |= hit
+        alive &= ~hit.any(axis=1)
+    return collide
 
 
 def goal_critic(data: CriticData, s: MppiSettings) -> None:
