@@ -1,4 +1,5 @@
-"""``mplog experiment table1`` and ``suite`` end to end on a tiny configuration; the suite's draws; helpers.
+"""``mplog experiment table1`` and ``suite`` end to end on a tiny configuration with their three default arms
+(ours, move_base with the DWA, Nav2 with MPPI); the suite's draws; helpers.
 
 The healthy log is 20 s with a coarse lidar (4 degrees), clustered into about 10: enough motion primitives
 to plan with, built once for the module in a shared cache (the second command finds it there).
@@ -60,15 +61,18 @@ def _table1(out, cache, *extra: str) -> str:
 @pytest.mark.slow
 def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     stdout = _table1(tmp_path / "a", cache)
-    assert stdout.startswith("Table I: 1 case; ") and stdout.count("\n") == 1
+    assert stdout.startswith("Table I: 1 case; within 0.25 m: ours ") and stdout.count("\n") == 1
+    assert ", move_base (DWA) " in stdout and ", Nav2 (MPPI) " in stdout
     doc = json.loads((tmp_path / "a" / "table1.json").read_text())
     assert doc["format"] == "mplog.table1" and doc["mplog_version"] == __version__ and doc["seed"] == 0
     assert doc["command"].startswith("mplog experiment table1 --output ") and "--condition left" in doc["command"]
     assert doc["library"]["cached"] and doc["library"]["clusters"] == len(library)
+    assert list(doc["arms"]) == ["ours", "dwa", "mppi"]
     rows = doc["rows"]
     assert [(r["condition"], r["method"], r["goal"]) for r in rows] == [
-        ("left", "dwa", [3, 2]),
         ("left", "ours", [3, 2]),
+        ("left", "dwa", [3, 2]),
+        ("left", "mppi", [3, 2]),
     ]
     for row in rows:
         assert row["faults"]["left_speed_cap"] == 5.0 and row["faults"]["right_speed_cap"] is None
@@ -78,18 +82,23 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
         assert row["success"] == (row["reached"] and row["collision_samples"] == 0)
         assert row["stop_tolerance"] == 0.15 and row["time_limit"] == 8.0
         assert 0.0 < row["run_time"] <= 8.0 + 0.6 and row["path_length"] > 0.5  # mp stops for 0.5 s at the end
-    assert "adaptation" in rows[1] and "recoveries" in rows[0]
-    at = rows[0]["at_ours_end"]
-    assert at["ours_ended_at"] == rows[1]["run_time"]
-    assert at["t"] == pytest.approx(min(rows[1]["run_time"], rows[0]["run_time"]))
+    ours, dwa, mppi = rows
+    assert "adaptation" in ours and "local_planner_failures" in dwa and "controller_failures" in mppi
+    assert "at_ours_end" not in ours
+    for baseline in (dwa, mppi):  # the paper's recording rule, for every baseline
+        at = baseline["at_ours_end"]
+        assert at["ours_ended_at"] == ours["run_time"]
+        assert at["t"] == pytest.approx(min(ours["run_time"], baseline["run_time"]))
     assert doc["library"]["clustering"]["action"] == "cluster"  # the clustering's history entry
     md = (tmp_path / "a" / "table1.md").read_text()
-    assert f"| Left Constrained | (3, 2) | {rows[1]['run_time']:.2f} | " in md  # ours' end, not the DWA's
+    assert md.startswith("# Table I reproduced: ours against move_base (DWA) and Nav2 (MPPI) under degraded")
+    for label in ("move_base (DWA)", "Nav2 (MPPI)"):  # ours' end, not the baseline's
+        assert f"| Left Constrained | (3, 2) | {ours['run_time']:.2f} | {label} | " in md
     assert f"Seed 0, mplog {__version__}" in md and doc["command"] in md
     paper = PAPER[("left", "dwa", (3.0, 2.0))]
-    ours = rows[0]
-    assert f"| {paper[0]:.2f} / {ours['path_length']:.2f} |" in md  # the paper's number beside ours
-    assert f"| {paper[4]} / **{int(ours['success'])}** |" in md
+    assert f"| move_base (DWA) | (3, 2) | {paper[0]:.2f} / {dwa['path_length']:.2f} |" in md  # the paper beside ours
+    assert f"| {paper[4]} / **{int(dwa['success'])}** |" in md
+    assert f"| Nav2 (MPPI) | (3, 2) | - / {mppi['path_length']:.2f} |" in md  # the paper had no MPPI
     for name in ("wheels_left.png", "paths_left.png"):
         assert (tmp_path / "a" / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"figures/{name}" in md
@@ -101,6 +110,10 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
         return [{k: v for k, v in r.items() if k not in ("wall_time", "cpu_time")} for r in d["rows"]]
 
     assert numbers(again) == numbers(doc)
+    # Any arms, ours among them; a run of two arms has their rows only.
+    _table1(tmp_path / "c", cache, "--arms", "dwa,ours")
+    two = json.loads((tmp_path / "c" / "table1.json").read_text())
+    assert [r["method"] for r in two["rows"]] == ["dwa", "ours"] and numbers(two) == numbers(doc)[1::-1]
 
 
 @pytest.mark.slow
@@ -108,17 +121,24 @@ def test_suite_end_to_end(tmp_path, cache, library) -> None:
     out = tmp_path / "suite"
     stdout = _run(["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(cache), *TINY, "-j", "2"])
     assert stdout.startswith("suite: 2 scenarios in lab, open; ") and stdout.count("\n") == 1
+    assert "m without collision: ours " in stdout and ", move_base (DWA) " in stdout and ", Nav2 (MPPI) " in stdout
     doc = json.loads((out / "suite.json").read_text())
-    assert doc["format"] == "mplog.suite" and doc["n"] == 2
+    assert doc["format"] == "mplog.suite" and doc["n"] == 2 and list(doc["arms"]) == ["ours", "dwa", "mppi"]
     assert [s["world"] for s in doc["scenarios"]] == ["lab", "open"]
-    assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [(0, "dwa"), (0, "ours"), (1, "dwa"), (1, "ours")]
+    assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [
+        (i, arm) for i in (0, 1) for arm in ("ours", "dwa", "mppi")
+    ]
     total = next(f for f in doc["families"] if f["family"] == "all")
-    assert total["ours"]["runs"] == 2 and total["ours"]["successes"] == sum(r["success"] for r in doc["runs"][1::2])
+    for k, arm in enumerate(("ours", "dwa", "mppi")):
+        mine = doc["runs"][k::3]
+        assert total[arm]["runs"] == 2 and total[arm]["successes"] == sum(r["success"] for r in mine)
     # The scenarios are the ones the library draws (the command drew them the same way).
     drawn = draw_scenarios(2, 0, library.robot)
     assert json.loads(json.dumps([s.to_dict() for s in drawn])) == doc["scenarios"]
     md = (out / "suite.md").read_text()
     assert "| **all** | 2 |" in md and "suite.png" in md
+    assert "| ours: success |" in md and "| move_base (DWA): success |" in md and "| Nav2 (MPPI): success |" in md
+    assert "| limit (s) | ours | move_base (DWA) | Nav2 (MPPI) |" in md
     assert (out / "suite.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
@@ -221,6 +241,9 @@ def test_cache_key_follows_the_spec() -> None:
         (["table1", "--condition", "sideways"], "condition"),
         (["table1", "--goal", "3"], "--goal"),
         (["table1", "--localization", "gps"], "--localization"),
+        (["table1", "--arms", "dwa,mppi"], "include ours"),
+        (["table1", "--arms", "teleport"], "unknown arm 'teleport'"),
+        (["suite", "--arms", ","], "--arms: give one or more of"),
         (["suite", "--n", "0"], "--n must be at least 1"),
         (["suite", "--duration", "2"], "at least 10 s"),
     ],
@@ -233,7 +256,7 @@ def test_bad_options_are_one_line_errors(args, message, monkeypatch, capsys, tmp
     assert exit_info.value.code == 2 and message in err and err.count("\n") == 1
 
 
-def test_the_suite_explains_normal_navigations_aborts_by_kind():
+def test_the_suite_explains_the_baselines_aborts_by_arm_and_kind():
     def row(i, method, reason, end, failure=""):
         return {"scenario": i, "world": "lab", "method": method, "success": False, "end_reason": reason,
                 "end_point": [*end, 0.0], "last_planning_failure": failure}  # fmt: skip
@@ -245,13 +268,17 @@ def test_the_suite_explains_normal_navigations_aborts_by_kind():
         row(7, "dwa", plan, (0.0, 0.0), "global planner: no path from (0.00, 0.00) to the goal: every way out"),
         row(7, "ours", "no plan: whatever", (0.0, 0.0)),
         row(9, "dwa", "time limit", (0.0, 0.0)),
+        row(9, "mppi", "aborted: controller patience exceeded after 6 recoveries", (3.65, 0.0)),
     ]
     aborts = _aborts(rows, 0.33)
-    assert [a["runs"] for a in aborts] == [1, 2] and aborts[0]["end_reason"] == plan
+    assert [(a["method"], a["runs"]) for a in aborts] == [("dwa", 1), ("dwa", 2), ("mppi", 1)]
+    assert aborts[0]["end_reason"] == plan
     np.testing.assert_allclose(aborts[1]["end_clearance"], [0.25, 0.35], atol=1e-9)
     assert aborts[1]["scenarios"] == [3, 5] and aborts[1]["last_planning_failures"] == {}
-    text = "\n".join(_end_reasons({"runs": rows, "aborts": aborts}))
-    assert "aborts for no valid velocity after recoveries (scenarios 3, 5)" in text
+    text = "\n".join(_end_reasons({"runs": rows, "aborts": aborts}, ("ours", "dwa", "mppi")))
+    assert "- move_base (DWA)'s 2 aborts for no valid velocity after recoveries (scenarios 3, 5)" in text
     assert "ended 0.25 to 0.35 m from the nearest obstacle" in text
-    assert "(scenarios 7): move_base ran its recoveries and gave up; the robot ended more than 0.50 m" in text
+    assert "(scenarios 7): it ran its recoveries and gave up; the robot ended more than 0.50 m" in text
+    assert "- Nav2 (MPPI)'s 1 aborts for controller patience exceeded after 6 recoveries (scenarios 9)" in text
+    assert "- Nav2 (MPPI) ended by: aborted 1 (0 within the tolerance)." in text
     assert "the global planner's last failure: global planner: no path from to the goal: every way out (1)" in text

@@ -186,8 +186,8 @@ def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) 
 
         return drive
 
-    monkeypatch.setitem(arms_module.ARMS, "ours", arms_module.Arm("ours", "fake ours", fake("ours", True)))
-    monkeypatch.setitem(arms_module.ARMS, "dwa", arms_module.Arm("dwa", "fake dwa", fake("dwa", False)))
+    monkeypatch.setitem(arms_module.ARMS, "ours", arms_module.Arm("ours", "ours", "fake ours", fake("ours", True)))
+    monkeypatch.setitem(arms_module.ARMS, "dwa", arms_module.Arm("dwa", "dwa", "fake dwa", fake("dwa", False)))
     library = designed_library(ROBOT)
     healthy = HealthyLog(HealthyLogSpec(), tmp_path, library, True, 0.0)
     monkeypatch.setattr(hard_module, "healthy_library", lambda spec, cache: healthy)

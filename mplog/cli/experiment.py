@@ -11,6 +11,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.experiments.arms import DEFAULT_ARMS, METHOD_ARMS, parse_arms
 
 experiment_app = typer.Typer(
     help="Reproduce the paper's Table I, run randomized scenarios and the hard benchmark: every method under the same "
@@ -39,6 +40,7 @@ CONDITION = typer.Option(
 )
 ONE_GOAL = typer.Option(None, "--goal", metavar="X Y", help="Only this goal X Y in metres; default both, 3 2 and 3 -2.")
 JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
+METHOD_ARMS_OPTION = options.arms_option(METHOD_ARMS)
 
 
 def _command(ctx: typer.Context) -> str:
@@ -72,6 +74,7 @@ def _localization(localization: str | None) -> str:
 def table1_command(
     ctx: typer.Context,
     output: Path = TABLE1_OUTPUT,
+    arms: str = METHOD_ARMS_OPTION,
     seed: int = options.SEED,
     condition: list[str] = CONDITION,
     goal: tuple[float, float] | None = ONE_GOAL,
@@ -85,11 +88,12 @@ def table1_command(
     jobs: int = JOBS,
     cache: Path = CACHE,
 ) -> None:
-    """The paper's Table I: both methods to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
+    """The paper's Table I: every arm to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
     from mplog.experiments.healthy_log import HealthyLogSpec
     from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
 
     settings = Table1Settings(
+        arms=parse_arms(arms),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
         goals=(goal,) if goal is not None else GOALS,
@@ -104,7 +108,7 @@ def table1_command(
 
 
 SUITE_OUTPUT = typer.Option(Path("reports/suite"), "--output", "-o", help="Folder for suite.md, suite.json, suite.png.")
-N = typer.Option(50, "--n", help="Scenarios to draw and run (each with both methods).")
+N = typer.Option(50, "--n", help="Scenarios to draw and run (each with every arm).")
 
 
 @experiment_app.command("suite")
@@ -112,6 +116,7 @@ def suite_command(
     ctx: typer.Context,
     n: int = N,
     seed: int = options.SEED,
+    arms: str = METHOD_ARMS_OPTION,
     output: Path = SUITE_OUTPUT,
     duration: float = DURATION,
     clusters: int = CLUSTERS,
@@ -122,13 +127,14 @@ def suite_command(
     jobs: int = JOBS,
     cache: Path = CACHE,
 ) -> None:
-    """Random reachable goals in lab and open under random faults of five families; both methods each time."""
+    """Random reachable goals in lab and open under random faults of five families; every arm each time."""
     from mplog.experiments.healthy_log import HealthyLogSpec
     from mplog.experiments.suite import SuiteSettings, run_suite
 
     settings = SuiteSettings(
         n=n,
         seed=seed,
+        arms=parse_arms(arms),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         localization=_localization(localization),
         stop_tolerance=stop_tolerance,
@@ -143,11 +149,7 @@ HARD_OUTPUT = typer.Option(
     Path("reports/hard"), "--output", "-o", help="Folder for hard.md, hard.json, runs/, figures/."
 )
 HARD_N = typer.Option(28, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
-ARMS = typer.Option(
-    "ours,ours-no-adapt,dwa",
-    "--arms",
-    help="Comma-separated arms: ours, ours-no-adapt, ours-paper, ours-designed, ours-kept, dwa, mppi.",
-)
+HARD_ARMS = options.arms_option(DEFAULT_ARMS)
 WORLDS = typer.Option(
     "warehouse,office,lab,open", "--worlds", help="Comma-separated worlds the scenarios take turns in."
 )
@@ -167,7 +169,7 @@ def hard_command(
     ctx: typer.Context,
     n: int = HARD_N,
     seed: int = options.SEED,
-    arms: str = ARMS,
+    arms: str = HARD_ARMS,
     worlds: str = WORLDS,
     families: str = FAMILIES,
     output: Path = HARD_OUTPUT,
@@ -182,7 +184,6 @@ def hard_command(
 ) -> None:
     """Every arm on the same hard scenarios (tight worlds, severe faults) under one set of rules, with statistics;
     finished runs are kept, so an interrupted run resumes."""
-    from mplog.experiments.arms import parse_arms
     from mplog.experiments.hard import HardSettings, run_hard
     from mplog.experiments.healthy_log import HealthyLogSpec
 

@@ -7,6 +7,7 @@ turns them into the keyword arguments of ``ExtractOptions``.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +131,15 @@ LOCALIZATION = typer.Option(
     "kiss-icp (KISS-ICP on the simulated VLP-16). Default: navigate and bench give mp ground truth and the "
     "baselines wheel odometry (their stacks' default); experiments give every method ground truth.",
 )
+
+
+def arms_option(default: Sequence[str]) -> Any:
+    """``--arms`` of the experiments (one list, one vocabulary: the names of ``mplog.experiments.arms.ARMS``)."""
+    from mplog.experiments.arms import ARMS
+
+    return typer.Option(",".join(default), "--arms", help=f"Comma-separated arms: {', '.join(ARMS)}.")
+
+
 CONSISTENCY_XY = typer.Option(DEFAULT_XY, "--consistency-xy", help="CCDMP/CCCMP position threshold (m), measured.")
 CONSISTENCY_YAW = typer.Option(DEFAULT_YAW, "--consistency-yaw", help="CCDMP/CCCMP heading threshold (rad), measured.")
 

@@ -42,6 +42,8 @@ class ArmInput:
 @dataclass(frozen=True)
 class Arm:
     name: str
+    label: str
+    """Short name for tables and figures."""
     description: str
     drive: Callable[[ArmInput], RunResult]
 
@@ -95,26 +97,46 @@ def _mppi(given: ArmInput) -> RunResult:
 ARMS: dict[str, Arm] = {
     arm.name: arm
     for arm in (
-        Arm("ours", "adaptive MPs: replans after every primitive, votes and adapts the library", _ours({})),
-        Arm("ours-no-adapt", "the same loop without voting: replans from the observed pose", _ours({"adapt": False})),
+        Arm("ours", "ours", "adaptive MPs: replans after every primitive, votes and adapts the library", _ours({})),
+        Arm(
+            "ours-no-adapt",
+            "ours, no voting",
+            "the same loop without voting: replans from the observed pose",
+            _ours({"adapt": False}),
+        ),
         Arm(
             "ours-paper",
+            "ours, the paper's execution",
             "the paper's execution: the plan primitive by primitive, replanning when one is inconsistent or the plan "
             "ends; voting on",
             _ours({"execution": "paper"}),
         ),
         Arm(
             "ours-predict",
+            "ours, predicted candidates",
             "adaptive, plus candidates predicted by a drive model fitted to the primitives driven so far",
             _ours({"predict": True}),
         ),
-        Arm("ours-designed", "adaptive, from the kinematic library instead of the learned one", _ours({}, "designed")),
-        Arm("ours-kept", "adaptive, one library kept through earlier runs of the same robot", _ours_kept),
-        Arm("dwa", "normal navigation: move_base with navfn and the DWA local planner", _dwa),
-        Arm("mppi", "Nav2 with NavFn and the MPPI controller on the nominal model", _mppi),
+        Arm(
+            "ours-designed",
+            "ours, kinematic library",
+            "adaptive, from the kinematic library instead of the learned one",
+            _ours({}, "designed"),
+        ),
+        Arm(
+            "ours-kept",
+            "ours, library kept",
+            "adaptive, one library kept through earlier runs of the same robot",
+            _ours_kept,
+        ),
+        Arm("dwa", "move_base (DWA)", "normal navigation: move_base with navfn and the DWA local planner", _dwa),
+        Arm("mppi", "Nav2 (MPPI)", "Nav2 with NavFn and the MPPI controller on the nominal model", _mppi),
     )
 }
 DEFAULT_ARMS = ("ours", "ours-no-adapt", "dwa")
+"""The hard benchmark's arms unless told otherwise."""
+METHOD_ARMS = ("ours", "dwa", "mppi")
+"""Table I's and the suite's arms unless told otherwise: ours and the two baselines."""
 
 
 def parse_arms(text: str) -> tuple[str, ...]:

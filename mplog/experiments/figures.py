@@ -1,7 +1,8 @@
 """The experiments' figures: wheel speeds and paths per condition (the paper's Figures 8 to 11), the suite's plot.
 
 Colours follow the paper: the wheel speed the planner expected (what the robot's controller commanded) in
-green, the speed the wheels really turned in blue. Paths: normal navigation orange, ours blue.
+green, the speed the wheels really turned in blue. Paths and bars: one colour per arm (``ARM_COLOURS``; ours
+blue, move_base with the DWA orange as in the paper), named by the arm's label.
 """
 
 from __future__ import annotations
@@ -12,18 +13,34 @@ from typing import Any
 
 import numpy as np
 
+from mplog.experiments.arms import ARMS
 from mplog.io.atomic import atomic_path
 from mplog.sim.run_result import RunResult, WheelSpeeds
 from mplog.world import World
 
 EXPECTED, ACTUAL, CAP = "#2ca02c", "#1f5fbf", "#c00000"
-METHOD_COLOURS = {"dwa": "#e07000", "ours": "#1f5fbf"}
-METHOD_LABELS = {"dwa": "normal navigation (move_base + DWA)", "ours": "ours (adaptive MPs)"}
-SHORT_LABELS = {"dwa": "normal navigation", "ours": "ours"}
+ARM_COLOURS = {
+    "ours": "#1f5fbf",
+    "ours-no-adapt": "#7fa7e0",
+    "ours-paper": "#3b9c9c",
+    "ours-predict": "#5f8f3f",
+    "ours-designed": "#8e5fbf",
+    "ours-kept": "#123a75",
+    "dwa": "#e07000",
+    "mppi": "#b03030",
+}
 DPI = 80
 
 Case = tuple[Sequence[float], Mapping[str, RunResult]]
-"""A goal and its runs by method."""
+"""A goal and its runs by arm, in the experiment's order of arms."""
+
+
+def arm_colour(arm: str) -> str:
+    return ARM_COLOURS.get(arm, "grey")
+
+
+def arm_label(arm: str) -> str:
+    return ARMS[arm].label if arm in ARMS else arm
 
 
 def _pyplot() -> Any:
@@ -52,7 +69,7 @@ def plot_condition_wheels(path: str | Path, title: str, cases: Sequence[Case]) -
     plt = _pyplot()
     from matplotlib.lines import Line2D
 
-    rows = [(goal, method, runs[method]) for goal, runs in cases for method in ("dwa", "ours") if method in runs]
+    rows = [(goal, method, run) for goal, runs in cases for method, run in runs.items()]
     fig, axes = plt.subplots(len(rows), 2, figsize=(12, 2.1 * len(rows) + 1.2), squeeze=False, sharey=True)
     handles = [
         Line2D([], [], color=EXPECTED, lw=1.6, label="expected (what the controller commanded)"),
@@ -73,7 +90,7 @@ def plot_condition_wheels(path: str | Path, title: str, cases: Sequence[Case]) -
                 ax.axhline(-cap, color=CAP, lw=0.9, ls=":")
             verdict = "reached" if run.success else "missed"
             ax.set_title(
-                f"{SHORT_LABELS[method]} to {_goal(goal)}, {side} wheels ({verdict}, {run.distance_to_goal:.3f} m)",
+                f"{arm_label(method)} to {_goal(goal)}, {side} wheels ({verdict}, {run.distance_to_goal:.3f} m)",
                 fontsize=10,
             )
             ax.set_ylabel("wheel speed (rad/s)")
@@ -94,7 +111,7 @@ def _draw_world(ax: Any, world: World) -> None:
 
 
 def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequence[Case]) -> Path:
-    """One map per goal with both methods' paths, the start, the goal and its tolerance circle; one scale."""
+    """One map per goal with every arm's path, the start, the goal and its tolerance circle; one scale."""
     plt = _pyplot()
     from matplotlib.patches import Circle
 
@@ -111,13 +128,12 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
         first = next(iter(runs.values()))
         sx, sy, _ = first.start
         gx, gy = goal
-        for method in ("dwa", "ours"):
-            run = runs[method]
+        for method, run in runs.items():
             xy = run.trajectory.poses
             verdict = "reached" if run.success else "missed"
-            label = f"{SHORT_LABELS[method]} ({verdict}, {run.distance_to_goal:.3f} m)"
-            ax.plot(xy[:, 0], xy[:, 1], color=METHOD_COLOURS[method], lw=1.8, label=label)
-            ax.plot(*run.end_point[:2], "x", color=METHOD_COLOURS[method], ms=10, mew=2)
+            label = f"{arm_label(method)} ({verdict}, {run.distance_to_goal:.3f} m)"
+            ax.plot(xy[:, 0], xy[:, 1], color=arm_colour(method), lw=1.8, label=label)
+            ax.plot(*run.end_point[:2], "x", color=arm_colour(method), ms=10, mew=2)
         ax.plot(sx, sy, "o", color="green", ms=8, label="start")
         ax.plot(gx, gy, "*", color=CAP, ms=14, label=f"goal, {first.xy_tolerance:g} m tolerance")
         ax.add_patch(Circle((gx, gy), first.xy_tolerance, fill=False, ec=CAP, ls="--", lw=1.2))
@@ -134,8 +150,14 @@ def plot_condition_paths(path: str | Path, title: str, world: World, cases: Sequ
     return _save(fig, path)
 
 
-def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Sequence[str], tolerance: float) -> Path:
-    """Success rate per fault family and method (bars), and the distance to goal of every run (points, log)."""
+def plot_suite(
+    path: str | Path,
+    rows: Sequence[Mapping[str, Any]],
+    arms: Sequence[str],
+    families: Sequence[str],
+    tolerance: float,
+) -> Path:
+    """Success rate per fault family and arm (bars), and the distance to goal of every run (points, log)."""
     plt = _pyplot()
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -143,23 +165,22 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     fig, (ax_rate, ax_dist) = plt.subplots(1, 2, figsize=(13, 5.6), gridspec_kw={"width_ratios": [1.0, 1.3]})
     x = np.arange(len(families))
     ticks = [f.replace(" ", "\n", 1) for f in families]
-    width = 0.38
+    width = 0.76 / len(arms)
     rng = np.random.default_rng(0)  # jitter of the points only
     every = [tolerance, *(max(float(r["distance_to_goal"]), 1e-3) for r in rows)]
-    for k, method in enumerate(("dwa", "ours")):
-        offset = (k - 0.5) * width
+    for k, method in enumerate(arms):
+        offset = (k - 0.5 * (len(arms) - 1)) * width
         for j, family in enumerate(families):
             mine = [r for r in rows if r["family"] == family and r["method"] == method]
             hits = sum(bool(r["success"]) for r in mine)
             rate = 100.0 * hits / len(mine) if mine else 0.0
-            ax_rate.bar(j + offset, rate, width, color=METHOD_COLOURS[method])
+            ax_rate.bar(j + offset, rate, width, color=arm_colour(method))
             ax_rate.text(j + offset, rate + 1.5, f"{hits}/{len(mine)}", ha="center", va="bottom", fontsize=9)
             d = np.array([max(float(r["distance_to_goal"]), 1e-3) for r in mine])
-            ax_dist.scatter(
-                j + offset + rng.uniform(-0.12, 0.12, d.size), d, s=22, color=METHOD_COLOURS[method], alpha=0.75
-            )
+            jitter = rng.uniform(-0.3 * width, 0.3 * width, d.size)
+            ax_dist.scatter(j + offset + jitter, d, s=22, color=arm_colour(method), alpha=0.75)
             if d.size:
-                ax_dist.plot([j + offset - 0.16, j + offset + 0.16], [np.median(d)] * 2, color="black", lw=1.6)
+                ax_dist.plot([j + offset - 0.4 * width, j + offset + 0.4 * width], [np.median(d)] * 2, "k", lw=1.6)
     ax_rate.set_xticks(x, ticks, fontsize=9)
     ax_rate.set_ylabel(f"success rate (%, ending within {tolerance:g} m)")
     ax_rate.set_ylim(0, 118)
@@ -171,8 +192,8 @@ def plot_suite(path: str | Path, rows: Sequence[Mapping[str, Any]], families: Se
     ax_dist.set_ylabel("distance to goal at the end (m, log scale)")
     ax_dist.set_title("distance to goal of every run (black bar: median)", fontsize=11)
     ax_dist.grid(True, axis="y", color="#dddddd", lw=0.4, which="both")
-    handles = [Patch(color=METHOD_COLOURS[m], label=METHOD_LABELS[m]) for m in ("dwa", "ours")]
+    handles = [Patch(color=arm_colour(m), label=arm_label(m)) for m in arms]
     handles.append(Line2D([], [], color=CAP, ls="--", label=f"success tolerance {tolerance:g} m"))
-    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=10)
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     return _save(fig, path)

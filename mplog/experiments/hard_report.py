@@ -15,18 +15,8 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
-from mplog.experiments.figures import _pyplot, _save
+from mplog.experiments.figures import _pyplot, _save, arm_colour
 from mplog.experiments.stats import mcnemar, success_rate
-
-ARM_COLOURS = {
-    "ours": "#1f5fbf",
-    "ours-no-adapt": "#7fa7e0",
-    "ours-paper": "#3b9c9c",
-    "ours-designed": "#8e5fbf",
-    "ours-kept": "#123a75",
-    "dwa": "#e07000",
-    "mppi": "#b03030",
-}
 
 
 def _quantiles(values: Sequence[float]) -> dict[str, float]:
@@ -225,7 +215,7 @@ def family_figure(
             if not rate.runs:
                 continue
             x = j + (k - 0.5 * (len(arms) - 1)) * width
-            ax_rate.bar(x, 100 * rate.rate, width, color=ARM_COLOURS.get(arm, "grey"), label=label)
+            ax_rate.bar(x, 100 * rate.rate, width, color=arm_colour(arm), label=label)
             label = None
             ax_rate.errorbar(
                 x, 100 * rate.rate, [[100 * (rate.rate - rate.low)], [100 * (rate.high - rate.rate)]], color="black"
@@ -255,7 +245,7 @@ def ablation_figure(path: Path, stats: dict[str, Any], arms: Sequence[str], fami
             if not s["runs"]:
                 continue
             x = j + (k - 0.5 * (len(arms) - 1)) * width
-            ax.bar(x, 100 * s["rate"], width, color=ARM_COLOURS.get(arm, "grey"), label=arm if j == 0 else None)
+            ax.bar(x, 100 * s["rate"], width, color=arm_colour(arm), label=arm if j == 0 else None)
             ax.errorbar(
                 x, 100 * s["rate"], [[100 * (s["rate"] - s["low"])], [100 * (s["high"] - s["rate"])]], color="k"
             )

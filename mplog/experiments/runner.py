@@ -26,9 +26,6 @@ from mplog.experiments.arms import ArmInput, run_arm
 from mplog.experiments.fairness import check_same_rules, rules_of
 from mplog.sim.run_result import NavigationTask, RunResult
 
-METHODS = ("dwa", "ours")
-"""The arms Table I and the suite compare: normal navigation and ours (``mplog.experiments.arms``)."""
-METHOD_NAMES = {"dwa": "normal navigation (move_base + DWA)", "ours": "ours (adaptive MPs)"}
 LOCALIZATIONS = {"ground-truth": "ground-truth", "onboard": "kiss-icp", "wheel-odometry": "wheel-odometry"}
 """``--localization`` -> the localizer every arm gets (``mplog.localization``)."""
 

@@ -1,4 +1,4 @@
-"""Beyond the paper: randomized scenarios in ``lab`` and ``open``, both methods, per fault family.
+"""Beyond the paper: randomized scenarios in ``lab`` and ``open``, every arm, per fault family.
 
 Scenario ``i`` of seed ``S`` is drawn from its own generator (``default_rng([S, i])``), so ``--n 10`` is the
 first ten scenarios of ``--n 50``. Worlds alternate (even ``i`` lab, odd open) and the fault families take
@@ -11,7 +11,8 @@ turns in pairs, so every family gets as many scenarios as the others, half in ea
   are redrawn.
 - Time limit: ``BASE_TIME`` plus ``TIME_PER_METRE`` for every metre of that grid path's length
   (about 28 s for the paper's 3.6 m; the paper's and Table I's 20 s are too short for the 10 m of open).
-  Every method stops by the same rule (the task's stop tolerance) and on the same localization.
+  Every arm (``mplog.experiments.arms``; by default ours, move_base with the DWA and Nav2 with MPPI) stops by
+  the same rule (the task's stop tolerance) and on the same localization.
 - Faults, one family per scenario (``FAMILIES``): one side capped at 3 to 7 rad/s (the side drawn); both
   sides capped at one value in 3 to 7 rad/s; soft tyres on one side, both wheels of the side drawn at a
   radius scale of 0.85 to 0.95 (the paper's "missing air in the wheel of one side"); a payload of 5 to 15 kg
@@ -40,13 +41,11 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import InputError
-from mplog.experiments.arms import ArmInput
+from mplog.experiments.arms import ARMS, METHOD_ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.fairness import COMPUTE_TIME
-from mplog.experiments.figures import plot_suite
+from mplog.experiments.figures import arm_label, plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.runner import (
-    METHOD_NAMES,
-    METHODS,
     Trial,
     check_localization,
     describe_localization,
@@ -76,6 +75,7 @@ BASE_TIME, TIME_PER_METRE = 10.0, 5.0
 class SuiteSettings:
     n: int = 50
     seed: int = 0
+    arms: tuple[str, ...] = METHOD_ARMS
     spec: HealthyLogSpec = field(default_factory=HealthyLogSpec)
     localization: str = "ground-truth"
     stop_tolerance: float = DEFAULT_STOP_TOLERANCE
@@ -84,6 +84,7 @@ class SuiteSettings:
 
     def __post_init__(self) -> None:
         check_localization(self.localization)
+        parse_arms(",".join(self.arms))
         if self.n < 1:
             raise InputError(f"--n must be at least 1, got {self.n}")
         if self.seed < 0:
@@ -117,11 +118,11 @@ class Suite:
 
     def describe(self) -> str:
         n = len(self.scenarios)
-        reached = {m: sum(r[m].success for r in self.runs) for m in METHODS}
+        reached = ", ".join(f"{arm_label(m)} {sum(r[m].success for r in self.runs)}/{n}" for m in self.settings.arms)
         tol = self.settings.xy_tolerance
         return (
-            f"suite: {n} scenarios in {', '.join(WORLDS)}; within {tol:g} m without collision: normal navigation "
-            f"{reached['dwa']}/{n}, ours {reached['ours']}/{n}; {self.wall_time:.0f} s -> {self.written[0].parent}/"
+            f"suite: {n} scenarios in {', '.join(WORLDS)}; within {tol:g} m without collision: {reached}; "
+            f"{self.wall_time:.0f} s -> {self.written[0].parent}/"
         )
 
 
@@ -151,8 +152,8 @@ def run_suite(settings: SuiteSettings, output: str | Path, cache: str | Path, co
         for s in scenarios
     ]
     inputs = ArmInput(trials[0].task, check_localization(settings.localization), library.to_dict())
-    with task("suite: runs", total=len(METHODS) * len(trials)) as advance:
-        runs = run_trials(trials, METHODS, inputs, settings.jobs, on_run=lambda *_: advance())
+    with task("suite: runs", total=len(settings.arms) * len(trials)) as advance:
+        runs = run_trials(trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance())
     written = _write(output, settings, healthy, scenarios, runs, command, started)
     return Suite(settings, healthy, scenarios, runs, time.perf_counter() - started, written)
 
@@ -169,9 +170,9 @@ def _write(
     rows = [
         {"scenario": s.index, "world": s.world, "family": s.family, "fault": s.fault, "method": m, **run_row(r[m])}
         for s, r in zip(scenarios, runs, strict=True)
-        for m in METHODS
+        for m in settings.arms
     ]
-    figure = plot_suite(output / "suite.png", rows, FAMILIES, settings.xy_tolerance)
+    figure = plot_suite(output / "suite.png", rows, settings.arms, FAMILIES, settings.xy_tolerance)
     body = {
         "command": command,
         "seed": settings.seed,
@@ -180,6 +181,7 @@ def _write(
         "xy_tolerance": settings.xy_tolerance,
         "stop_tolerance": settings.stop_tolerance,
         "compute_time": COMPUTE_TIME,
+        "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": {
             "spec": healthy.spec.to_dict(),
             "primitives": healthy.library.member_count,
@@ -198,22 +200,22 @@ def _write(
             "clearance": CLEARANCE,
             "time_limit": {"base": BASE_TIME, "per_metre": TIME_PER_METRE},
         },
-        "families": _family_stats(rows),
+        "families": _family_stats(rows, settings.arms),
         "aborts": _aborts(rows, healthy.library.robot.footprint_radius),
         "scenarios": [s.to_dict() for s in scenarios],
         "runs": rows,
     }
     body["wall_time"] = time.perf_counter() - started
     json_file = write_document(output / "suite.json", "suite", SUITE_FORMAT_VERSION, body)
-    md = write_text(output / "suite.md", _markdown(body, scenarios, runs))
+    md = write_text(output / "suite.md", _markdown(body, settings.arms, scenarios, runs))
     return [md, json_file, figure]
 
 
-def _family_stats(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def _family_stats(rows: Sequence[dict[str, Any]], arms: Sequence[str]) -> list[dict[str, Any]]:
     stats = []
     for family in (*FAMILIES, "all"):
         entry: dict[str, Any] = {"family": family}
-        for method in METHODS:
+        for method in arms:
             mine = [r for r in rows if r["method"] == method and family in (r["family"], "all")]
             d = np.array([r["distance_to_goal"] for r in mine])
             entry[method] = {
@@ -230,13 +232,14 @@ def _family_stats(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _aborts(rows: Sequence[dict[str, Any]], robot_radius: float) -> list[dict[str, Any]]:
-    """Normal navigation's aborts by kind: how many, the global planner's last failures (no valid plan) and how far
-    from the nearest obstacle the robot stood at the end (exact, to the obstacle cells' squares)."""
-    aborted = [r for r in rows if r["method"] == "dwa" and reason_kind(r["end_reason"]) == "aborted"]
+    """The baselines' aborts (their navigation stacks gave up after the recoveries) by arm and kind: how many, the
+    global planner's last failures (no valid plan) and how far from the nearest obstacle the robot stood at the
+    end (exact, to the obstacle cells' squares)."""
+    aborted = [r for r in rows if reason_kind(r["end_reason"]) == "aborted"]
     costmaps: dict[str, Costmap] = {}
     out = []
-    for reason in sorted({r["end_reason"] for r in aborted}):
-        group = [r for r in aborted if r["end_reason"] == reason]
+    for method, reason in sorted({(r["method"], r["end_reason"]) for r in aborted}):
+        group = [r for r in aborted if r["method"] == method and r["end_reason"] == reason]
         for r in group:
             if r["world"] not in costmaps:
                 costmaps[r["world"]] = Costmap.from_world(World.load(r["world"]), robot_radius)
@@ -249,6 +252,7 @@ def _aborts(rows: Sequence[dict[str, Any]], robot_radius: float) -> list[dict[st
         )
         out.append(
             {
+                "method": method,
                 "end_reason": reason,
                 "runs": len(group),
                 "scenarios": [r["scenario"] for r in group],
@@ -260,18 +264,18 @@ def _aborts(rows: Sequence[dict[str, Any]], robot_radius: float) -> list[dict[st
     return out
 
 
-def _end_reasons(body: dict[str, Any]) -> list[str]:
-    """How the runs ended, per method, and what normal navigation's aborts were."""
+def _end_reasons(body: dict[str, Any], arms: Sequence[str]) -> list[str]:
+    """How the runs ended, per arm, and what the baselines' aborts were."""
     rows = body["runs"]
     lines = []
-    for method in METHODS:
+    for method in arms:
         mine = [r for r in rows if r["method"] == method]
         kinds = Counter(reason_kind(r["end_reason"]) for r in mine)
         parts = []
         for kind, count in kinds.most_common():
             hits = sum(r["success"] for r in mine if reason_kind(r["end_reason"]) == kind)
             parts.append(f"{kind} {count} ({hits} within the tolerance)")
-        lines.append(f"- {METHOD_NAMES[method]} ended by: " + "; ".join(parts) + ".")
+        lines.append(f"- {arm_label(method)} ended by: " + "; ".join(parts) + ".")
     for entry in body["aborts"]:
         lo, hi = entry["end_clearance"]
         reach = entry["end_clearance_exact_up_to"]
@@ -281,8 +285,8 @@ def _end_reasons(body: dict[str, Any]) -> list[str]:
             span = f"{lo:.2f} to " + (f"more than {reach:.2f}" if hi >= reach else f"{hi:.2f}")
         what = entry["end_reason"].removeprefix("aborted: ")
         line = (
-            f"- normal navigation's {entry['runs']} aborts for {what} (scenarios "
-            f"{', '.join(str(i) for i in entry['scenarios'])}): move_base ran its recoveries and gave up; the robot "
+            f"- {arm_label(entry['method'])}'s {entry['runs']} aborts for {what} (scenarios "
+            f"{', '.join(str(i) for i in entry['scenarios'])}): it ran its recoveries and gave up; the robot "
             f"ended {span} m from the nearest obstacle"
         )
         if entry["last_planning_failures"]:
@@ -297,7 +301,9 @@ def _particulars_removed(reason: str) -> str:
     return " ".join(re.sub(r"\([^()]*\)", "", re.sub(r"np\.float64\(([^()]*)\)", r"\1", tail)).split())
 
 
-def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[str, RunResult]]) -> str:
+def _markdown(
+    body: dict[str, Any], arms: Sequence[str], scenarios: list[Scenario], runs: list[dict[str, RunResult]]
+) -> str:
     lib, draws = body["library"], body["draws"]
     spec = lib["spec"]
     tol = body["xy_tolerance"]
@@ -305,7 +311,7 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         "the library from the cache" if lib["cached"] else f"of which {lib['build_seconds']:.0f} s learning the library"
     )
     lines = [
-        "# Beyond Table I: randomized scenarios, normal navigation against ours",
+        "# Beyond Table I: randomized scenarios, ours against the baselines",
         "",
         f"Command: `{body['command']}`  ",
         f"Seed {body['seed']}, mplog {__version__}, {body['n']} scenarios, {body['wall_time']:.0f} s wall time on "
@@ -315,6 +321,8 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         f"{spec['seed']}), extracted and clustered aiming at {spec['clusters']}: {lib['primitives']} motion primitives "
         f"in {lib['clusters']} clusters. It serves `open` too: a primitive is a motion relative to its start on the "
         "same floor, so a healthy open log would give the same motions.",
+        "",
+        "Arms: " + "; ".join(describe_arms(arms)) + ".",
         "",
         f"Scenarios: even ones in `lab`, odd ones in `open`; a random start (any heading) and goal, each "
         f"{draws['clearance']:g} m clear of obstacles, {draws['distances']['lab'][0]:g} to "
@@ -329,17 +337,18 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
         f"{draws['payload_range'][1]:g} kg payload at base_link; a flat battery, torque limit scaled by "
         f"{draws['torque_range'][0]:g} to {draws['torque_range'][1]:g}. Localization: "
         + describe_localization(body["localization"])
-        + f". Both methods stop when their own localization puts them within {body['stop_tolerance']:g} m of the "
+        + f". Every arm stops when its own localization puts it within {body['stop_tolerance']:g} m of the "
         f"goal; {body['compute_time']}. Success: ending within {tol:g} m of the goal (true pose) without touching "
         "an obstacle.",
         "",
-        "| Fault family | scenarios | normal navigation: success | distance to goal median / 90% / max (m) "
-        "| collided | ours: success | distance to goal median / 90% / max (m) | collided |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| Fault family | scenarios | "
+        + " | ".join(f"{arm_label(a)}: success | distance to goal median / 90% / max (m) | collided" for a in arms)
+        + " |",
+        "| --- | --- |" + " --- | --- | --- |" * len(arms),
     ]
     for entry in body["families"]:
         cells = []
-        for method in METHODS:
+        for method in arms:
             m = entry[method]
             rate = f"{m['successes']}/{m['runs']} ({100 * m['success_rate']:.0f}%)" if m["runs"] else "-"
             dist = (
@@ -347,18 +356,20 @@ def _markdown(body: dict[str, Any], scenarios: list[Scenario], runs: list[dict[s
             )
             cells += [rate, dist, str(m["collided"]) if m["runs"] else "-"]
         name = f"**{entry['family']}**" if entry["family"] == "all" else entry["family"]
-        lines.append(f"| {name} | {entry['dwa']['runs']} | " + " | ".join(cells) + " |")
-    lines += ["", *_end_reasons(body), "", "![success rate and distance to goal per fault family](suite.png)"]
+        lines.append(f"| {name} | {entry[arms[0]]['runs']} | " + " | ".join(cells) + " |")
+    lines += ["", *_end_reasons(body, arms), "", "![success rate and distance to goal per fault family](suite.png)"]
     lines += [
         "",
         "## Every scenario",
         "",
-        "| # | world | fault | start (x, y, yaw) | goal | grid path (m) | limit (s) | normal navigation | ours |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| # | world | fault | start (x, y, yaw) | goal | grid path (m) | limit (s) | "
+        + " | ".join(arm_label(a) for a in arms)
+        + " |",
+        "| --- | --- | --- | --- | --- | --- | --- |" + " --- |" * len(arms),
     ]
     for s, pair in zip(scenarios, runs, strict=True):
         cells = []
-        for method in METHODS:
+        for method in arms:
             run = pair[method]
             mark = "ok" if run.success else "**collided**" if run.reached else "**miss**"
             reason = run.end_reason if len(run.end_reason) <= 50 else run.end_reason[:48].rstrip() + "..."

@@ -1,17 +1,19 @@
-"""The paper's Table I: normal navigation against ours under the paper's four locomotion conditions.
+"""The paper's Table I: ours against the baselines under the paper's four locomotion conditions.
 
 A library learned from a healthy 200 s teleop log in ``lab`` (``healthy_log``); then for each condition
 (normal; right constrained, ``right_speed_cap=5``; left constrained, ``left_speed_cap=5``; overload, both
-sides capped at 5 rad/s) and each goal ((3, 2) and (3, -2), from the origin facing +x), the DWA baseline and
-the adaptive MP navigator drive in DART with the same time limit. The table has the paper's columns (path
-length, end point, run time, distance to goal, result: 1 when the run ended within 0.25 m of the goal) with
-the paper's own numbers beside ours, and per condition the figures of the paper's Figures 8 to 11: expected
-against actual wheel speed per side over time for both methods, and both methods' paths on the map.
+sides capped at 5 rad/s) and each goal ((3, 2) and (3, -2), from the origin facing +x), every arm
+(``mplog.experiments.arms``; by default ours, move_base with the DWA and Nav2 with MPPI) drives in DART with
+the same time limit. The table has the paper's columns (path length, end point, run time, distance to goal,
+result: 1 when the run ended within 0.25 m of the goal) with the paper's own numbers beside ours where the
+paper has them (ours and move_base), and per condition the figures of the paper's Figures 8 to 11: expected
+against actual wheel speed per side over time for every arm, and every arm's path on the map.
 
-The paper recorded move_base "at the end time of our method"; every baseline run here runs to its own end
-(move_base's goal reached or abort, or the time limit), and its state at the moment ours ended is given too.
+The paper recorded move_base "at the end time of our method"; every other arm here runs to its own end
+(its goal reached or abort, or the time limit), and its state at the moment ours ended is given too, so ours
+is always one of the arms.
 
-Both methods follow the same rules (``mplog.experiments.fairness``): the same stop tolerance on their own
+Every arm follows the same rules (``mplog.experiments.fairness``): the same stop tolerance on its own
 localization, the same localization, time limit and world; success is the true end pose within the
 tolerance without a collision.
 """
@@ -29,12 +31,11 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import InputError
-from mplog.experiments.arms import ArmInput
+from mplog.experiments.arms import ARMS, METHOD_ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.fairness import COMPUTE_TIME
-from mplog.experiments.figures import plot_condition_paths, plot_condition_wheels
+from mplog.experiments.figures import arm_label, plot_condition_paths, plot_condition_wheels
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.runner import (
-    METHODS,
     Trial,
     check_localization,
     describe_localization,
@@ -89,6 +90,7 @@ PAPER: dict[tuple[str, str, tuple[float, float]], tuple[float, tuple[float, floa
 @dataclass(frozen=True)
 class Table1Settings:
     spec: HealthyLogSpec = field(default_factory=HealthyLogSpec)
+    arms: tuple[str, ...] = METHOD_ARMS
     conditions: tuple[str, ...] = tuple(CONDITIONS)
     goals: tuple[tuple[float, float], ...] = GOALS
     time_limit: float = TIME_LIMIT
@@ -99,6 +101,9 @@ class Table1Settings:
 
     def __post_init__(self) -> None:
         check_localization(self.localization)
+        parse_arms(",".join(self.arms))
+        if "ours" not in self.arms:
+            raise InputError("--arms: Table I records every arm at the time ours ended; include ours")
         unknown = [c for c in self.conditions if c not in CONDITIONS]
         if unknown or not self.conditions:
             raise InputError(f"condition {unknown or '(none)'}: use some of {', '.join(CONDITIONS)}")
@@ -117,15 +122,14 @@ class Table1:
 
     def describe(self) -> str:
         n = len(self.runs)
-        reached = {m: sum(r[m].success for r in self.runs) for m in METHODS}
+        reached = ", ".join(f"{arm_label(m)} {sum(r[m].success for r in self.runs)}/{n}" for m in self.settings.arms)
         misses = _misses(self.trials, self.runs)
         check = (
             "ours reached every goal in every degraded condition" if not misses else f"ours missed {'; '.join(misses)}"
         )
         return (
-            f"Table I: {n} case{'' if n == 1 else 's'}; within {self.trials[0].task.xy_tolerance:g} m: normal "
-            f"navigation {reached['dwa']}/{n}, ours {reached['ours']}/{n}; {check}; "
-            f"{self.wall_time:.0f} s -> {self.written[0].parent}/"
+            f"Table I: {n} case{'' if n == 1 else 's'}; within {self.trials[0].task.xy_tolerance:g} m: {reached}; "
+            f"{check}; {self.wall_time:.0f} s -> {self.written[0].parent}/"
         )
 
 
@@ -139,7 +143,7 @@ def _misses(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]]) -> li
 
 
 def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, command: str) -> Table1:
-    """Run every condition and goal with both methods and write ``table1.md``, ``table1.json`` and figures."""
+    """Run every condition and goal with every arm and write ``table1.md``, ``table1.json`` and figures."""
     start = time.perf_counter()
     output = Path(output)
     healthy = healthy_library(settings.spec, cache)
@@ -163,8 +167,8 @@ def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, 
         for goal in settings.goals
     ]
     inputs = ArmInput(trials[0].task, check_localization(settings.localization), healthy.library.to_dict())
-    with task("table1: runs", total=len(METHODS) * len(trials)) as advance:
-        runs = run_trials(trials, METHODS, inputs, settings.jobs, on_run=lambda *_: advance())
+    with task("table1: runs", total=len(settings.arms) * len(trials)) as advance:
+        runs = run_trials(trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance())
     written = _write(output, settings, healthy, trials, runs, world, robot, command, start)
     return Table1(settings, healthy, trials, runs, time.perf_counter() - start, written)
 
@@ -191,7 +195,7 @@ def _write(
         paths = plot_condition_paths(figures / f"paths_{condition}.png", f"{label} ({faults.describe()})", world, cases)
         figure_names[condition] = (wheels.name, paths.name)
         written += [wheels, paths]
-    rows = [_row(t, method, r) for t, r in zip(trials, runs, strict=True) for method in METHODS]
+    rows = [_row(t, method, r) for t, r in zip(trials, runs, strict=True) for method in settings.arms]
     misses = _misses(trials, runs)
     body = {
         "command": command,
@@ -204,6 +208,7 @@ def _write(
         "stop_tolerance": settings.stop_tolerance,
         "localization": settings.localization,
         "compute_time": COMPUTE_TIME,
+        "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": _library_doc(healthy),
         "rows": rows,
         "paper": [
@@ -222,7 +227,7 @@ def _write(
         "check": {"ours_reached_every_degraded_goal": not misses, "misses": misses},
     }
     written.insert(0, write_document(output / "table1.json", "table1", TABLE_FORMAT_VERSION, body))
-    written.insert(0, write_text(output / "table1.md", _markdown(body, trials, runs, figure_names)))
+    written.insert(0, write_text(output / "table1.md", _markdown(body, settings.arms, trials, runs, figure_names)))
     return written
 
 
@@ -235,7 +240,7 @@ def _row(trial: Trial, method: str, runs: dict[str, RunResult]) -> dict[str, Any
         "method": method,
         **run_row(run),
     }
-    if method == "dwa":
+    if method != "ours":
         row["at_ours_end"] = {"ours_ended_at": runs["ours"].run_time, **state_at(run, runs["ours"].run_time)}
     return row
 
@@ -262,45 +267,64 @@ def _f(value: float, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "-"
 
 
-def _reading(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol: float) -> list[str]:
+def _reading(
+    arms: Sequence[str], trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol: float
+) -> list[str]:
     """A few sentences that read the degraded rows against the paper's, computed from the runs."""
     degraded = [(t, r) for t, r in zip(trials, runs, strict=True) if t.meta["condition"] != "normal"]
     if not degraded:
         return []
     n = len(degraded)
-    hits = {m: sum(r[m].success for _, r in degraded) for m in METHODS}
-    paper_by = {
-        m: [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], m, tuple(t.task.goal))))] for m in METHODS
-    }
-    extra = np.array([r["dwa"].path_length - r["ours"].path_length for _, r in degraded])
-    behind = np.array([state_at(r["dwa"], r["ours"].run_time)["distance_to_goal"] for _, r in degraded])
-    stopped = [r["dwa"].distance_to_goal for _, r in degraded if r["dwa"].end_reason == "goal reached"]
-    lines = [
-        "Reading it: in the degraded conditions normal navigation ended within "
-        f"{tol:g} m in {hits['dwa']} of {n} runs and ours in {hits['ours']} of {n}"
+
+    def paper(arm: str) -> list[tuple[float, tuple[float, float], float, float, int]]:
+        return [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], arm, tuple(t.task.goal))))]
+
+    def within(entries: Sequence[tuple[float, tuple[float, float], float, float, int]]) -> str:
+        return f"{sum(p[3] <= tol for p in entries)} of {len(entries)}"
+
+    ours_paper = paper("ours")
+    text = f"Reading it: in the degraded conditions ours ended within {tol:g} m in " + (
+        f"{sum(r['ours'].success for _, r in degraded)} of {n} runs"
         + (
-            f" (the paper's move_base: {sum(p[3] <= tol for p in paper_by['dwa'])} of {len(paper_by['dwa'])}, "
-            f"its own method {sum(p[3] <= tol for p in paper_by['ours'])} of {len(paper_by['ours'])} within "
-            f"{tol:g} m, {sum(p[4] for p in paper_by['ours'])} of {len(paper_by['ours'])} by its Result column)"
-            if paper_by["dwa"] and paper_by["ours"]
+            f" (the paper's own method {within(ours_paper)} within {tol:g} m, {sum(p[4] for p in ours_paper)} of "
+            f"{len(ours_paper)} by its Result column)"
+            if ours_paper
             else ""
         )
-        + f". Normal navigation drove {extra.min():.2f} to {extra.max():.2f} m further than ours (median "
-        f"{np.median(extra):.2f} m), and when ours stopped it was {behind.min():.2f} to {behind.max():.2f} m from "
-        "the goal: under the caps the DWA asks for wheel speeds the capped side cannot give, overshoots and loops "
-        "back on its closed-loop feedback.",
-    ]
-    if stopped:
-        lines[0] += (
-            f" Where it says the goal was reached it stopped as soon as its localization put it within the stop "
-            f"tolerance (move_base's xy_goal_tolerance); it truly ended {min(stopped):.3f} to {max(stopped):.3f} m "
-            "from it."
+        + "."
+    )
+    for arm in arms:
+        if arm == "ours":
+            continue
+        theirs = paper(arm)
+        extra = np.array([r[arm].path_length - r["ours"].path_length for _, r in degraded])
+        behind = np.array([state_at(r[arm], r["ours"].run_time)["distance_to_goal"] for _, r in degraded])
+        text += (
+            f" {arm_label(arm)} ended within {tol:g} m in {sum(r[arm].success for _, r in degraded)} of {n}"
+            + (f" (the paper's move_base: {within(theirs)})" if theirs else "")
+            + f"; it drove {extra.min():+.2f} to {extra.max():+.2f} m more than ours (median "
+            f"{np.median(extra):+.2f} m), and when ours stopped it was {behind.min():.2f} to {behind.max():.2f} m "
+            "from the goal"
+            + (
+                ": under the caps the DWA asks for wheel speeds the capped side cannot give, overshoots and loops "
+                "back on its closed-loop feedback."
+                if arm == "dwa"
+                else "."
+            )
         )
-    return lines
+        stopped = [r[arm].distance_to_goal for _, r in degraded if r[arm].end_reason == "goal reached"]
+        if stopped:
+            text += (
+                " Where it says the goal was reached it stopped as soon as its localization put it within the stop "
+                f"tolerance (its goal checker's xy_goal_tolerance); it truly ended {min(stopped):.3f} to "
+                f"{max(stopped):.3f} m from it."
+            )
+    return [text]
 
 
 def _markdown(
     body: dict[str, Any],
+    arms: Sequence[str],
     trials: list[Trial],
     runs: list[dict[str, RunResult]],
     figure_names: dict[str, tuple[str, str]],
@@ -312,7 +336,9 @@ def _markdown(
         "the library from the cache" if lib["cached"] else f"of which {lib['build_seconds']:.0f} s learning the library"
     )
     lines = [
-        "# Table I reproduced: normal navigation against ours under degraded locomotion",
+        "# Table I reproduced: ours against "
+        + " and ".join(arm_label(a) for a in arms if a != "ours")
+        + " under degraded locomotion",
         "",
         f"Command: `{body['command']}`  ",
         f"Seed {body['seed']}, mplog {__version__}, {body['wall_time']:.0f} s wall time on this machine ({built}).",
@@ -323,20 +349,22 @@ def _markdown(
         f"{spec['clusters']} clusters: {lib['primitives']} motion primitives in {lib['clusters']} clusters "
         "(the paper: 138 in 40).",
         "",
-        f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for both methods, "
-        f"both stop when their own localization puts them within {body['stop_tolerance']:g} m of the goal; "
+        "Arms: " + "; ".join(describe_arms(arms)) + ".",
+        "",
+        f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for every arm, "
+        f"each stops when its own localization puts it within {body['stop_tolerance']:g} m of the goal; "
         f"{body['compute_time']}. Success (Result 1) = ending within {tol:g} m of the goal (true pose) without "
         f"touching an obstacle. Localization: {describe_localization(body['localization'])}"
         + (", so only the planners differ." if body["localization"] == "ground-truth" else ".")
-        + " Each cell is **paper / mplog**; the paper's Result column marks runs that ended up to 0.77 m away as "
-        "successes, here only those within the tolerance count.",
+        + " Each cell is **paper / mplog** (the paper ran ours and move_base only); the paper's Result column marks "
+        "runs that ended up to 0.77 m away as successes, here only those within the tolerance count.",
         "",
         "| Condition | Method | Goal | Path length (m) | End point | Run time (s) | Distance to goal (m) | Result "
         "| Ended by (mplog) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for trial, pair in zip(trials, runs, strict=True):
-        for method in METHODS:
+        for method in arms:
             run = pair[method]
             paper = PAPER.get((trial.meta["condition"], method, tuple(run.goal)))
             x, y, _ = run.end_point
@@ -351,7 +379,7 @@ def _markdown(
                 if paper
                 else ("-",) * 5
             )
-            name = "move_base (DWA)" if method == "dwa" else "ours"
+            name = arm_label(method)
             reason = run.end_reason + (
                 f", touched an obstacle for {run.contact_time:.2f} s ({run.collision_samples} samples)"
                 if run.collided
@@ -372,25 +400,28 @@ def _markdown(
             else f"ours ended beyond {tol:g} m in {', '.join(misses)}."
         ),
         "",
-        *_reading(trials, runs, tol),
+        *_reading(arms, trials, runs, tol),
         "",
-        "## Normal navigation at the moment ours ended (the paper's recording rule)",
+        "## The other arms at the moment ours ended (the paper's recording rule)",
         "",
-        "The paper recorded move_base at the end time of its own method; the runs above go on to move_base's own "
-        "end. Where move_base was when ours stopped:",
+        "The paper recorded move_base at the end time of its own method; the runs above go on to each arm's own "
+        "end. Where each was when ours stopped:",
         "",
-        "| Condition | Goal | ours ended at (s) | move_base then at | its distance to goal (m) | its path length (m) |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| Condition | Goal | ours ended at (s) | arm | then at | its distance to goal (m) | its path length (m) |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for trial, pair in zip(trials, runs, strict=True):
         ours_end = pair["ours"].run_time
-        at = state_at(pair["dwa"], ours_end)
-        ex, ey, _ = at["end_point"]
-        then = f"({ex:.2f}, {ey:.2f})" + (f", its end at {at['t']:.2f} s" if at["t"] < ours_end else "")
-        lines.append(
-            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {ours_end:.2f} | {then} | "
-            f"{at['distance_to_goal']:.2f} | {at['path_length']:.2f} |"
-        )
+        for arm in arms:
+            if arm == "ours":
+                continue
+            at = state_at(pair[arm], ours_end)
+            ex, ey, _ = at["end_point"]
+            then = f"({ex:.2f}, {ey:.2f})" + (f", its end at {at['t']:.2f} s" if at["t"] < ours_end else "")
+            lines.append(
+                f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {ours_end:.2f} | {arm_label(arm)} | {then} | "
+                f"{at['distance_to_goal']:.2f} | {at['path_length']:.2f} |"
+            )
     lines += [
         "",
         "## What ours learned on the way",
@@ -414,17 +445,17 @@ def _markdown(
             f"### {label} ({faults.describe()})",
             "",
             "Expected (green: what the robot's controller commanded) against actual (blue) wheel speed per side, "
-            "both methods and both goals:",
+            "every arm and both goals:",
             "",
             f"![wheel speeds, {label}](figures/{wheels})",
             "",
-            "Both methods' paths on the map, with start, goal and the tolerance circle:",
+            "Every arm's path on the map, with start, goal and the tolerance circle:",
             "",
             f"![paths, {label}](figures/{paths})",
             "",
         ]
     lines += [
-        "Files: `table1.json` (`mplog.table1`: the same numbers, the paper's, the library and settings).",
+        "Files: `table1.json` (`mplog.table1`: the same numbers, the paper's, the arms, the library and settings).",
         "",
     ]
     return "\n".join(lines)
