@@ -37,8 +37,9 @@ def test_the_healthy_robot_reaches_both_lab_goals(goal):
     assert cycles["batch_size"] == 500 and cycles["cycles"] == len(run.commands)
 
 
-def test_the_goal_checker_stops_at_the_stop_tolerance(tmp_path):
-    run = run_mppi(_task((3.0, 2.0)), localization="wheel-odometry", settings=SMALL, stop_tolerance=0.1)
+def test_the_goal_checker_stops_at_the_tasks_stop_tolerance(tmp_path):
+    task = replace(_task((3.0, 2.0)), stop_tolerance=0.1)  # the stop rule every navigator gets, not xy_tolerance
+    run = run_mppi(task, localization="wheel-odometry", settings=SMALL)
     believed = run.estimate.poses[-1, :2]
     assert run.end_reason == "goal reached" and np.hypot(*(believed - (3.0, 2.0))) <= 0.1
     assert run.localization == "wheel-odometry" and run.details["settings"]["nav2"]["xy_goal_tolerance"] == 0.1

@@ -61,7 +61,8 @@ def run_mppi(
     """Drive ``task`` with Nav2 and MPPI and return its result.
 
     ``settings`` defaults to ``MppiSettings.for_robot`` (Nav2's shipped parameters, the robot's limits);
-    ``stop_tolerance`` is the goal checker's ``xy_goal_tolerance`` (default the task's); ``nav2`` the rest of
+    ``stop_tolerance`` is the goal checker's ``xy_goal_tolerance`` (default the task's ``stop_tolerance``, the stop
+    rule every navigator gets); ``nav2`` the rest of
     the stack's parameters. The MPPI noise is drawn from a generator seeded with the task's seed, so a run
     repeats exactly. An unreachable goal raises ``PlanningError`` before the run starts.
     """
@@ -73,7 +74,7 @@ def run_mppi(
     scale = calibration.track_scale
     settings = settings or MppiSettings.for_robot(robot, scale)
     nav2 = nav2 or Nav2Settings()
-    tolerance = task.xy_tolerance if stop_tolerance is None else float(stop_tolerance)
+    tolerance = task.stop_tolerance if stop_tolerance is None else float(stop_tolerance)
     if not (np.isfinite(tolerance) and tolerance >= 0):
         raise ConfigError(f"stop tolerance must be zero or positive, got {stop_tolerance}")
     nav2 = replace(nav2, xy_goal_tolerance=tolerance)
