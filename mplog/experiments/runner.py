@@ -26,9 +26,6 @@ from mplog.experiments.arms import ArmInput, run_arm
 from mplog.experiments.fairness import check_same_rules, rules_of
 from mplog.sim.run_result import NavigationTask, RunResult
 
-METHODS = ("dwa", "ours")
-"""The arms Table I and the suite compare: normal navigation and ours (``mplog.experiments.arms``)."""
-METHOD_NAMES = {"dwa": "normal navigation (move_base + DWA)", "ours": "ours (adaptive MPs)"}
 LOCALIZATIONS = {"ground-truth": "ground-truth", "onboard": "kiss-icp", "wheel-odometry": "wheel-odometry"}
 """``--localization`` -> the localizer every arm gets (``mplog.localization``)."""
 
@@ -160,7 +157,9 @@ def run_row(run: RunResult) -> dict[str, Any]:
         row["warmups"] = run.details["warmups"]
     if "recoveries" in run.details:
         row["recoveries"] = list(run.details["recoveries"])
-        row["local_planner_failures"] = run.details["local_planner_failures"]
+        for failures in ("local_planner_failures", "controller_failures"):  # move_base's, Nav2's
+            if failures in run.details:
+                row[failures] = run.details[failures]
         failed = [e for e in run.details.get("events", []) if e.get("event") == "planning failed"]
         row["planning_failures"] = len(failed)
         row["last_planning_failure"] = failed[-1].get("reason", "") if failed else ""
