@@ -140,7 +140,7 @@ def _footprint_collisions(window: RollingWindow, xs: Array, ys: Array, yaws: Arr
     """
     circumscribed = window.circumscribed_cost
     collide: NDArray[np.bool_] = np.asarray(cost == NO_INFORMATION)
-    check = (cost >= 1) & ((cost >= circumscribed) | (circumscribed < 1))
+    check: NDArray[np.bool_] = np.asarray((cost >= 1) & ((cost >= circumscribed) | (circumscribed < 1)))
     steps = np.arange(cost.shape[1])
     first_unknown = np.where(collide.any(axis=1), collide.argmax(axis=1), cost.shape[1])
     check &= steps < first_unknown[:, None]
