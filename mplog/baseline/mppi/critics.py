@@ -144,7 +144,7 @@ def _footprint_collisions(window: RollingWindow, xs: Array, ys: Array, yaws: Arr
     steps = np.arange(cost.shape[1])
     first_unknown = np.where(collide.any(axis=1), collide.argmax(axis=1), cost.shape[1])
     check &= steps < first_unknown[:, None]
-    alive = check.any(axis=1)
+    alive: NDArray[np.bool_] = np.asarray(check.any(axis=1))
     for start in range(0, cost.shape[1], FOOTPRINT_BLOCK):
         block = slice(start, start + FOOTPRINT_BLOCK)
         need = check[:, block] & alive[:, None]
