@@ -342,3 +342,23 @@ def test_an_experiment_on_a_scheduler_refuses_local_jobs_and_an_unreachable_addr
         run_trials([Trial("0", LAB_TASK, {})], ("dwa",), inputs, jobs=2, scheduler="tcp://127.0.0.1:9")
     with pytest.raises(InputError, match="cannot reach a Dask scheduler"):
         run_trials([Trial("0", LAB_TASK, {})], ("dwa",), inputs, scheduler="tcp://127.0.0.1:9")
+
+
+@pytest.mark.slow
+def test_an_interrupted_parallel_experiment_stops_its_workers() -> None:
+    """Ctrl-C (here raised where the first finished run is handed over) ends run_trials with the interrupt, and
+    no worker process is left running the queued runs."""
+    import multiprocessing
+
+    task = dataclasses.replace(LAB_TASK, time_limit=2.0)
+    inputs = ArmInput(task, "ground-truth", designed_library(ROBOT).to_dict())
+    seen: list[tuple[int, str]] = []
+
+    def interrupt(i: int, arm: str, run: RunResult) -> None:
+        seen.append((i, arm))
+        raise KeyboardInterrupt
+
+    trials = [Trial(str(i), task, {}) for i in range(4)]
+    with pytest.raises(KeyboardInterrupt):
+        run_trials(trials, ("ours-no-adapt", "dwa"), inputs, jobs=2, on_run=interrupt)
+    assert len(seen) == 1 and multiprocessing.active_children() == []

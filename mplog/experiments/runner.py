@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -96,15 +95,22 @@ def run_trials(
     else:
         import multiprocessing
 
-        # Spawned workers: DART and KISS-ICP are not fork-safe once the parent has used them.
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(run_arm, a, given(i)): (i, a) for i, a in work}
-            for future in as_completed(futures):
-                done(*futures[future], future.result())
+        # Spawned workers: DART and KISS-ICP are not fork-safe once the parent has used them. Leaving the pool's
+        # block terminates its workers, so Ctrl-C or SIGTERM stops an experiment at once (the finished runs
+        # were handed to on_run already) instead of waiting for every queued run.
+        with multiprocessing.get_context("spawn").Pool(jobs) as pool:
+            for i, arm, run in pool.imap_unordered(_run_indexed, [(i, a, given(i)) for i, a in work]):
+                done(i, arm, run)
     ordered = [{a: r[a] for a in arms if a in r} for r in results]
     for trial, runs in zip(trials, ordered, strict=True):
         check_same_rules({a: rules_of(r) for a, r in runs.items()}, trial.name)
     return ordered
+
+
+def _run_indexed(job: tuple[int, str, ArmInput]) -> tuple[int, str, RunResult]:
+    """``run_arm`` for a process pool's ``imap_unordered``: the run with the trial and arm it belongs to."""
+    i, arm, given = job
+    return i, arm, run_arm(arm, given)
 
 
 def _run_on_dask(
