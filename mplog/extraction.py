@@ -377,9 +377,12 @@ class _Extraction:
                         continue
                     times.append(registered.t)
                     poses.append(registered.pose)
-                    base = se3_to_se2(sensor_to_base(registered.pose, base_t_sensor))
+                    base_se3 = sensor_to_base(registered.pose, base_t_sensor)
+                    base = se3_to_se2(base_se3)
                     if mapper.wants(base):
-                        mapper.add(base, odometry.deskewed(scan))
+                        # The full pose only where odometry follows the ground (else its tilt drifts).
+                        full = base_se3 if opts.odometry.follow_ground and not planar else None
+                        mapper.add(base, odometry.deskewed(scan), full)
                 else:
                     assert given is not None
                     t_mid = 0.5 * (scan.start + scan.end)

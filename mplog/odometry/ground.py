@@ -17,6 +17,7 @@ odometry's tilt is kept.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,7 +77,14 @@ class GroundMap:
 
     def _key(self, world_xy: FloatArray) -> np.ndarray:
         ij = np.floor(world_xy / self.cell).astype(np.int64)
-        return ij[:, 0] * 1_000_003 + ij[:, 1]
+        return ij[:, 0] * _KEY_STRIDE + ij[:, 1]
+
+    def cells(self) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """Every mapped cell: keys (sorted), mean heights and centres (n, 2) in the map frame."""
+        i = np.floor_divide(self._keys + _KEY_STRIDE // 2, _KEY_STRIDE)
+        j = self._keys - i * _KEY_STRIDE
+        centres = (np.stack([i, j], axis=-1) + 0.5) * self.cell
+        return self._keys, self._sum / np.maximum(self._count, 1), centres
 
     def _ground_cells(self, base_pose: FloatArray, in_base: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
         """Cell keys, mean heights and base-relative world offsets (n, 3) of a scan's ground cells."""
@@ -154,6 +162,59 @@ class GroundMap:
         sums[new] += mean
         counts[new] += 1
         self._keys, self._sum, self._count = merged, sums, counts
+
+
+class DrivableGround:
+    """The mapped ground a robot can drive on: the cells of a ``GroundMap`` reachable from where the robot
+    stood through neighbouring cells whose heights differ by no more than its slope limit over a cell plus its
+    step limit. A ramp is reached over its foot; its top beside an open side, a box top or a table are not.
+    Cells once reached stay reached.
+    """
+
+    def __init__(self, top: float, max_slope_deg: float, max_step: float, seed_radius: float = 2.0) -> None:
+        self.map = GroundMap(top=top)
+        self.rise = max_step + self.map.cell * math.tan(math.radians(max_slope_deg))
+        self.seed_radius = seed_radius
+        self._reached = np.zeros(0, dtype=np.int64)
+
+    def add(self, base_pose: FloatArray, in_base: FloatArray, floor_z: float) -> None:
+        """Add a scan (points ``in_base``) seen from ``base_pose`` (4 x 4), whose wheels stand ``floor_z``
+        below base_link, and grow the reached cells from the mapped ones around the robot."""
+        self.map.add(base_pose, in_base)
+        keys, heights, centres = self.map.cells()
+        if len(keys) == 0:
+            return
+        under = (base_pose @ np.array([0.0, 0.0, floor_z, 1.0]))[:3]
+        near = np.hypot(*(centres - under[:2]).T) < self.seed_radius
+        seeds = keys[near & (np.abs(heights - under[2]) <= self.rise)]
+        reached = np.union1d(self._reached, seeds)
+        frontier = reached  # new cells may border any reached one
+        offsets = np.array([1, -1, _KEY_STRIDE, -_KEY_STRIDE])
+        while len(frontier):
+            at = np.searchsorted(keys, frontier)
+            candidates = (frontier[None, :] + offsets[:, None]).ravel()
+            start = np.tile(heights[at], len(offsets))
+            i = np.searchsorted(keys, candidates).clip(0, len(keys) - 1)
+            step = (keys[i] == candidates) & (np.abs(heights[i] - start) <= self.rise)
+            frontier = np.setdiff1d(candidates[step], reached)
+            reached = np.union1d(reached, frontier)
+        self._reached = reached
+
+    def heights_at(self, world_xy: FloatArray) -> FloatArray:
+        """Mapped heights (N,) of the drivable ground at map-frame points (N, 2), NaN where it is not drivable
+        or not mapped."""
+        keys = self.map._key(world_xy)
+        out = self.map.heights_at(keys)
+        if len(self._reached):
+            i = np.searchsorted(self._reached, keys).clip(0, len(self._reached) - 1)
+            out[self._reached[i] != keys] = np.nan
+        else:
+            out[:] = np.nan
+        return out
+
+
+_KEY_STRIDE = 1_000_003
+"""A cell's key is its column times this plus its row (rows stay within half of it either side of zero)."""
 
 
 def _tilted(base_pose: FloatArray, roll: float, pitch: float, dz: float) -> FloatArray:

@@ -4,6 +4,10 @@ Scans are placed with the planar base pose and the nominal extrinsic (not the fu
 whose tilt drifts), so heights are measured from the floor (``odometry.ground``).
 
 - A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
+- Off a level floor (given the base's full pose from odometry that follows the ground): where a return
+  falls on ground the robot can drive (``odometry.ground.DrivableGround``: a ramp's surface, the floor seen
+  from a ramp), its height is measured from that ground instead, so a ramp is free; a ramp's open side, a
+  box or a wall stand above the drivable ground and stay obstacles.
 - Free space is traced along the beams that reached the floor: around the sensor, an azimuth bin is
   free out to its farthest floor return (nothing stood in that beam's way), but never past the
   nearest obstacle hit in the bin, and at most ``free_range``. Beams that end on an obstacle or above
@@ -26,7 +30,8 @@ import numpy as np
 
 from mplog.geometry import FloatArray, se2_relative, se2_transform_points
 from mplog.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
-from mplog.odometry.ground import Ground
+from mplog.odometry.ground import DrivableGround, Ground
+from mplog.terrain import MAX_SLOPE_DEG, MAX_STEP
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,10 @@ class MapConfig:
     """Metres; free space is traced no farther from the sensor than this."""
     max_gap: float = np.radians(1.5)
     """Radians; empty azimuth bins up to this far from a filled one on each side take the smaller reach."""
+    max_slope_deg: float = MAX_SLOPE_DEG
+    """Degrees: the steepest ground the robot drives (drivable ground; the ground-truth grid's default)."""
+    max_step: float = MAX_STEP
+    """Metres: the highest step the robot drives over (drivable ground; the ground-truth grid's default)."""
     keyframe_distance: float = 0.25
     keyframe_angle: float = np.radians(10.0)
     occupied_ratio: float = 0.3
@@ -65,6 +74,8 @@ class OccupancyMapper:
         self._bins = max(n_bins, 360)
         centres = (np.arange(self._bins) + 0.5) * (2.0 * np.pi / self._bins) - np.pi
         self._bin_directions = np.stack([np.cos(centres), np.sin(centres)], axis=-1)
+        self.drivable: DrivableGround | None = None
+        """The ground the robot can drive, once scans come with the base's full pose."""
 
     def _bin_of(self, dx: FloatArray, dy: FloatArray) -> np.ndarray:
         """Azimuth bin of directions (dx, dy) seen from the sensor."""
@@ -79,8 +90,10 @@ class OccupancyMapper:
         moved = np.hypot(rel[0], rel[1]) >= self.config.keyframe_distance
         return bool(moved or abs(rel[2]) >= self.config.keyframe_angle)
 
-    def add(self, base_pose: FloatArray, points: FloatArray) -> None:
-        """Add a scan: points (N, 3) in the sensor frame, taken with the base at planar pose (3,)."""
+    def add(self, base_pose: FloatArray, points: FloatArray, base_se3: FloatArray | None = None) -> None:
+        """Add a scan: points (N, 3) in the sensor frame, taken with the base at planar pose (3,); with
+        ``base_se3``, the base's full pose (4 x 4, from odometry that follows the ground), returns on drivable
+        ground are measured from it."""
         cfg = self.config
         self._last = np.asarray(base_pose, dtype=float)
         self.keyframes += 1
@@ -91,6 +104,8 @@ class OccupancyMapper:
             obstacle = floor = np.ones(pts.shape[0], dtype=bool)  # each beam frees up to its return
         else:
             height = pts[:, 2] - self.ground.floor_z
+            if base_se3 is not None:
+                height = self._above_drivable(np.asarray(base_se3, dtype=float), pts, height)
             obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
             floor = height < cfg.min_height
         xy = se2_transform_points(self._last, pts[:, :2])
@@ -130,6 +145,17 @@ class OccupancyMapper:
             cells = ((hit_xy - self._origin) * (1.0 / res)).astype(np.int64)
             # Fancy-index increments do not accumulate repeats: each cell counts once per scan.
             self._hits.flat[cells[:, 1] * self._hits.shape[1] + cells[:, 0]] += 1
+
+    def _above_drivable(self, base_se3: FloatArray, pts: FloatArray, height: FloatArray) -> FloatArray:
+        """Heights of returns (``pts`` in base_link) above the drivable ground under them where it is mapped,
+        ``height`` (above the floor under the robot) elsewhere; the scan is added to the drivable ground."""
+        if self.drivable is None:
+            cfg = self.config
+            self.drivable = DrivableGround(self.ground.base_t_sensor[2, 3], cfg.max_slope_deg, cfg.max_step)
+        self.drivable.add(base_se3, pts, self.ground.floor_z)
+        world = pts @ base_se3[:3, :3].T + base_se3[:3, 3]
+        above = world[:, 2] - self.drivable.heights_at(world[:, :2])
+        return np.where(np.isfinite(above), above, height)
 
     def _fill_gaps(self, reach: FloatArray, filled: np.ndarray) -> FloatArray:
         """Reach of empty bins: the smaller of the nearest filled bins' on both sides, if both are near."""
