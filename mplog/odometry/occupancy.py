@@ -4,10 +4,10 @@ Scans are placed with the planar base pose and the nominal extrinsic (not the fu
 whose tilt drifts), so heights are measured from the floor (``odometry.ground``).
 
 - A return between ``min_height`` and ``max_height`` above the floor is an obstacle hit.
-- Off a level floor (given the base's full pose from odometry that follows the ground): where a return
-  falls on ground the robot can drive (``odometry.ground.DrivableGround``: a ramp's surface, the floor seen
-  from a ramp), its height is measured from that ground instead, so a ramp is free; a ramp's open side, a
-  box or a wall stand above the drivable ground and stay obstacles.
+- Off a level floor (given the base's full pose from odometry that follows the ground): a return within
+  ``min_height`` of ground the robot can drive (``odometry.ground.DrivableGround``: a ramp's surface, the
+  floor seen from a ramp) is ground, not an obstacle, so a ramp is free; a ramp's open side, a box or a
+  wall stand above the drivable ground and stay obstacles.
 - Free space is traced along the beams that reached the floor: around the sensor, an azimuth bin is
   free out to its farthest floor return (nothing stood in that beam's way), but never past the
   nearest obstacle hit in the bin, and at most ``free_range``. Beams that end on an obstacle or above
@@ -104,10 +104,14 @@ class OccupancyMapper:
             obstacle = floor = np.ones(pts.shape[0], dtype=bool)  # each beam frees up to its return
         else:
             height = pts[:, 2] - self.ground.floor_z
-            if base_se3 is not None:
-                height = self._above_drivable(np.asarray(base_se3, dtype=float), pts, height)
             obstacle = (height >= cfg.min_height) & (height <= cfg.max_height)
             floor = height < cfg.min_height
+            if base_se3 is not None:
+                # Only ever from obstacle to ground: the full pose's tilt is good enough to tell a ramp from a
+                # box, not to move a floor return's height by the last few centimetres.
+                ground = self._on_drivable(np.asarray(base_se3, dtype=float), pts)
+                obstacle &= ~ground
+                floor |= ground
         xy = se2_transform_points(self._last, pts[:, :2])
         sensor = se2_transform_points(self._last, self._b[None, :2, 3])[0]
 
@@ -146,16 +150,16 @@ class OccupancyMapper:
             # Fancy-index increments do not accumulate repeats: each cell counts once per scan.
             self._hits.flat[cells[:, 1] * self._hits.shape[1] + cells[:, 0]] += 1
 
-    def _above_drivable(self, base_se3: FloatArray, pts: FloatArray, height: FloatArray) -> FloatArray:
-        """Heights of returns (``pts`` in base_link) above the drivable ground under them where it is mapped,
-        ``height`` (above the floor under the robot) elsewhere; the scan is added to the drivable ground."""
+    def _on_drivable(self, base_se3: FloatArray, pts: FloatArray) -> np.ndarray:
+        """Which returns (``pts`` in base_link) lie within ``min_height`` of the drivable ground under them;
+        the scan is added to the drivable ground first."""
         if self.drivable is None:
             cfg = self.config
             self.drivable = DrivableGround(self.ground.base_t_sensor[2, 3], cfg.max_slope_deg, cfg.max_step)
         self.drivable.add(base_se3, pts, self.ground.floor_z)
         world = pts @ base_se3[:3, :3].T + base_se3[:3, 3]
-        above = world[:, 2] - self.drivable.heights_at(world[:, :2])
-        return np.where(np.isfinite(above), above, height)
+        with np.errstate(invalid="ignore"):
+            return np.abs(world[:, 2] - self.drivable.heights_at(world[:, :2])) < self.config.min_height
 
     def _fill_gaps(self, reach: FloatArray, filled: np.ndarray) -> FloatArray:
         """Reach of empty bins: the smaller of the nearest filled bins' on both sides, if both are near."""
