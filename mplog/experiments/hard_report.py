@@ -139,7 +139,9 @@ def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
         f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s; both capped; soft tyres on one side at {r['tyre'][0]:g} to "
         f"{r['tyre'][1]:g}; a {r['payload'][0]:g} to {r['payload'][1]:g} kg payload; a flat battery at "
         f"{r['torque'][0]:g} to {r['torque'][1]:g} of the torque; friction {r['friction'][0]:g} to "
-        f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload). `ours-kept` drives "
+        f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload); one side capped mid-run (at "
+        f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s from {r['onset'][0]:g} to {r['onset'][1]:g} s into the run, "
+        "coming in over 2 s; counted in the time limit as if there from the start). `ours-kept` drives "
         f"{draws['warmups']['count']} other routes of the same robot first and keeps its library.",
         "",
         "Cells: success k/n (rate; Wilson 95% interval); time to goal and path length of the successful runs, "
