@@ -54,3 +54,11 @@ DEFAULT_TURN_RATES = (-1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5)
 """Yaw rates (rad/s) of the designed grid."""
 EXPORT_FORMATS = ("nav2", "sbpl")
 """Planners a library can be exported for."""
+
+# Experiments (mplog.experiments.arms).
+ARM_NAMES = ("ours", "ours-no-adapt", "ours-paper", "ours-predict", "ours-designed", "ours-kept", "dwa", "mppi")
+"""Every arm an experiment can run, in the order help lists them (``mplog.experiments.arms.ARMS`` holds them)."""
+DEFAULT_ARMS = ("ours", "ours-no-adapt", "dwa")
+"""The hard benchmark's arms unless told otherwise."""
+METHOD_ARMS = ("ours", "dwa", "mppi")
+"""Table I's and the suite's arms unless told otherwise: ours and the two baselines."""

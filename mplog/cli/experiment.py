@@ -11,7 +11,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
-from mplog.experiments.arms import DEFAULT_ARMS, METHOD_ARMS, parse_arms
+from mplog.defaults import DEFAULT_ARMS, METHOD_ARMS
 
 experiment_app = typer.Typer(
     help="Reproduce the paper's Table I, run randomized scenarios and the hard benchmark: every method under the same "
@@ -93,7 +93,7 @@ def table1_command(
     from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
 
     settings = Table1Settings(
-        arms=parse_arms(arms),
+        arms=_arms(arms),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
         goals=(goal,) if goal is not None else GOALS,
@@ -134,7 +134,7 @@ def suite_command(
     settings = SuiteSettings(
         n=n,
         seed=seed,
-        arms=parse_arms(arms),
+        arms=_arms(arms),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         localization=_localization(localization),
         stop_tolerance=stop_tolerance,
@@ -159,6 +159,12 @@ FAMILIES = typer.Option(
     help="Comma-separated fault families: cap-one, cap-both, soft-tyre, payload, flat-battery, low-friction, compound, "
     "mid-run (one side capped from a moment in the run).",
 )
+
+
+def _arms(text: str) -> tuple[str, ...]:
+    from mplog.experiments.arms import parse_arms
+
+    return parse_arms(text)
 
 
 def _names(text: str) -> tuple[str, ...]:
@@ -192,7 +198,7 @@ def hard_command(
     settings = HardSettings(
         n=n,
         seed=seed,
-        arms=parse_arms(arms),
+        arms=_arms(arms),
         worlds=_names(worlds),
         families=_names(families),
         spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),

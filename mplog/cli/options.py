@@ -145,9 +145,9 @@ LOCALIZATION = typer.Option(
 
 def arms_option(default: Sequence[str]) -> Any:
     """``--arms`` of the experiments (one list, one vocabulary: the names of ``mplog.experiments.arms.ARMS``)."""
-    from mplog.experiments.arms import ARMS
+    from mplog.defaults import ARM_NAMES
 
-    return typer.Option(",".join(default), "--arms", help=f"Comma-separated arms: {', '.join(ARMS)}.")
+    return typer.Option(",".join(default), "--arms", help=f"Comma-separated arms: {', '.join(ARM_NAMES)}.")
 
 
 CONSISTENCY_XY = typer.Option(DEFAULT_XY, "--consistency-xy", help="CCDMP/CCCMP position threshold (m), measured.")

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from mplog.defaults import ARM_NAMES
 from mplog.errors import InputError
 from mplog.localization import localizer_for
 from mplog.primitives.library import Library
@@ -133,10 +134,8 @@ ARMS: dict[str, Arm] = {
         Arm("mppi", "Nav2 (MPPI)", "Nav2 with NavFn and the MPPI controller on the nominal model", _mppi),
     )
 }
-DEFAULT_ARMS = ("ours", "ours-no-adapt", "dwa")
-"""The hard benchmark's arms unless told otherwise."""
-METHOD_ARMS = ("ours", "dwa", "mppi")
-"""Table I's and the suite's arms unless told otherwise: ours and the two baselines."""
+if tuple(ARMS) != ARM_NAMES:  # the command line lists ARM_NAMES without importing this module
+    raise RuntimeError(f"mplog.defaults.ARM_NAMES {ARM_NAMES} must name the arms here, {tuple(ARMS)}")
 
 
 def parse_arms(text: str) -> tuple[str, ...]:

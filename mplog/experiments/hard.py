@@ -27,8 +27,9 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
+from mplog.defaults import DEFAULT_ARMS
 from mplog.errors import InputError
-from mplog.experiments.arms import ARMS, DEFAULT_ARMS, ArmInput, describe_arms, parse_arms
+from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.clearance import closest_approach
 from mplog.experiments.fairness import COMPUTE_TIME, RULES, check_same_rules, rules_of
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library

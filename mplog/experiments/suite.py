@@ -40,8 +40,9 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
+from mplog.defaults import METHOD_ARMS
 from mplog.errors import InputError
-from mplog.experiments.arms import ARMS, METHOD_ARMS, ArmInput, describe_arms, parse_arms
+from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.fairness import COMPUTE_TIME
 from mplog.experiments.figures import arm_label, plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
