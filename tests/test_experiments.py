@@ -282,3 +282,16 @@ def test_the_suite_explains_the_baselines_aborts_by_arm_and_kind():
     assert "- Nav2 (MPPI)'s 1 aborts for controller patience exceeded after 6 recoveries (scenarios 9)" in text
     assert "- Nav2 (MPPI) ended by: aborted 1 (0 within the tolerance)." in text
     assert "the global planner's last failure: global planner: no path from to the goal: every way out (1)" in text
+
+
+@pytest.mark.parametrize("command", ["suite", "table1"])
+def test_an_unreachable_scheduler_is_a_one_line_error(command, cache, library, monkeypatch, capsys, tmp_path) -> None:
+    """--scheduler reaches the runner from both commands (the library is cached, so this fails fast)."""
+    args = ["mplog", "experiment", command, "--arms", "ours" if command == "table1" else "dwa", "--cache", str(cache)]
+    args += TINY
+    args += ["--n", "1"] if command == "suite" else ["--condition", "left", "--goal", "3", "2"]
+    monkeypatch.setattr(sys, "argv", [*args, "--scheduler", "tcp://127.0.0.1:9", "--output", str(tmp_path)])
+    with pytest.raises(SystemExit) as exit_info:
+        main()
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "cannot reach a Dask scheduler" in err and err.count("\n") == 1

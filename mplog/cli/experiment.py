@@ -86,6 +86,7 @@ def table1_command(
     stop_tolerance: float = options.STOP_TOLERANCE,
     xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
+    scheduler: str | None = options.SCHEDULER,
     cache: Path = CACHE,
 ) -> None:
     """The paper's Table I: every arm to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
@@ -102,6 +103,7 @@ def table1_command(
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,
+        scheduler=scheduler,
     )
     result = run_table1(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
@@ -125,6 +127,7 @@ def suite_command(
     stop_tolerance: float = options.STOP_TOLERANCE,
     xy_tolerance: float = options.XY_TOLERANCE,
     jobs: int = JOBS,
+    scheduler: str | None = options.SCHEDULER,
     cache: Path = CACHE,
 ) -> None:
     """Random reachable goals in lab and open under random faults of five families; every arm each time."""
@@ -140,6 +143,7 @@ def suite_command(
         stop_tolerance=stop_tolerance,
         xy_tolerance=xy_tolerance,
         jobs=jobs,
+        scheduler=scheduler,
     )
     result = run_suite(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())

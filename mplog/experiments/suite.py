@@ -82,6 +82,8 @@ class SuiteSettings:
     stop_tolerance: float = DEFAULT_STOP_TOLERANCE
     xy_tolerance: float = DEFAULT_XY_TOLERANCE
     jobs: int = 1
+    scheduler: str | None = None
+    """A running Dask scheduler's address: the runs go to its workers instead of ``jobs`` local processes."""
 
     def __post_init__(self) -> None:
         check_localization(self.localization)
@@ -154,7 +156,9 @@ def run_suite(settings: SuiteSettings, output: str | Path, cache: str | Path, co
     ]
     inputs = ArmInput(trials[0].task, check_localization(settings.localization), library.to_dict())
     with task("suite: runs", total=len(settings.arms) * len(trials)) as advance:
-        runs = run_trials(trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance())
+        runs = run_trials(
+            trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance(), scheduler=settings.scheduler
+        )
     written = _write(output, settings, healthy, scenarios, runs, command, started)
     return Suite(settings, healthy, scenarios, runs, time.perf_counter() - started, written)
 

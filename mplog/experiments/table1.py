@@ -99,6 +99,8 @@ class Table1Settings:
     stop_tolerance: float = DEFAULT_STOP_TOLERANCE
     xy_tolerance: float = DEFAULT_XY_TOLERANCE
     jobs: int = 1
+    scheduler: str | None = None
+    """A running Dask scheduler's address: the runs go to its workers instead of ``jobs`` local processes."""
 
     def __post_init__(self) -> None:
         check_localization(self.localization)
@@ -169,7 +171,9 @@ def run_table1(settings: Table1Settings, output: str | Path, cache: str | Path, 
     ]
     inputs = ArmInput(trials[0].task, check_localization(settings.localization), healthy.library.to_dict())
     with task("table1: runs", total=len(settings.arms) * len(trials)) as advance:
-        runs = run_trials(trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance())
+        runs = run_trials(
+            trials, settings.arms, inputs, settings.jobs, on_run=lambda *_: advance(), scheduler=settings.scheduler
+        )
     written = _write(output, settings, healthy, trials, runs, world, robot, command, start)
     return Table1(settings, healthy, trials, runs, time.perf_counter() - start, written)
 
