@@ -321,12 +321,7 @@ def _write(
             "time_limit": {"base": BASE_TIME, "per_metre": TIME_PER_METRE, "divided_by": "speed_fraction"},
             "warmups": {"count": WARMUPS, "route": WARMUP_ROUTE},
         },
-        "library": {
-            "spec": healthy.spec.to_dict(),
-            "primitives": healthy.library.member_count,
-            "clusters": len(healthy.library),
-            "cached": healthy.cached,
-        },
+        "library": healthy.to_dict(),
         "stats": stats,
         "scenarios": [s.to_dict() for s in scenarios],
         "runs": rows,

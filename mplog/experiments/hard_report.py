@@ -16,6 +16,7 @@ import numpy as np
 
 from mplog import __version__
 from mplog.experiments.figures import _pyplot, _save, arm_colour
+from mplog.experiments.scenarios import ONSET_RAMP
 from mplog.experiments.stats import mcnemar, success_rate
 
 
@@ -141,7 +142,7 @@ def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
         f"{r['torque'][0]:g} to {r['torque'][1]:g} of the torque; friction {r['friction'][0]:g} to "
         f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload); one side capped mid-run (at "
         f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s from {r['onset'][0]:g} to {r['onset'][1]:g} s into the run, "
-        "coming in over 2 s; counted in the time limit as if there from the start). `ours-kept` drives "
+        f"coming in over {ONSET_RAMP:g} s; counted in the time limit as if there from the start). `ours-kept` drives "
         f"{draws['warmups']['count']} other routes of the same robot first and keeps its library.",
         "",
         "Cells: success k/n (rate; Wilson 95% interval); time to goal and path length of the successful runs, "

@@ -82,6 +82,15 @@ class HealthyLog:
     def library_file(self) -> Path:
         return self.folder / "extract" / "library.json"
 
+    def to_dict(self) -> dict[str, Any]:
+        """What every experiment's report says of its library (each adds what it needs)."""
+        return {
+            "spec": self.spec.to_dict(),
+            "primitives": self.library.member_count,
+            "clusters": len(self.library),
+            "cached": self.cached,
+        }
+
     def describe(self) -> str:
         source = "cached" if self.cached else f"built in {self.build_seconds:.0f} s"
         members = self.library.member_count

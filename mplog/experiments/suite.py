@@ -188,10 +188,7 @@ def _write(
         "compute_time": COMPUTE_TIME,
         "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": {
-            "spec": healthy.spec.to_dict(),
-            "primitives": healthy.library.member_count,
-            "clusters": len(healthy.library),
-            "cached": healthy.cached,
+            **healthy.to_dict(),
             "build_seconds": healthy.build_seconds,
             "used_for": list(WORLDS),
         },

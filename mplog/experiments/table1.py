@@ -254,11 +254,8 @@ def _library_doc(healthy: HealthyLog) -> dict[str, Any]:
     history = healthy.library.provenance.get("history", [])
     clustering: dict[str, Any] = next((h for h in history if h.get("action") == "cluster"), {})
     return {
-        "spec": healthy.spec.to_dict(),
-        "primitives": healthy.library.member_count,
-        "clusters": len(healthy.library),
+        **healthy.to_dict(),
         "clustering": clustering,
-        "cached": healthy.cached,
         "build_seconds": healthy.build_seconds,
         "file": str(healthy.library_file),
     }
