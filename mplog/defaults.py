@@ -62,3 +62,7 @@ DEFAULT_ARMS = ("ours", "ours-no-adapt", "dwa")
 """The hard benchmark's arms unless told otherwise."""
 METHOD_ARMS = ("ours", "dwa", "mppi")
 """Table I's and the suite's arms unless told otherwise: ours and the two baselines."""
+HARD_WORLDS = ("warehouse", "office", "lab", "open", "yard")
+"""The hard benchmark's worlds, in the order its scenarios take turns."""
+HARD_FAMILIES = ("cap-one", "cap-both", "soft-tyre", "payload", "flat-battery", "low-friction", "compound", "mid-run")
+"""The hard benchmark's fault families by command-line name (``mplog.experiments.hard.FAMILIES`` words them)."""

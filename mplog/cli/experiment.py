@@ -11,7 +11,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
-from mplog.defaults import DEFAULT_ARMS, METHOD_ARMS
+from mplog.defaults import DEFAULT_ARMS, HARD_FAMILIES, HARD_WORLDS, METHOD_ARMS
 
 experiment_app = typer.Typer(
     help="Reproduce the paper's Table I, run randomized scenarios and the hard benchmark: every method under the same "
@@ -154,14 +154,12 @@ HARD_OUTPUT = typer.Option(
 )
 HARD_N = typer.Option(40, "--n", help="Scenarios to draw (worlds and fault families take turns); every arm runs each.")
 HARD_ARMS = options.arms_option(DEFAULT_ARMS)
-WORLDS = typer.Option(
-    "warehouse,office,lab,open,yard", "--worlds", help="Comma-separated worlds the scenarios take turns in."
-)
+WORLDS = typer.Option(",".join(HARD_WORLDS), "--worlds", help="Comma-separated worlds the scenarios take turns in.")
 FAMILIES = typer.Option(
-    "cap-one,cap-both,soft-tyre,payload,flat-battery,low-friction,compound,mid-run",
+    ",".join(HARD_FAMILIES),
     "--families",
-    help="Comma-separated fault families: cap-one, cap-both, soft-tyre, payload, flat-battery, low-friction, compound, "
-    "mid-run (one side capped from a moment in the run).",
+    help=f"Comma-separated fault families: {', '.join(HARD_FAMILIES)} (mid-run: one side capped from a moment in the "
+    "run).",
 )
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
-from mplog.defaults import DEFAULT_ARMS
+from mplog.defaults import DEFAULT_ARMS, HARD_FAMILIES, HARD_WORLDS
 from mplog.errors import InputError
 from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.clearance import closest_approach
@@ -53,7 +53,7 @@ from mplog.world import World
 
 HARD_FORMAT_VERSION = 1
 RUN_ROW_VERSION = 1
-WORLDS = ("warehouse", "office", "lab", "open", "yard")
+WORLDS = HARD_WORLDS
 FAMILIES = {
     "cap-one": "one side capped",
     "cap-both": "both capped",
@@ -65,6 +65,8 @@ FAMILIES = {
     "mid-run": "one side capped mid-run",
 }
 """Command-line name -> fault family."""
+if tuple(FAMILIES) != HARD_FAMILIES:  # the command line lists HARD_FAMILIES without importing this module
+    raise RuntimeError(f"mplog.defaults.HARD_FAMILIES {HARD_FAMILIES} must name the families here, {tuple(FAMILIES)}")
 RANGES = FaultRanges(
     cap=(2.0, 7.0), tyre=(0.8, 0.95), payload=(5.0, 20.0), torque=(0.4, 0.8), friction=(0.3, 0.6), onset=(5.0, 20.0)
 )
@@ -94,7 +96,7 @@ class HardSettings:
     seed: int = 0
     arms: tuple[str, ...] = DEFAULT_ARMS
     worlds: tuple[str, ...] = WORLDS
-    families: tuple[str, ...] = tuple(FAMILIES)
+    families: tuple[str, ...] = HARD_FAMILIES
     """Command-line names (keys of ``FAMILIES``)."""
     spec: HealthyLogSpec = field(default_factory=HealthyLogSpec)
     localization: str = "ground-truth"
