@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import shlex
 from pathlib import Path
+from typing import Any
 
 import typer
 
@@ -70,6 +71,30 @@ def _localization(localization: str | None) -> str:
     return "onboard" if name == "kiss-icp" else name
 
 
+def _shared(
+    seed: int,
+    duration: float,
+    clusters: int,
+    azimuth_step: float,
+    localization: str,
+    stop_tolerance: float,
+    xy_tolerance: float,
+    jobs: int,
+    scheduler: str | None,
+) -> dict[str, Any]:
+    """The settings every experiment takes the same way: its healthy library, its rules and where it runs."""
+    from mplog.experiments.healthy_log import HealthyLogSpec
+
+    return {
+        "spec": HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
+        "localization": _localization(localization),
+        "stop_tolerance": stop_tolerance,
+        "xy_tolerance": xy_tolerance,
+        "jobs": jobs,
+        "scheduler": scheduler,
+    }
+
+
 @experiment_app.command("table1")
 def table1_command(
     ctx: typer.Context,
@@ -90,20 +115,14 @@ def table1_command(
     cache: Path = CACHE,
 ) -> None:
     """The paper's Table I: every arm to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
-    from mplog.experiments.healthy_log import HealthyLogSpec
     from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
 
     settings = Table1Settings(
         arms=_arms(arms),
-        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
         goals=(goal,) if goal is not None else GOALS,
         time_limit=time_limit,
-        localization=_localization(localization),
-        stop_tolerance=stop_tolerance,
-        xy_tolerance=xy_tolerance,
-        jobs=jobs,
-        scheduler=scheduler,
+        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
     )
     result = run_table1(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
@@ -131,19 +150,13 @@ def suite_command(
     cache: Path = CACHE,
 ) -> None:
     """Random reachable goals in lab and open under random faults of five families; every arm each time."""
-    from mplog.experiments.healthy_log import HealthyLogSpec
     from mplog.experiments.suite import SuiteSettings, run_suite
 
     settings = SuiteSettings(
         n=n,
         seed=seed,
         arms=_arms(arms),
-        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
-        localization=_localization(localization),
-        stop_tolerance=stop_tolerance,
-        xy_tolerance=xy_tolerance,
-        jobs=jobs,
-        scheduler=scheduler,
+        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
     )
     result = run_suite(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
@@ -195,7 +208,6 @@ def hard_command(
     """Every arm on the same hard scenarios (tight worlds, severe faults) under one set of rules, with statistics;
     finished runs are kept, so an interrupted run resumes."""
     from mplog.experiments.hard import HardSettings, run_hard
-    from mplog.experiments.healthy_log import HealthyLogSpec
 
     settings = HardSettings(
         n=n,
@@ -203,12 +215,7 @@ def hard_command(
         arms=_arms(arms),
         worlds=_names(worlds),
         families=_names(families),
-        spec=HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
-        localization=_localization(localization),
-        stop_tolerance=stop_tolerance,
-        xy_tolerance=xy_tolerance,
-        jobs=jobs,
-        scheduler=scheduler,
+        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
     )
     result = run_hard(settings, output, cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
