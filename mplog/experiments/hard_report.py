@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from mplog import __version__
 from mplog.experiments.figures import _pyplot, _save, arm_colour
+from mplog.experiments.report_parts import heading, outcome_mark
 from mplog.experiments.scenarios import ONSET_RAMP
 from mplog.experiments.stats import mcnemar, success_rate
+from mplog.text import markdown_table
 
 
 def _quantiles(values: Sequence[float]) -> dict[str, float]:
@@ -79,71 +80,62 @@ def _q(q: dict[str, Any], digits: int = 1) -> str:
     return f"{q['median']:.{digits}f} ({q['p10']:.{digits}f}-{q['p90']:.{digits}f})" if q["n"] else "-"
 
 
+ARM_COLUMNS = (
+    "arm",
+    "success (95% Wilson)",
+    "reached, any contact",
+    "collided",
+    "contact (s)",
+    "closest approach (m)",
+    "time to goal (s)",
+    "path length (m)",
+)
+
+
 def _arm_table(cells: dict[str, dict[str, Any]]) -> list[str]:
-    lines = [
-        "| arm | success (95% Wilson) | reached, any contact | collided | contact (s) | closest approach (m) "
-        "| time to goal (s) | path length (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+    rows = [
+        [
+            f"`{arm}`",
+            _rate(c),
+            str(c["reached"]),
+            str(c["collided"]),
+            f"{c['contact_time']:.1f}",
+            _q(c["closest_approach"], 2),
+            _q(c["time_to_goal"]),
+            _q(c["path_length"]),
+        ]
+        for arm, c in cells.items()
     ]
-    for arm, c in cells.items():
-        lines.append(
-            f"| `{arm}` | {_rate(c)} | {c['reached']} | {c['collided']} | {c['contact_time']:.1f} | "
-            f"{_q(c['closest_approach'], 2)} | {_q(c['time_to_goal'])} | {_q(c['path_length'])} |"
-        )
-    return lines
+    return markdown_table(ARM_COLUMNS, rows)
 
 
 def _paired_table(tests: dict[str, dict[str, Any]]) -> list[str]:
-    lines = [
-        "| pair (A vs B) | only A | only B | both | neither | exact McNemar p |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
+    rows = []
     for pair, t in tests.items():
         a, b = pair.split(" vs ")
-        lines.append(
-            f"| `{a}` vs `{b}` | {t['only_first']} | {t['only_second']} | {t['both']} | {t['neither']} | "
-            f"{t['p_value']:.3g} |"
-        )
-    return lines
+        counts = (str(t[k]) for k in ("only_first", "only_second", "both", "neither"))
+        rows.append([f"`{a}` vs `{b}`", *counts, f"{t['p_value']:.3g}"])
+    return markdown_table(("pair (A vs B)", "only A", "only B", "both", "neither", "exact McNemar p"), rows)
 
 
 def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
-    rules, draws, stats = body["rules"], body["draws"], body["stats"]
-    r = draws["ranges"]
-    loc = {
-        "ground-truth": "the simulator's pose",
-        "onboard": "KISS-ICP on the simulated VLP-16",
-        "wheel-odometry": "wheel odometry (the encoders)",
-    }[rules["localization"]]
+    stats = body["stats"]
+    facts = f"{body['n']} scenarios x {len(body['arms'])} arms, {body['wall_time']:.0f} s wall time for this invocation"
     lines = [
-        "# The hard benchmark: every arm on the same scenarios, under the same rules",
+        *heading(
+            "The hard benchmark: every arm on the same scenarios, under the same rules",
+            body["command"],
+            body["seed"],
+            facts,
+        ),
         "",
-        f"Command: `{body['command']}`  ",
-        f"Seed {body['seed']}, mplog {__version__}, {body['n']} scenarios x {len(body['arms'])} arms, "
-        f"{body['wall_time']:.0f} s wall time for this invocation.",
-        "",
-        "Rules, the same for every arm (checked on every run's own record): the same world, start, goal, faults, "
-        f"time limit and seed; localization {loc}; each arm stops when its own localization puts it within "
-        f"{rules['stop_tolerance']:g} m of the goal; {rules['compute_time']}. Success: the true end pose within "
-        f"{rules['xy_tolerance']:g} m of the goal and no contact with an obstacle on the way.",
+        _rules_sentence(body["rules"]),
         "",
         "Arms:",
         "",
         *(f"- {line}" for line in arm_lines),
         "",
-        f"Scenarios: worlds {', '.join(f'`{w}`' for w in body['worlds'])} and fault families in turn; start and goal "
-        f"{draws['clearance']:g} m clear of obstacles and {draws['route'][0]:g} to {draws['route'][1]:g} m apart along "
-        "an 8-connected grid path that keeps the robot's disk clear (no method takes part in the draw); time limit "
-        f"{draws['time_limit']['base']:g} s + {draws['time_limit']['per_metre']:g} s per metre of that path, divided "
-        "by the share of a healthy robot's progress the faults leave (a capped side's top rim speed over 0.5 m/s, "
-        "the torque scale, the friction over the healthy 0.8; at least 0.25). Faults: one side capped at "
-        f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s; both capped; soft tyres on one side at {r['tyre'][0]:g} to "
-        f"{r['tyre'][1]:g}; a {r['payload'][0]:g} to {r['payload'][1]:g} kg payload; a flat battery at "
-        f"{r['torque'][0]:g} to {r['torque'][1]:g} of the torque; friction {r['friction'][0]:g} to "
-        f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload); one side capped mid-run (at "
-        f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s from {r['onset'][0]:g} to {r['onset'][1]:g} s into the run, "
-        f"coming in over {ONSET_RAMP:g} s; counted in the time limit as if there from the start). `ours-kept` drives "
-        f"{draws['warmups']['count']} other routes of the same robot first and keeps its library.",
+        _scenarios_sentence(body),
         "",
         "Cells: success k/n (rate; Wilson 95% interval); time to goal and path length of the successful runs, "
         "median (10th-90th percentile); closest approach of the chassis to an obstacle cell over every run.",
@@ -158,14 +150,73 @@ def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
         "",
         "## Per world",
         "",
+        *_per_world(stats),
+        "## Per fault family",
+        "",
+        *_per_family(stats, body["families"]),
+        "## Every scenario",
+        "",
+        *_scenario_table(body),
+        "",
+        "Files: `hard.json` (`mplog.hard`: settings, rules, every scenario and run, the statistics), `runs/` (one "
+        "file per finished run, what a resumed run reuses), `figures/`.",
+        "",
     ]
+    return "\n".join(lines)
+
+
+LOCALIZATION = {
+    "ground-truth": "the simulator's pose",
+    "onboard": "KISS-ICP on the simulated VLP-16",
+    "wheel-odometry": "wheel odometry (the encoders)",
+}
+
+
+def _rules_sentence(rules: dict[str, Any]) -> str:
+    loc = LOCALIZATION[rules["localization"]]
+    return (
+        "Rules, the same for every arm (checked on every run's own record): the same world, start, goal, faults, "
+        f"time limit and seed; localization {loc}; each arm stops when its own localization puts it within "
+        f"{rules['stop_tolerance']:g} m of the goal; {rules['compute_time']}. Success: the true end pose within "
+        f"{rules['xy_tolerance']:g} m of the goal and no contact with an obstacle on the way."
+    )
+
+
+def _scenarios_sentence(body: dict[str, Any]) -> str:
+    """How the scenarios, their time limits and faults were drawn."""
+    draws = body["draws"]
+    r = draws["ranges"]
+    return (
+        f"Scenarios: worlds {', '.join(f'`{w}`' for w in body['worlds'])} and fault families in turn; start and goal "
+        f"{draws['clearance']:g} m clear of obstacles and {draws['route'][0]:g} to {draws['route'][1]:g} m apart along "
+        "an 8-connected grid path that keeps the robot's disk clear (no method takes part in the draw); time limit "
+        f"{draws['time_limit']['base']:g} s + {draws['time_limit']['per_metre']:g} s per metre of that path, divided "
+        "by the share of a healthy robot's progress the faults leave (a capped side's top rim speed over 0.5 m/s, "
+        "the torque scale, the friction over the healthy 0.8; at least 0.25). Faults: one side capped at "
+        f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s; both capped; soft tyres on one side at {r['tyre'][0]:g} to "
+        f"{r['tyre'][1]:g}; a {r['payload'][0]:g} to {r['payload'][1]:g} kg payload; a flat battery at "
+        f"{r['torque'][0]:g} to {r['torque'][1]:g} of the torque; friction {r['friction'][0]:g} to "
+        f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload); one side capped mid-run (at "
+        f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s from {r['onset'][0]:g} to {r['onset'][1]:g} s into the run, "
+        f"coming in over {ONSET_RAMP:g} s; counted in the time limit as if there from the start). `ours-kept` drives "
+        f"{draws['warmups']['count']} other routes of the same robot first and keeps its library."
+    )
+
+
+def _per_world(stats: dict[str, Any]) -> list[str]:
+    lines = []
     for world, cells in stats["by_world"].items():
         lines += [f"### `{world}`", "", *_arm_table(cells), ""]
-    lines += ["## Per fault family", ""]
+    return lines
+
+
+def _per_family(stats: dict[str, Any], slugs: dict[str, str]) -> list[str]:
+    """Every fault family's arms, pairs and figure (``slugs``: figure name -> family)."""
+    lines = []
     for family, cells in stats["by_family"].items():
         if family == "all":
             continue
-        slug = next(k for k, v in body["families"].items() if v == family)
+        slug = next(k for k, v in slugs.items() if v == family)
         lines += [
             f"### {family}",
             "",
@@ -176,31 +227,22 @@ def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
             f"![{family}](figures/{slug}.png)",
             "",
         ]
-    lines += [
-        "## Every scenario",
-        "",
-        "| # | world | fault | route (m) | limit (s) | " + " | ".join(f"`{a}`" for a in body["arms"]) + " |",
-        "| --- | --- | --- | --- | --- | " + " | ".join("---" for _ in body["arms"]) + " |",
-    ]
+    return lines
+
+
+def _scenario_table(body: dict[str, Any]) -> list[str]:
     runs = {(row["scenario"], row["arm"]): row for row in body["runs"]}
+    rows = []
     for s in body["scenarios"]:
         cells = []
         for arm in body["arms"]:
             row = runs[(s["index"], arm)]
-            mark = "ok" if row["success"] else "**contact**" if row["reached"] else "**miss**"
+            mark = outcome_mark(row["success"], row["reached"], "contact")
             cells.append(f"{mark} {row['distance_to_goal']:.2f} m, {row['run_time']:.0f} s")
-        lines.append(
-            f"| {s['index']} | {s['world']} | {s['fault']} | {s['grid_path_length']:.1f} | {s['time_limit']:g} | "
-            + " | ".join(cells)
-            + " |"
-        )
-    lines += [
-        "",
-        "Files: `hard.json` (`mplog.hard`: settings, rules, every scenario and run, the statistics), `runs/` (one "
-        "file per finished run, what a resumed run reuses), `figures/`.",
-        "",
-    ]
-    return "\n".join(lines)
+        route = f"{s['grid_path_length']:.1f}"
+        rows.append([str(s["index"]), s["world"], s["fault"], route, f"{s['time_limit']:g}", *cells])
+    columns = ("#", "world", "fault", "route (m)", "limit (s)", *(f"`{a}`" for a in body["arms"]))
+    return markdown_table(columns, rows)
 
 
 def family_figure(

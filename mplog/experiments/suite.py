@@ -39,13 +39,13 @@ from typing import Any
 
 import numpy as np
 
-from mplog import __version__
 from mplog.defaults import METHOD_ARMS
 from mplog.errors import InputError
-from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
+from mplog.experiments.arms import ARMS, ArmInput, parse_arms
 from mplog.experiments.fairness import COMPUTE_TIME
 from mplog.experiments.figures import arm_label, plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
+from mplog.experiments.report_parts import arms_sentence, heading, library_time, outcome_mark
 from mplog.experiments.runner import (
     Trial,
     check_localization,
@@ -61,6 +61,7 @@ from mplog.planning.costmap import Costmap
 from mplog.progress import task
 from mplog.robot import Robot
 from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
+from mplog.text import markdown_table
 from mplog.world import World
 
 SUITE_FORMAT_VERSION = 1
@@ -306,26 +307,52 @@ def _particulars_removed(reason: str) -> str:
 def _markdown(
     body: dict[str, Any], arms: Sequence[str], scenarios: list[Scenario], runs: list[dict[str, RunResult]]
 ) -> str:
-    lib, draws = body["library"], body["draws"]
-    spec = lib["spec"]
-    tol = body["xy_tolerance"]
-    built = (
-        "the library from the cache" if lib["cached"] else f"of which {lib['build_seconds']:.0f} s learning the library"
-    )
+    lib = body["library"]
+    wall = f"{body['wall_time']:.0f} s wall time on this machine ({library_time(lib)})"
     lines = [
-        "# Beyond Table I: randomized scenarios, ours against the baselines",
+        *heading(
+            "Beyond Table I: randomized scenarios, ours against the baselines",
+            body["command"],
+            body["seed"],
+            f"{body['n']} scenarios, {wall}",
+        ),
         "",
-        f"Command: `{body['command']}`  ",
-        f"Seed {body['seed']}, mplog {__version__}, {body['n']} scenarios, {body['wall_time']:.0f} s wall time on "
-        f"this machine ({built}).",
+        _library_sentence(lib),
         "",
+        arms_sentence(arms),
+        "",
+        _scenarios_sentence(body),
+        "",
+        *_family_table(body["families"], arms),
+        "",
+        *_end_reasons(body, arms),
+        "",
+        "![success rate and distance to goal per fault family](suite.png)",
+        "",
+        "## Every scenario",
+        "",
+        *_scenario_table(arms, scenarios, runs),
+        "",
+        "Files: `suite.json` (`mplog.suite`: the settings, every scenario and every run's numbers), `suite.png`.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _library_sentence(lib: dict[str, Any]) -> str:
+    spec = lib["spec"]
+    return (
         f"Library (both worlds): the healthy {spec['duration']:g} s teleop log in `{spec['world']}` (seed "
         f"{spec['seed']}), extracted and clustered aiming at {spec['clusters']}: {lib['primitives']} motion primitives "
         f"in {lib['clusters']} clusters. It serves `open` too: a primitive is a motion relative to its start on the "
-        "same floor, so a healthy open log would give the same motions.",
-        "",
-        "Arms: " + "; ".join(describe_arms(arms)) + ".",
-        "",
+        "same floor, so a healthy open log would give the same motions."
+    )
+
+
+def _scenarios_sentence(body: dict[str, Any]) -> str:
+    """How the scenarios were drawn and the rules every arm runs them by."""
+    draws, tol = body["draws"], body["xy_tolerance"]
+    return (
         f"Scenarios: even ones in `lab`, odd ones in `open`; a random start (any heading) and goal, each "
         f"{draws['clearance']:g} m clear of obstacles, {draws['distances']['lab'][0]:g} to "
         f"{draws['distances']['lab'][1]:g} m apart in lab and {draws['distances']['open'][0]:g} to "
@@ -341,14 +368,17 @@ def _markdown(
         + describe_localization(body["localization"])
         + f". Every arm stops when its own localization puts it within {body['stop_tolerance']:g} m of the "
         f"goal; {body['compute_time']}. Success: ending within {tol:g} m of the goal (true pose) without touching "
-        "an obstacle.",
-        "",
-        "| Fault family | scenarios | "
-        + " | ".join(f"{arm_label(a)}: success | distance to goal median / 90% / max (m) | collided" for a in arms)
-        + " |",
-        "| --- | --- |" + " --- | --- | --- |" * len(arms),
-    ]
-    for entry in body["families"]:
+        "an obstacle."
+    )
+
+
+def _family_table(families: Sequence[dict[str, Any]], arms: Sequence[str]) -> list[str]:
+    """Per fault family (and all), each arm's successes, distances to goal and collisions."""
+    columns = ["Fault family", "scenarios"]
+    for arm in arms:
+        columns += [f"{arm_label(arm)}: success", "distance to goal median / 90% / max (m)", "collided"]
+    rows = []
+    for entry in families:
         cells = []
         for method in arms:
             m = entry[method]
@@ -358,33 +388,23 @@ def _markdown(
             )
             cells += [rate, dist, str(m["collided"]) if m["runs"] else "-"]
         name = f"**{entry['family']}**" if entry["family"] == "all" else entry["family"]
-        lines.append(f"| {name} | {entry[arms[0]]['runs']} | " + " | ".join(cells) + " |")
-    lines += ["", *_end_reasons(body, arms), "", "![success rate and distance to goal per fault family](suite.png)"]
-    lines += [
-        "",
-        "## Every scenario",
-        "",
-        "| # | world | fault | start (x, y, yaw) | goal | grid path (m) | limit (s) | "
-        + " | ".join(arm_label(a) for a in arms)
-        + " |",
-        "| --- | --- | --- | --- | --- | --- | --- |" + " --- |" * len(arms),
-    ]
+        rows.append([name, str(entry[arms[0]]["runs"]), *cells])
+    return markdown_table(columns, rows)
+
+
+def _scenario_table(arms: Sequence[str], scenarios: list[Scenario], runs: list[dict[str, RunResult]]) -> list[str]:
+    columns = ["#", "world", "fault", "start (x, y, yaw)", "goal", "grid path (m)", "limit (s)"]
+    rows = []
     for s, pair in zip(scenarios, runs, strict=True):
         cells = []
         for method in arms:
             run = pair[method]
-            mark = "ok" if run.success else "**collided**" if run.reached else "**miss**"
             reason = run.end_reason if len(run.end_reason) <= 50 else run.end_reason[:48].rstrip() + "..."
+            mark = outcome_mark(run.success, run.reached, "collided")
             cells.append(f"{mark} {run.distance_to_goal:.3f} m, {run.run_time:.1f} s ({reason})")
-        lines.append(
-            f"| {s.index} | {s.world} | {s.fault} | ({s.start[0]:.2f}, {s.start[1]:.2f}, {s.start[2]:.2f}) | "
-            f"({s.goal[0]:.2f}, {s.goal[1]:.2f}) | {s.grid_path_length:.2f} | {s.time_limit:g} | "
-            + " | ".join(cells)
-            + " |"
+        start = f"({s.start[0]:.2f}, {s.start[1]:.2f}, {s.start[2]:.2f})"
+        goal = f"({s.goal[0]:.2f}, {s.goal[1]:.2f})"
+        rows.append(
+            [str(s.index), s.world, s.fault, start, goal, f"{s.grid_path_length:.2f}", f"{s.time_limit:g}", *cells]
         )
-    lines += [
-        "",
-        "Files: `suite.json` (`mplog.suite`: the settings, every scenario and every run's numbers), `suite.png`.",
-        "",
-    ]
-    return "\n".join(lines)
+    return markdown_table([*columns, *(arm_label(a) for a in arms)], rows)

@@ -29,13 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from mplog import __version__
 from mplog.defaults import METHOD_ARMS
 from mplog.errors import InputError
-from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
+from mplog.experiments.arms import ARMS, ArmInput, parse_arms
 from mplog.experiments.fairness import COMPUTE_TIME
 from mplog.experiments.figures import arm_label, plot_condition_paths, plot_condition_wheels
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
+from mplog.experiments.report_parts import arms_sentence, heading, library_time
 from mplog.experiments.runner import (
     Trial,
     check_localization,
@@ -50,6 +50,7 @@ from mplog.progress import task
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import DEFAULT_STOP_TOLERANCE, DEFAULT_XY_TOLERANCE, NavigationTask, RunResult
+from mplog.text import markdown_table
 from mplog.world import World
 
 TABLE_FORMAT_VERSION = 1
@@ -216,24 +217,28 @@ def _write(
         "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": _library_doc(healthy),
         "rows": rows,
-        "paper": [
-            {
-                "condition": c,
-                "method": m,
-                "goal": list(g),
-                "path_length": p[0],
-                "end_point": list(p[1]),
-                "run_time": p[2],
-                "distance_to_goal": p[3],
-                "result": p[4],
-            }
-            for (c, m, g), p in PAPER.items()
-        ],
+        "paper": _paper_doc(),
         "check": {"ours_reached_every_degraded_goal": not misses, "misses": misses},
     }
     written.insert(0, write_document(output / "table1.json", "table1", TABLE_FORMAT_VERSION, body))
     written.insert(0, write_text(output / "table1.md", _markdown(body, settings.arms, trials, runs, figure_names)))
     return written
+
+
+def _paper_doc() -> list[dict[str, Any]]:
+    return [
+        {
+            "condition": c,
+            "method": m,
+            "goal": list(g),
+            "path_length": p[0],
+            "end_point": list(p[1]),
+            "run_time": p[2],
+            "distance_to_goal": p[3],
+            "result": p[4],
+        }
+        for (c, m, g), p in PAPER.items()
+    ]
 
 
 def _row(trial: Trial, method: str, runs: dict[str, RunResult]) -> dict[str, Any]:
@@ -269,6 +274,19 @@ def _f(value: float, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "-"
 
 
+Case = tuple[Trial, dict[str, RunResult]]
+"""A condition and goal, and every arm's run of it."""
+PaperEntry = tuple[float, tuple[float, float], float, float, int]
+
+
+def _paper_entries(degraded: Sequence[Case], arm: str) -> list[PaperEntry]:
+    return [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], arm, tuple(t.task.goal))))]
+
+
+def _within(entries: Sequence[PaperEntry], tol: float) -> str:
+    return f"{sum(p[3] <= tol for p in entries)} of {len(entries)}"
+
+
 def _reading(
     arms: Sequence[str], trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]], tol: float
 ) -> list[str]:
@@ -276,52 +294,46 @@ def _reading(
     degraded = [(t, r) for t, r in zip(trials, runs, strict=True) if t.meta["condition"] != "normal"]
     if not degraded:
         return []
-    n = len(degraded)
+    return [_ours_reading(degraded, tol) + "".join(_arm_reading(a, degraded, tol) for a in arms if a != "ours")]
 
-    def paper(arm: str) -> list[tuple[float, tuple[float, float], float, float, int]]:
-        return [p for t, _ in degraded if (p := PAPER.get((t.meta["condition"], arm, tuple(t.task.goal))))]
 
-    def within(entries: Sequence[tuple[float, tuple[float, float], float, float, int]]) -> str:
-        return f"{sum(p[3] <= tol for p in entries)} of {len(entries)}"
-
-    ours_paper = paper("ours")
-    text = f"Reading it: in the degraded conditions ours ended within {tol:g} m in " + (
-        f"{sum(r['ours'].success for _, r in degraded)} of {n} runs"
-        + (
-            f" (the paper's own method {within(ours_paper)} within {tol:g} m, {sum(p[4] for p in ours_paper)} of "
-            f"{len(ours_paper)} by its Result column)"
-            if ours_paper
-            else ""
-        )
-        + "."
-    )
-    for arm in arms:
-        if arm == "ours":
-            continue
-        theirs = paper(arm)
-        extra = np.array([r[arm].path_length - r["ours"].path_length for _, r in degraded])
-        behind = np.array([state_at(r[arm], r["ours"].run_time)["distance_to_goal"] for _, r in degraded])
+def _ours_reading(degraded: Sequence[Case], tol: float) -> str:
+    paper = _paper_entries(degraded, "ours")
+    reached = sum(r["ours"].success for _, r in degraded)
+    text = f"Reading it: in the degraded conditions ours ended within {tol:g} m in {reached} of {len(degraded)} runs"
+    if paper:
         text += (
-            f" {arm_label(arm)} ended within {tol:g} m in {sum(r[arm].success for _, r in degraded)} of {n}"
-            + (f" (the paper's move_base: {within(theirs)})" if theirs else "")
-            + f"; it drove {extra.min():+.2f} to {extra.max():+.2f} m more than ours (median "
-            f"{np.median(extra):+.2f} m), and when ours stopped it was {behind.min():.2f} to {behind.max():.2f} m "
-            "from the goal"
-            + (
-                ": under the caps the DWA asks for wheel speeds the capped side cannot give, overshoots and loops "
-                "back on its closed-loop feedback."
-                if arm == "dwa"
-                else "."
-            )
+            f" (the paper's own method {_within(paper, tol)} within {tol:g} m, {sum(p[4] for p in paper)} of "
+            f"{len(paper)} by its Result column)"
         )
-        stopped = [r[arm].distance_to_goal for _, r in degraded if r[arm].end_reason == "goal reached"]
-        if stopped:
-            text += (
-                " Where it says the goal was reached it stopped as soon as its localization put it within the stop "
-                f"tolerance (its goal checker's xy_goal_tolerance); it truly ended {min(stopped):.3f} to "
-                f"{max(stopped):.3f} m from it."
-            )
-    return [text]
+    return text + "."
+
+
+def _arm_reading(arm: str, degraded: Sequence[Case], tol: float) -> str:
+    theirs = _paper_entries(degraded, arm)
+    extra = np.array([r[arm].path_length - r["ours"].path_length for _, r in degraded])
+    behind = np.array([state_at(r[arm], r["ours"].run_time)["distance_to_goal"] for _, r in degraded])
+    text = (
+        f" {arm_label(arm)} ended within {tol:g} m in {sum(r[arm].success for _, r in degraded)} of {len(degraded)}"
+        + (f" (the paper's move_base: {_within(theirs, tol)})" if theirs else "")
+        + f"; it drove {extra.min():+.2f} to {extra.max():+.2f} m more than ours (median "
+        f"{np.median(extra):+.2f} m), and when ours stopped it was {behind.min():.2f} to {behind.max():.2f} m "
+        "from the goal"
+        + (
+            ": under the caps the DWA asks for wheel speeds the capped side cannot give, overshoots and loops "
+            "back on its closed-loop feedback."
+            if arm == "dwa"
+            else "."
+        )
+    )
+    stopped = [r[arm].distance_to_goal for _, r in degraded if r[arm].end_reason == "goal reached"]
+    if stopped:
+        text += (
+            " Where it says the goal was reached it stopped as soon as its localization put it within the stop "
+            f"tolerance (its goal checker's xy_goal_tolerance); it truly ended {min(stopped):.3f} to "
+            f"{max(stopped):.3f} m from it."
+        )
+    return text
 
 
 def _markdown(
@@ -331,116 +343,171 @@ def _markdown(
     runs: list[dict[str, RunResult]],
     figure_names: dict[str, tuple[str, str]],
 ) -> str:
-    lib = body["library"]
-    spec = lib["spec"]
+    cases = list(zip(trials, runs, strict=True))
     tol = body["xy_tolerance"]
-    built = (
-        "the library from the cache" if lib["cached"] else f"of which {lib['build_seconds']:.0f} s learning the library"
-    )
+    baselines = " and ".join(arm_label(a) for a in arms if a != "ours")
+    wall = f"{body['wall_time']:.0f} s wall time on this machine ({library_time(body['library'])})"
     lines = [
-        "# Table I reproduced: ours against "
-        + " and ".join(arm_label(a) for a in arms if a != "ours")
-        + " under degraded locomotion",
+        *heading(
+            f"Table I reproduced: ours against {baselines} under degraded locomotion",
+            body["command"],
+            body["seed"],
+            wall,
+        ),
         "",
-        f"Command: `{body['command']}`  ",
-        f"Seed {body['seed']}, mplog {__version__}, {body['wall_time']:.0f} s wall time on this machine ({built}).",
+        _library_sentence(body["library"]),
         "",
+        arms_sentence(arms),
+        "",
+        _rules_sentence(body),
+        "",
+        *_results_table(arms, cases),
+        "",
+        _check_sentence(body["check"]["misses"], tol),
+        "",
+        *_reading(arms, trials, runs, tol),
+        "",
+        *_at_ours_end(arms, cases),
+        "",
+        *_adaptation(cases),
+        "",
+        *_figures(figure_names),
+        "Files: `table1.json` (`mplog.table1`: the same numbers, the paper's, the arms, the library and settings).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _library_sentence(lib: dict[str, Any]) -> str:
+    spec = lib["spec"]
+    return (
         f"Library: a healthy {spec['duration']:g} s scripted teleop log of the {spec['robot']} in `{spec['world']}` "
         f"(`mplog synth --world {spec['world']} --duration {spec['duration']:g} --seed {spec['seed']} "
         f"--azimuth-step {spec['azimuth_step']:g}`), `mplog extract` (KISS-ICP) and clustering aimed at "
         f"{spec['clusters']} clusters: {lib['primitives']} motion primitives in {lib['clusters']} clusters "
-        "(the paper: 138 in 40).",
-        "",
-        "Arms: " + "; ".join(describe_arms(arms)) + ".",
-        "",
+        "(the paper: 138 in 40)."
+    )
+
+
+def _rules_sentence(body: dict[str, Any]) -> str:
+    """The same rules for every arm, and how the cells compare with the paper's."""
+    tol = body["xy_tolerance"]
+    return (
         f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for every arm, "
         f"each stops when its own localization puts it within {body['stop_tolerance']:g} m of the goal; "
         f"{body['compute_time']}. Success (Result 1) = ending within {tol:g} m of the goal (true pose) without "
         f"touching an obstacle. Localization: {describe_localization(body['localization'])}"
         + (", so only the planners differ." if body["localization"] == "ground-truth" else ".")
         + " Each cell is **paper / mplog** (the paper ran ours and move_base only); the paper's Result column marks "
-        "runs that ended up to 0.77 m away as successes, here only those within the tolerance count.",
-        "",
-        "| Condition | Method | Goal | Path length (m) | End point | Run time (s) | Distance to goal (m) | Result "
-        "| Ended by (mplog) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "runs that ended up to 0.77 m away as successes, here only those within the tolerance count."
+    )
+
+
+RESULT_COLUMNS = (
+    "Condition",
+    "Method",
+    "Goal",
+    "Path length (m)",
+    "End point",
+    "Run time (s)",
+    "Distance to goal (m)",
+    "Result",
+    "Ended by (mplog)",
+)
+
+
+def _results_table(arms: Sequence[str], cases: Sequence[Case]) -> list[str]:
+    return markdown_table(RESULT_COLUMNS, [_result_row(t, m, pair[m]) for t, pair in cases for m in arms])
+
+
+def _result_row(trial: Trial, method: str, run: RunResult) -> list[str]:
+    p_len, p_end, p_time, p_dist, p_res = _paper_cells(PAPER.get((trial.meta["condition"], method, tuple(run.goal))))
+    x, y, _ = run.end_point
+    reason = run.end_reason + (
+        f", touched an obstacle for {run.contact_time:.2f} s ({run.collision_samples} samples)" if run.collided else ""
+    )
+    return [
+        trial.meta["label"],
+        arm_label(method),
+        _goal(run.goal),
+        f"{p_len} / {_f(run.path_length)}",
+        f"{p_end} / ({x:.2f}, {y:.2f})",
+        f"{p_time} / {_f(run.run_time)}",
+        f"{p_dist} / **{_f(run.distance_to_goal, 3)}**",
+        f"{p_res} / **{int(run.success)}**",
+        reason,
     ]
-    for trial, pair in zip(trials, runs, strict=True):
-        for method in arms:
-            run = pair[method]
-            paper = PAPER.get((trial.meta["condition"], method, tuple(run.goal)))
-            x, y, _ = run.end_point
-            p_len, p_end, p_time, p_dist, p_res = (
-                (
-                    f"{paper[0]:.2f}",
-                    f"({paper[1][0]:.2f}, {paper[1][1]:.2f})",
-                    f"{paper[2]:.2f}",
-                    f"{paper[3]:.2f}",
-                    str(paper[4]),
-                )
-                if paper
-                else ("-",) * 5
-            )
-            name = arm_label(method)
-            reason = run.end_reason + (
-                f", touched an obstacle for {run.contact_time:.2f} s ({run.collision_samples} samples)"
-                if run.collided
-                else ""
-            )
-            lines.append(
-                f"| {trial.meta['label']} | {name} | {_goal(run.goal)} | {p_len} / {_f(run.path_length)} | "
-                f"{p_end} / ({x:.2f}, {y:.2f}) | {p_time} / {_f(run.run_time)} | {p_dist} / "
-                f"**{_f(run.distance_to_goal, 3)}** | {p_res} / **{int(run.success)}** | {reason} |"
-            )
-    misses = body["check"]["misses"]
-    lines += [
-        "",
-        "Check: "
-        + (
-            f"in every degraded condition ours ended within {tol:g} m of both goals."
-            if not misses
-            else f"ours ended beyond {tol:g} m in {', '.join(misses)}."
-        ),
-        "",
-        *_reading(arms, trials, runs, tol),
-        "",
+
+
+def _paper_cells(paper: PaperEntry | None) -> tuple[str, ...]:
+    if paper is None:
+        return ("-",) * 5
+    length, (x, y), run_time, distance, result = paper
+    return f"{length:.2f}", f"({x:.2f}, {y:.2f})", f"{run_time:.2f}", f"{distance:.2f}", str(result)
+
+
+def _check_sentence(misses: Sequence[str], tol: float) -> str:
+    if not misses:
+        return f"Check: in every degraded condition ours ended within {tol:g} m of both goals."
+    return f"Check: ours ended beyond {tol:g} m in {', '.join(misses)}."
+
+
+def _at_ours_end(arms: Sequence[str], cases: Sequence[Case]) -> list[str]:
+    """The paper's recording rule: where every other arm was when ours stopped."""
+    rows = [
+        _at_ours_end_row(trial, arm, pair[arm], pair["ours"].run_time)
+        for trial, pair in cases
+        for arm in arms
+        if arm != "ours"
+    ]
+    columns = ("Condition", "Goal", "ours ended at (s)", "arm", "then at", "its distance to goal (m)")
+    return [
         "## The other arms at the moment ours ended (the paper's recording rule)",
         "",
         "The paper recorded move_base at the end time of its own method; the runs above go on to each arm's own "
         "end. Where each was when ours stopped:",
         "",
-        "| Condition | Goal | ours ended at (s) | arm | then at | its distance to goal (m) | its path length (m) |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        *markdown_table((*columns, "its path length (m)"), rows),
     ]
-    for trial, pair in zip(trials, runs, strict=True):
-        ours_end = pair["ours"].run_time
-        for arm in arms:
-            if arm == "ours":
-                continue
-            at = state_at(pair[arm], ours_end)
-            ex, ey, _ = at["end_point"]
-            then = f"({ex:.2f}, {ey:.2f})" + (f", its end at {at['t']:.2f} s" if at["t"] < ours_end else "")
-            lines.append(
-                f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {ours_end:.2f} | {arm_label(arm)} | {then} | "
-                f"{at['distance_to_goal']:.2f} | {at['path_length']:.2f} |"
-            )
-    lines += [
-        "",
+
+
+def _at_ours_end_row(trial: Trial, arm: str, run: RunResult, ours_end: float) -> list[str]:
+    at = state_at(run, ours_end)
+    x, y, _ = at["end_point"]
+    then = f"({x:.2f}, {y:.2f})" + (f", its end at {at['t']:.2f} s" if at["t"] < ours_end else "")
+    return [
+        trial.meta["label"],
+        _goal(trial.task.goal),
+        f"{ours_end:.2f}",
+        arm_label(arm),
+        then,
+        f"{at['distance_to_goal']:.2f}",
+        f"{at['path_length']:.2f}",
+    ]
+
+
+def _adaptation(cases: Sequence[Case]) -> list[str]:
+    """What ours' voting and candidates did in each run."""
+    rows = []
+    for trial, pair in cases:
+        a = pair["ours"].details["adaptation"]
+        counts = [a["steps"], a["upvotes"], a["downvotes"]]
+        counts += [len(a[k]) for k in ("candidates_born", "candidates_promoted", "clusters_disabled")]
+        rows.append([trial.meta["label"], _goal(trial.task.goal), *(str(c) for c in counts)])
+    columns = ("primitives driven", "upvotes", "downvotes", "candidates born", "promoted", "disabled")
+    return [
         "## What ours learned on the way",
         "",
         "Each run starts from the healthy library; votes after every executed primitive (CCDMP), candidates born "
         "from what the robot really did (CCCMP) and promoted to clusters, clusters disabled.",
         "",
-        "| Condition | Goal | primitives driven | upvotes | downvotes | candidates born | promoted | disabled |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        *markdown_table(("Condition", "Goal", *columns), rows),
     ]
-    for trial, pair in zip(trials, runs, strict=True):
-        a = pair["ours"].details["adaptation"]
-        lines.append(
-            f"| {trial.meta['label']} | {_goal(trial.task.goal)} | {a['steps']} | {a['upvotes']} | {a['downvotes']} | "
-            f"{len(a['candidates_born'])} | {len(a['candidates_promoted'])} | {len(a['clusters_disabled'])} |"
-        )
-    lines += ["", "## Figures (the paper's Figures 8 to 11)", ""]
+
+
+def _figures(figure_names: dict[str, tuple[str, str]]) -> list[str]:
+    """The paper's Figures 8 to 11, per condition."""
+    lines = ["## Figures (the paper's Figures 8 to 11)", ""]
     for condition, (wheels, paths) in figure_names.items():
         label, faults = CONDITIONS[condition]
         lines += [
@@ -456,8 +523,4 @@ def _markdown(
             f"![paths, {label}](figures/{paths})",
             "",
         ]
-    lines += [
-        "Files: `table1.json` (`mplog.table1`: the same numbers, the paper's, the arms, the library and settings).",
-        "",
-    ]
-    return "\n".join(lines)
+    return lines
