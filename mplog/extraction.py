@@ -451,39 +451,52 @@ class _Extraction:
         mp_stats: ExtractStats | None,
         base_t_sensor: FloatArray,
     ) -> dict[str, Any]:
+        """``summary.json``'s body: a section per stage that ran."""
         opts = self.options
         xyz, quat = se3_to_translation_quaternion(base_t_sensor)
-        topics = {
-            role: None if c is None else {"name": c.topic.name, "type": c.topic.msgtype, "messages": c.topic.count}
-            for role, c in (("scans", self.scan_choice), ("commands", self.cmd_choice), ("poses", self.pose_choice))
-        }
         summary: dict[str, Any] = {
             "bag": str(Path(self.bag.path).resolve()),
             "storage": self.bag.storage,
             "bag_duration": self.bag.duration,
-            "topics": topics,
+            "topics": self._topics_doc(),
             "clock": opts.clock,
             "clocks": {name: clock.to_dict() for name, clock in self.clocks.items()},
             "localization": "given" if self.pose_choice else "kiss-icp",
             "smooth_seconds": 0.0 if self.pose_choice else opts.smooth,
             "extrinsic": {"source": self.extrinsic_source or "assumed identity", "xyz": xyz, "quaternion_xyzw": quat},
-            "trajectory": {
-                "poses": len(trajectory),
-                "start": float(trajectory.t[0]),
-                "end": float(trajectory.t[-1]),
-                "duration": trajectory.duration,
-                "path_length": trajectory.path_length(),
-            },
-            "scans": {
-                "read": self.counts["scans"],
-                "points": self.counts["points"],
-                "late_skipped": self.counts["late_scans"],
-            },
+            "trajectory": _trajectory_doc(trajectory),
+            "scans": self._scans_doc(),
             "points_dropped_nonfinite": self.counts["points_dropped"],
         }
         if self.odometry_stats is not None:
-            s = self.odometry_stats
-            summary["scans"].update(
+            summary["odometry"] = _odometry_doc(opts.odometry)
+        if grid is not None:
+            summary["map"] = _map_doc(grid, mapper, opts.map)
+        if commands is not None:
+            summary["commands"] = self._commands_doc(commands)
+        if primitives is not None and mp_stats is not None:
+            summary["primitives"] = _primitives_doc(primitives, mp_stats, opts.primitives)
+        summary["timings"] = {k: round(v, 6) for k, v in sorted(self.timer.seconds.items())}
+        summary["notes"] = self.notes
+        summary["mplog_version"] = __version__
+        return summary
+
+    def _topics_doc(self) -> dict[str, Any]:
+        return {
+            role: None if c is None else {"name": c.topic.name, "type": c.topic.msgtype, "messages": c.topic.count}
+            for role, c in (("scans", self.scan_choice), ("commands", self.cmd_choice), ("poses", self.pose_choice))
+        }
+
+    def _scans_doc(self) -> dict[str, Any]:
+        """Scans read, and with lidar odometry what registering them took and left out."""
+        doc: dict[str, Any] = {
+            "read": self.counts["scans"],
+            "points": self.counts["points"],
+            "late_skipped": self.counts["late_scans"],
+        }
+        s = self.odometry_stats
+        if s is not None:
+            doc.update(
                 registered=s.scans,
                 register_seconds=round(s.register_seconds, 6),
                 deskewed=s.deskewed,
@@ -496,50 +509,66 @@ class _Extraction:
                 ground_followed=s.ground_followed,
                 ground_seconds=round(s.ground_seconds, 6),
             )
-            summary["odometry"] = {
-                "ground_clearance": opts.odometry.ground_clearance,
-                "voxel_size": opts.odometry.voxel_size,
-                "max_range": opts.odometry.max_range,
-                "min_range": opts.odometry.min_range,
-                "deskew": opts.odometry.deskew,
-                "follow_ground": opts.odometry.follow_ground,
-            }
-        if grid is not None:
-            summary["map"] = {
-                "resolution": grid.resolution,
-                "rows": grid.shape[0],
-                "cols": grid.shape[1],
-                "origin": list(grid.origin),
-                "occupied_cells": int(np.count_nonzero(grid.data == 100)),
-                "free_cells": int(np.count_nonzero(grid.data == 0)),
-                "keyframes": mapper.keyframes if mapper else 0,
-                "floor_z": mapper.ground.floor_z if mapper else None,
-                "min_height": opts.map.min_height,
-                "max_height": opts.map.max_height,
-            }
-        if commands is not None:
-            summary["commands"] = {
-                "messages": len(commands) - self.counts["command_stops_added"],
-                "start": float(commands.t[0]) if len(commands) else None,
-                "timeout": opts.command_timeout,
-                "stops_added": self.counts["command_stops_added"],
-                "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
-            }
-        if primitives is not None and mp_stats is not None:
-            summary["primitives"] = {
-                "count": len(primitives),
-                "duration": opts.primitives.duration,
-                "samples": opts.primitives.samples,
-                "motion_runs": mp_stats.runs,
-                "moving_seconds": mp_stats.moving_seconds,
-                "windows": mp_stats.windows,
-                "dropped": dict(mp_stats.dropped),
-                "remainder_seconds": mp_stats.remainder_seconds,
-            }
-        summary["timings"] = {k: round(v, 6) for k, v in sorted(self.timer.seconds.items())}
-        summary["notes"] = self.notes
-        summary["mplog_version"] = __version__
-        return summary
+        return doc
+
+    def _commands_doc(self, commands: Commands) -> dict[str, Any]:
+        stops = self.counts["command_stops_added"]
+        return {
+            "messages": len(commands) - stops,
+            "start": float(commands.t[0]) if len(commands) else None,
+            "timeout": self.options.command_timeout,
+            "stops_added": stops,
+            "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
+        }
+
+
+def _trajectory_doc(trajectory: Trajectory) -> dict[str, Any]:
+    return {
+        "poses": len(trajectory),
+        "start": float(trajectory.t[0]),
+        "end": float(trajectory.t[-1]),
+        "duration": trajectory.duration,
+        "path_length": trajectory.path_length(),
+    }
+
+
+def _odometry_doc(config: OdometryConfig) -> dict[str, Any]:
+    return {
+        "ground_clearance": config.ground_clearance,
+        "voxel_size": config.voxel_size,
+        "max_range": config.max_range,
+        "min_range": config.min_range,
+        "deskew": config.deskew,
+        "follow_ground": config.follow_ground,
+    }
+
+
+def _map_doc(grid: OccupancyGrid, mapper: OccupancyMapper | None, config: MapConfig) -> dict[str, Any]:
+    return {
+        "resolution": grid.resolution,
+        "rows": grid.shape[0],
+        "cols": grid.shape[1],
+        "origin": list(grid.origin),
+        "occupied_cells": int(np.count_nonzero(grid.data == 100)),
+        "free_cells": int(np.count_nonzero(grid.data == 0)),
+        "keyframes": mapper.keyframes if mapper else 0,
+        "floor_z": mapper.ground.floor_z if mapper else None,
+        "min_height": config.min_height,
+        "max_height": config.max_height,
+    }
+
+
+def _primitives_doc(primitives: list[MotionPrimitive], stats: ExtractStats, config: ExtractConfig) -> dict[str, Any]:
+    return {
+        "count": len(primitives),
+        "duration": config.duration,
+        "samples": config.samples,
+        "motion_runs": stats.runs,
+        "moving_seconds": stats.moving_seconds,
+        "windows": stats.windows,
+        "dropped": dict(stats.dropped),
+        "remainder_seconds": stats.remainder_seconds,
+    }
 
 
 def extract(bag_path: str | Path, options: ExtractOptions | None = None) -> ExtractResult:

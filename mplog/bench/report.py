@@ -11,11 +11,14 @@ over healthy seeds, which is what the verdict's thresholds stand on.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-from mplog.report.degradation import Degradation, DegradationConfig, estimate_degradation
+import numpy as np
+
+from mplog.report.degradation import Degradation, DegradationConfig, Estimate, estimate_degradation
 from mplog.report.inputs import LogData
 from mplog.report.logs import load_log
 from mplog.report.truth import TruthValues
@@ -153,3 +156,74 @@ def _problems(case: CaseResult) -> list[str]:
     if abs(ratio / case.truth.radius_ratio - 1.0) > RATIO_TOLERANCE:
         problems.append(f"radius ratio {ratio:.3f} vs {case.truth.radius_ratio:.3f}")
     return problems
+
+
+def case_lines(cases: Sequence[CaseResult]) -> list[str]:
+    """A fixed-width table of each case's estimates beside its truth, then its verdict and what failed."""
+    lines = [
+        f"{'case':16} {'cap L est (truth)':28} {'cap R est (truth)':28} {'ratio est (truth)':22} track  gain   result"
+    ]
+    for c in cases:
+        e, t = c.estimates, c.truth
+        ratio_error = 100 * (e.radius_ratio.value / t.radius_ratio - 1)
+        lines.append(
+            f"{c.name:16} {_cap(e.left.cap) + ' (' + _true_cap(t.left_cap) + ')':28} "
+            f"{_cap(e.right.cap) + ' (' + _true_cap(t.right_cap) + ')':28} "
+            f"{e.radius_ratio.value:.3f} ({t.radius_ratio:.3f}) {ratio_error:+5.1f}%"
+            f"  {e.track_scale.value:.3f}  {e.speed_gain.value:.3f}  {'pass' if c.passed else 'FAIL'}"
+        )
+        lines.append(f"    verdict: {c.verdict.sentence}")
+        lines += [f"    problem: {problem}" for problem in c.problems]
+    return lines
+
+
+def _cap(estimate: Estimate | None) -> str:
+    return "none" if estimate is None else f"{estimate.value:.2f} [{estimate.low:.2f}, {estimate.high:.2f}]"
+
+
+def _true_cap(cap: float | None) -> str:
+    return "none" if cap is None else f"{cap:g}"
+
+
+def healthy_spread_lines(healthy: Sequence[tuple[int, Degradation]], thresholds: Thresholds) -> list[str]:
+    """How far the estimates move between healthy logs: the margin the verdict's thresholds must leave."""
+    lines = [f"healthy logs (seeds {', '.join(str(s) for s, _ in healthy)}): spread of the estimates"]
+    quantities: tuple[tuple[str, Callable[[Degradation], float], float], ...] = (
+        ("radius ratio", lambda d: d.radius_ratio.value, thresholds.radius_ratio),
+        ("track scale", lambda d: d.track_scale.value, thresholds.track_scale),
+        ("speed gain", lambda d: d.speed_gain.value, thresholds.speed_gain),
+    )
+    for label, get, tol in quantities:
+        values = np.array([get(d) for _, d in healthy])
+        spread = values.max() / values.min() - 1.0
+        lines.append(
+            f"    {label:13} {values.min():.4f} to {values.max():.4f}: largest healthy-to-healthy change "
+            f"{100 * spread:.2f}% (threshold {100 * tol:g}%)"
+        )
+    saturated = sum(d.left.saturated + d.right.saturated for _, d in healthy)
+    lines.append(f"    saturation found on {saturated} of {2 * len(healthy)} healthy sides")
+    return lines
+
+
+def validation_doc(
+    result: Validation, duration: float, azimuth_step: float, seed: int, wall_seconds: float
+) -> dict[str, Any]:
+    """The body of ``mplog.bench_report``: the settings, every case and every healthy log's estimates."""
+    return {
+        "duration": duration,
+        "azimuth_step": azimuth_step,
+        "seed": seed,
+        "wall_seconds": wall_seconds,
+        "cases": [
+            {
+                "name": c.name,
+                "seed": c.seed,
+                "truth": c.truth.to_dict(),
+                "estimates": c.estimates.to_dict(),
+                "verdict": c.verdict.to_dict(),
+                "problems": c.problems,
+            }
+            for c in result.cases
+        ],
+        "healthy": [{"seed": s, "estimates": d.to_dict()} for s, d in result.healthy],
+    }

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from mplog.cli import options
 from mplog.cli.bench import bench
+
+if TYPE_CHECKING:
+    from mplog.bench.report import Validation
 
 
 @bench.command("report")
@@ -38,18 +41,51 @@ def bench_report(
     """Synthesize a healthy reference and one log per fault, report on each, and print estimate against truth."""
     import time
 
-    import numpy as np
+    from mplog.bench.report import (
+        CAP_TOLERANCE,
+        RATIO_TOLERANCE,
+        case_lines,
+        healthy_spread_lines,
+        validation_doc,
+    )
+    from mplog.io.jsonfile import write_document
+    from mplog.report.verdict import Thresholds
+
+    start = time.perf_counter()
+    result = _validate(workdir, robot, world, duration, seed, azimuth_step, healthy, keep_bags, reuse)
+    wall = time.perf_counter() - start
+    for line in [*case_lines(result.cases), *healthy_spread_lines(result.healthy, Thresholds())]:
+        typer.echo(line)
+    if output is not None:
+        write_document(output, "bench_report", 1, validation_doc(result, duration, azimuth_step, seed, wall))
+    passed = sum(c.passed for c in result.cases)
+    typer.echo(
+        f"bench report: {passed}/{len(result.cases)} cases pass (verdict names the fault, caps within "
+        f"{100 * CAP_TOLERANCE:g}%, radius ratio within {100 * RATIO_TOLERANCE:g}%); {duration:g} s logs at "
+        f"{azimuth_step:g} deg azimuth, {wall:.0f} s wall"
+    )
+
+
+def _validate(
+    workdir: Path,
+    robot: str,
+    world: str,
+    duration: float,
+    seed: int,
+    azimuth_step: float,
+    healthy: int,
+    keep_bags: bool,
+    reuse: bool,
+) -> Validation:
+    """``validate`` with a line on stderr per step and a progress bar over the logs."""
     from rich.console import Console
 
-    from mplog.bench.report import CAP_TOLERANCE, CASES, RATIO_TOLERANCE, validate
-    from mplog.io.jsonfile import write_document
+    from mplog.bench.report import CASES, validate
     from mplog.progress import task
-    from mplog.report.verdict import Thresholds
     from mplog.robot import Robot
     from mplog.world import World
 
     err = Console(stderr=True, highlight=False, soft_wrap=True)
-    start = time.perf_counter()
     with task("bench report (logs)", total=1 + len(CASES) + healthy) as advance:
 
         def on_case(text: str) -> None:
@@ -57,7 +93,7 @@ def bench_report(
             if text.endswith("pass") or "FAIL" in text:
                 advance(1)
 
-        result = validate(
+        return validate(
             workdir,
             Robot.load(robot),
             World.load(world),
@@ -69,71 +105,3 @@ def bench_report(
             reuse=reuse,
             on_case=on_case,
         )
-    wall = time.perf_counter() - start
-
-    def cap(e) -> str:
-        return "none" if e is None else f"{e.value:.2f} [{e.low:.2f}, {e.high:.2f}]"
-
-    def true_cap(c: float | None) -> str:
-        return "none" if c is None else f"{c:g}"
-
-    typer.echo(
-        f"{'case':16} {'cap L est (truth)':28} {'cap R est (truth)':28} {'ratio est (truth)':22} track  gain   result"
-    )
-    for c in result.cases:
-        e, t = c.estimates, c.truth
-        ratio_error = 100 * (e.radius_ratio.value / t.radius_ratio - 1)
-        typer.echo(
-            f"{c.name:16} {cap(e.left.cap) + ' (' + true_cap(t.left_cap) + ')':28} "
-            f"{cap(e.right.cap) + ' (' + true_cap(t.right_cap) + ')':28} "
-            f"{e.radius_ratio.value:.3f} ({t.radius_ratio:.3f}) {ratio_error:+5.1f}%"
-            f"  {e.track_scale.value:.3f}  {e.speed_gain.value:.3f}  {'pass' if c.passed else 'FAIL'}"
-        )
-        typer.echo(f"    verdict: {c.verdict.sentence}")
-        for problem in c.problems:
-            typer.echo(f"    problem: {problem}")
-    th = Thresholds()
-    typer.echo(f"healthy logs (seeds {', '.join(str(s) for s, _ in result.healthy)}): spread of the estimates")
-    for label, get, tol in (
-        ("radius ratio", lambda d: d.radius_ratio.value, th.radius_ratio),
-        ("track scale", lambda d: d.track_scale.value, th.track_scale),
-        ("speed gain", lambda d: d.speed_gain.value, th.speed_gain),
-    ):
-        values = np.array([get(d) for _, d in result.healthy])
-        spread = values.max() / values.min() - 1.0
-        typer.echo(
-            f"    {label:13} {values.min():.4f} to {values.max():.4f}: largest healthy-to-healthy change "
-            f"{100 * spread:.2f}% (threshold {100 * tol:g}%)"
-        )
-    saturated = sum(d.left.saturated + d.right.saturated for _, d in result.healthy)
-    typer.echo(f"    saturation found on {saturated} of {2 * len(result.healthy)} healthy sides")
-    if output is not None:
-        write_document(
-            output,
-            "bench_report",
-            1,
-            {
-                "duration": duration,
-                "azimuth_step": azimuth_step,
-                "seed": seed,
-                "wall_seconds": wall,
-                "cases": [
-                    {
-                        "name": c.name,
-                        "seed": c.seed,
-                        "truth": c.truth.to_dict(),
-                        "estimates": c.estimates.to_dict(),
-                        "verdict": c.verdict.to_dict(),
-                        "problems": c.problems,
-                    }
-                    for c in result.cases
-                ],
-                "healthy": [{"seed": s, "estimates": d.to_dict()} for s, d in result.healthy],
-            },
-        )
-    passed = sum(c.passed for c in result.cases)
-    typer.echo(
-        f"bench report: {passed}/{len(result.cases)} cases pass (verdict names the fault, caps within "
-        f"{100 * CAP_TOLERANCE:g}%, radius ratio within {100 * RATIO_TOLERANCE:g}%); {duration:g} s logs at "
-        f"{azimuth_step:g} deg azimuth, {wall:.0f} s wall"
-    )
