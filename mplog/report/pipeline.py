@@ -68,13 +68,9 @@ def make_report(
     thresholds = thresholds or Thresholds()
     advance = on_progress or (lambda amount: None)
 
-    estimates, fit = estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing, log.pitch)
+    estimates, fit = _estimate(log, robot, config, seed)
     advance(1)
-    ref_estimates, ref_fit = None, None
-    if reference is not None:
-        ref_estimates, ref_fit = estimate_degradation(
-            reference.trajectory, reference.commands, robot, config, seed, reference.smoothing, reference.pitch
-        )
+    ref_estimates, ref_fit = _estimate(reference, robot, config, seed) if reference is not None else (None, None)
     advance(1)
     verdict = judge(estimates, robot, ref_estimates, thresholds)
     change_point = estimate_change_point(fit, float(log.commands.t[0]), seed=seed)
@@ -82,9 +78,7 @@ def make_report(
     libraries = (library_of(log, robot, seed), library_of(reference, robot, seed) if reference is not None else None)
     captions = _draw(log, fit, reference, ref_fit, libraries, output)
     advance(1)
-    truth = None
-    if show_truth and log.truth is not None:
-        truth = TruthValues.from_truth(log.truth, robot.max_wheel_speed)
+    truth = TruthValues.from_truth(log.truth, robot.max_wheel_speed) if show_truth and log.truth is not None else None
     content = ReportContent(
         log=log,
         estimates=estimates,
@@ -102,14 +96,24 @@ def make_report(
         command=command,
         change_point=change_point,
     )
-    markdown_text = report_markdown(content)
-    markdown = write_text(output / "report.md", markdown_text)
-    page = report_html(markdown_text, output, content.figures, verdict.status, f"Degradation report: {log.name}")
-    html = write_text(output / "report.html", page)
-    doc = write_document(output / "report.json", "report", REPORT_FORMAT_VERSION, report_json(content))
+    markdown, html, doc = _write_documents(content, output)
     advance(1)
     figure_paths = tuple(output / name for name, _ in captions)
     return ReportResult(verdict, estimates, ref_estimates, markdown, html, doc, figure_paths)
+
+
+def _estimate(log: LogData, robot: Robot, config: DegradationConfig, seed: int) -> tuple[Degradation, Fit]:
+    return estimate_degradation(log.trajectory, log.commands, robot, config, seed, log.smoothing, log.pitch)
+
+
+def _write_documents(content: ReportContent, output: Path) -> tuple[Path, Path, Path]:
+    """``report.md``, ``report.html`` (the same Markdown, figures embedded) and ``report.json``."""
+    text = report_markdown(content)
+    markdown = write_text(output / "report.md", text)
+    title = f"Degradation report: {content.log.name}"
+    html = write_text(output / "report.html", report_html(text, output, content.figures, content.verdict.status, title))
+    doc = write_document(output / "report.json", "report", REPORT_FORMAT_VERSION, report_json(content))
+    return markdown, html, doc
 
 
 def library_of(log: LogData, robot: Robot, seed: int) -> Library | None:
