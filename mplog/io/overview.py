@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from mplog.errors import BagError
-from mplog.io.bag import Bag, open_bag
+from mplog.io.bag import Bag, TopicInfo, open_bag
 from mplog.io.clock import choose_clocks
 from mplog.io.messages import SCAN_TYPES, message_time
 from mplog.io.pointcloud import scan_decoder
@@ -86,29 +86,12 @@ def bag_overview(
     extract would use (with the same topic and clock options), as plain data."""
     with open_bag(path) as bag:
         duration = bag.duration
-        rates = _rates(bag)
-        topics = [
-            {
-                "name": t.name,
-                "type": t.msgtype,
-                "count": t.count,
-                "rate_hz": rates.get(t.name),
-                "readable": t.readable,
-            }
-            for t in sorted(bag.topics.values(), key=lambda t: t.name)
-        ]
+        topics = _topic_rows(bag)
         scan = choose_scan_topic(bag, scan_topic)
         commands = choose_command_topic(bag, cmd_topic)
         poses = choose_pose_topic(bag, pose_topic) if pose_topic else None
-        try:
-            truth = choose_ground_truth_topic(bag)
-        except BagError:
-            truth = None
-        candidates = [] if commands is None else [commands.topic.name]
-        if commands is not None and commands.by_motion:
-            candidates += list(commands.others)
-        timed = [c.topic for c in (scan, poses) if c is not None] + [bag.topics[n] for n in candidates]
-        clocks = choose_clocks(bag, timed, clock)
+        truth = _ground_truth(bag)
+        clocks = choose_clocks(bag, _timed_topics(bag, scan, commands, poses), clock)
         overview: dict[str, Any] = {
             "bag": str(path),
             "storage": bag.storage,
@@ -129,16 +112,54 @@ def bag_overview(
         }
         if scan is None:
             overview["extract_would_use"]["scans_missing"] = _why_no_scans(bag)
-        if scan is not None:
-            decode = scan_decoder(scan.topic.msgtype)
-            for _, receive, msg in bag.messages([scan.topic.name]):
-                first = decode(msg, message_time(msg, receive, clocks[scan.topic.name].clock))
-                overview["first_scan"] = {
-                    "frame_id": first.frame_id,
-                    "points": len(first),
-                    "dropped_nonfinite": first.dropped,
-                    "per_point_times": first.times is not None,
-                    "sweep_seconds": first.end - first.start,
-                }
-                break
+        else:
+            first = _first_scan(bag, scan, clocks[scan.topic.name].clock)
+            if first is not None:
+                overview["first_scan"] = first
     return overview
+
+
+def _topic_rows(bag: Bag) -> list[dict[str, Any]]:
+    rates = _rates(bag)
+    return [
+        {
+            "name": t.name,
+            "type": t.msgtype,
+            "count": t.count,
+            "rate_hz": rates.get(t.name),
+            "readable": t.readable,
+        }
+        for t in sorted(bag.topics.values(), key=lambda t: t.name)
+    ]
+
+
+def _ground_truth(bag: Bag) -> TopicChoice | None:
+    try:
+        return choose_ground_truth_topic(bag)
+    except BagError:
+        return None
+
+
+def _timed_topics(
+    bag: Bag, scan: TopicChoice | None, commands: TopicChoice | None, poses: TopicChoice | None
+) -> list[TopicInfo]:
+    """The topics whose clocks extract would choose: the scans, the poses and every command candidate."""
+    candidates = [] if commands is None else [commands.topic.name]
+    if commands is not None and commands.by_motion:
+        candidates += list(commands.others)
+    return [c.topic for c in (scan, poses) if c is not None] + [bag.topics[n] for n in candidates]
+
+
+def _first_scan(bag: Bag, scan: TopicChoice, clock: str) -> dict[str, Any] | None:
+    """The first scan, decoded: its frame, points and whether its points carry times."""
+    decode = scan_decoder(scan.topic.msgtype)
+    for _, receive, msg in bag.messages([scan.topic.name]):
+        first = decode(msg, message_time(msg, receive, clock))
+        return {
+            "frame_id": first.frame_id,
+            "points": len(first),
+            "dropped_nonfinite": first.dropped,
+            "per_point_times": first.times is not None,
+            "sweep_seconds": first.end - first.start,
+        }
+    return None
