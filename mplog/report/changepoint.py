@@ -31,6 +31,7 @@ import numpy as np
 
 from mplog.geometry import FloatArray
 from mplog.report.degradation import SIDES, Fit
+from mplog.text import markdown_table
 
 
 @dataclass(frozen=True)
@@ -119,11 +120,9 @@ class ChangePoint:
             f"{self.p_value:.3f}). The estimates above average over both sides of the change; the response on "
             "each side of it:",
             "",
-            "| side | before | after | change |",
-            "| --- | --- | --- | --- |",
         ]
-        lines += [f"| {s.side} | {model(s.before)} | {model(s.after)} | {100 * s.effect:.1f}% |" for s in self.sides]
-        return lines
+        rows = [[s.side, model(s.before), model(s.after), f"{100 * s.effect:.1f}%"] for s in self.sides]
+        return lines + markdown_table(("side", "before", "after", "change"), rows)
 
     def to_dict(self) -> dict[str, Any]:
         return {
