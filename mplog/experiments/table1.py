@@ -66,8 +66,11 @@ CONDITIONS: dict[str, tuple[str, Faults]] = {
 }
 """The paper's conditions in its order: name on the command line -> (the paper's label, faults)."""
 GOALS: tuple[tuple[float, float], ...] = ((3.0, 2.0), (3.0, -2.0))
+Case = tuple[Trial, dict[str, RunResult]]
+"""A condition and goal, and every arm's run of it."""
 
-PAPER: dict[tuple[str, str, tuple[float, ...]], tuple[float, tuple[float, float], float, float, int]] = {
+PaperEntry = tuple[float, tuple[float, float], float, float, int]
+PAPER: dict[tuple[str, str, tuple[float, ...]], PaperEntry] = {
     ("normal", "dwa", (3.0, 2.0)): (3.35, (3.05, 2.22), 6.87, 0.22, 1),
     ("normal", "dwa", (3.0, -2.0)): (3.27, (2.52, -1.81), 6.67, 0.51, 1),
     ("normal", "ours", (3.0, 2.0)): (3.91, (3.17, 2.03), 7.62, 0.27, 1),
@@ -272,11 +275,6 @@ def _goal(goal: Sequence[float]) -> str:
 
 def _f(value: float, digits: int = 2) -> str:
     return f"{value:.{digits}f}" if math.isfinite(value) else "-"
-
-
-Case = tuple[Trial, dict[str, RunResult]]
-"""A condition and goal, and every arm's run of it."""
-PaperEntry = tuple[float, tuple[float, float], float, float, int]
 
 
 def _paper_entries(degraded: Sequence[Case], arm: str) -> list[PaperEntry]:
