@@ -272,3 +272,24 @@ def test_a_goal_behind_a_closed_wall_fails_at_once():
     with pytest.raises(PlanningError, match="no collision-free corridor joins them") as err:
         MotionPlanner(arc_library(), cm).plan((-1.0, 0.0, 0.0), (1.0, 0.0))
     assert "expansions" not in str(err.value)
+
+
+@pytest.mark.parametrize("kept", [True, False])
+def test_a_planner_plans_alike_after_other_searches_and_failed_ones(lab, kept, monkeypatch):
+    """The closed set a planner keeps between searches (or a fresh one, above the size it keeps) starts every
+    search empty: a plan after others, and after one stopped at a limit, is the fresh planner's plan."""
+    if not kept:
+        monkeypatch.setattr("mplog.planning.astar.KEPT_CLOSED_SET_BYTES", 0)
+    _, cm = lab
+    pairs = designed_library(JACKAL).enabled_exemplars()
+    used = MotionPlanner(pairs, cm)
+    used.plan((0.0, 0.0, 0.0), (3.0, -2.0))
+    limited = MotionPlanner(pairs, cm, PlannerSettings(max_expansions=20))
+    limited._kept_closed_set = used._closed_set()  # the failed search runs on the used planner's array
+    with pytest.raises(PlanningError, match="max-expansions"):
+        limited.plan((0.0, 0.0, 0.0), (3.0, 2.0))
+    if kept:
+        assert not used._closed_set().any()
+    again, fresh = used.plan((-1.0, 1.0, 1.0), (3.0, 2.0)), MotionPlanner(pairs, cm).plan((-1.0, 1.0, 1.0), (3.0, 2.0))
+    assert (again.cost, again.expansions, len(again.steps)) == (fresh.cost, fresh.expansions, len(fresh.steps))
+    assert [s.cluster_id for s in again.steps] == [s.cluster_id for s in fresh.steps]

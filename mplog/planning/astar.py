@@ -34,7 +34,6 @@ obstacle. Goals still need a traversable cell.
 
 from __future__ import annotations
 
-import heapq
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -48,6 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import FloatArray, se2_compose, wrap_angle
 from mplog.grid import UNKNOWN
+from mplog.planning import expansion
 from mplog.planning.costmap import Costmap
 from mplog.planning.heuristic import ObstacleBound
 from mplog.planning.penalty import PenaltyGrid
@@ -56,6 +56,10 @@ from mplog.planning.primitive_set import CostMode, PrimitiveSet
 from mplog.primitives.primitive import MotionPrimitive
 
 HeuristicKind = Literal["euclidean", "grid", "none"]
+
+KEPT_CLOSED_SET_BYTES = 32 * 2**20
+"""Closed sets up to this size are kept between searches (``MotionPlanner._closed_set``): a 20 m map at the
+default cells (0.15 m, 72 headings) takes 10 MB, the 100 m x 60 m warehouse 154 MB."""
 
 
 @dataclass(frozen=True)
@@ -109,70 +113,74 @@ class PlannerSettings:
 
 
 class _Nodes:
-    """Search nodes in Python lists (the loop reads one node at a time, where lists beat arrays): pose, cost so far,
-    closed-set key, parent and the primitive that led here."""
+    """Search nodes in arrays the compiled loop fills, grown by doubling: pose and cost so far (``values``: x, y,
+    yaw, g) and closed-set key, parent and the primitive that led here (``links``); and the open list, a binary
+    heap of (f, -g, node id) in three arrays. ``counts``: nodes, open-list entries, expansions."""
 
-    def __init__(self) -> None:
-        self.x: list[float] = []
-        self.y: list[float] = []
-        self.yaw: list[float] = []
-        self.g: list[float] = []
-        self.key: list[int] = []
-        self.parent: list[int] = []
-        self.prim: list[int] = []
+    def __init__(self, capacity: int) -> None:
+        self.values = np.empty((capacity, 4))
+        self.links = np.empty((capacity, 3), dtype=np.int64)
+        self.heap_f, self.heap_g = np.empty(capacity), np.empty(capacity)
+        self.heap_id = np.empty(capacity, dtype=np.int64)
+        self.counts = np.zeros(3, dtype=np.int64)
 
-    def add(self, x: list, y: list, yaw: list, g: list, key: list, parent: int, prim: list) -> int:
-        """Append ``len(g)`` nodes; returns the id of the first."""
-        first = len(self.g)
-        self.x += x
-        self.y += y
-        self.yaw += yaw
-        self.g += g
-        self.key += key
-        self.parent += [parent] * len(g)
-        self.prim += prim
-        return first
+    def open_arrays(self) -> tuple[FloatArray, NDArray[np.int64], FloatArray, FloatArray, NDArray[np.int64]]:
+        return self.values, self.links, self.heap_f, self.heap_g, self.heap_id
+
+    def make_room(self, more: int) -> None:
+        """Room for ``more`` nodes and open-list entries."""
+        nodes, entries = self.counts[0] + more, self.counts[1] + more
+        if nodes > len(self.values):
+            size = max(nodes, 2 * len(self.values))
+            self.values = np.concatenate([self.values, np.empty((size - len(self.values), 4))])
+            self.links = np.concatenate([self.links, np.empty((size - len(self.links), 3), dtype=np.int64)])
+        if entries > len(self.heap_f):
+            size = max(entries, 2 * len(self.heap_f))
+            grow = size - len(self.heap_f)
+            self.heap_f = np.concatenate([self.heap_f, np.empty(grow)])
+            self.heap_g = np.concatenate([self.heap_g, np.empty(grow)])
+            self.heap_id = np.concatenate([self.heap_id, np.empty(grow, dtype=np.int64)])
 
     def pose(self, n: int) -> FloatArray:
-        return np.array([self.x[n], self.y[n], self.yaw[n]])
+        return self.values[n, :3].copy()
+
+    def parent(self, n: int) -> int:
+        return int(self.links[n, 1])
+
+    def prim(self, n: int) -> int:
+        return int(self.links[n, 2])
 
 
 class _Estimate:
     """The heuristic of one plan call on successor coordinates: the straight line to the goal region, the larger
     of it and the obstacle-aware bound, plus beta, times the weight and the least cost per metre. Tables are
-    flattened and padded so a lookup is integer arithmetic on the coordinates, as the closed-set keys are."""
+    flattened and padded so a lookup is integer arithmetic on the coordinates, as the closed-set keys are; the
+    arithmetic is ``expansion.estimate``."""
 
     def __init__(self, planner: MotionPlanner, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> None:
         s = planner.settings
-        self.scale = s.heuristic_weight * planner.cost_per_metre
-        self.straight = s.heuristic != "none"
-        self.gx, self.gy, self.tol = goal_xy[0], goal_xy[1], s.xy_tolerance
-        self.table: FloatArray | None = None
+        scale = s.heuristic_weight * planner.cost_per_metre
+        self.goal = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance, scale, float(s.heuristic != "none")])
+        self.table, self.table_grid = np.zeros(0), np.zeros(4)
         if s.heuristic == "grid":
             bound = planner._obstacle_bound
             self.table = bound.flat_table(goal_xy, s.xy_tolerance)
-            self.t_origin, self.t_cell, self.t_width = bound.origin, bound.cell, bound.open.shape[1] + 2
+            self.table_grid = np.array([bound.origin[0], bound.origin[1], bound.cell, bound.open.shape[1] + 2])
         # Without failures beta is zero everywhere: adding it would change nothing.
-        self.beta: FloatArray | None = None
+        self.beta, self.beta_grid = np.zeros(0), np.zeros(6)
         if penalty is not None and penalty.failures and penalty.values.any():
-            self.beta, self.b_width, self.b_row, self.b_col = penalty.padded_over(planner.costmap.grid.extent)
-            self.b_origin, self.b_res = penalty.origin, penalty.resolution
+            self.beta, width, row, col = penalty.padded_over(planner.costmap.grid.extent)
+            self.beta_grid = np.array([penalty.origin[0], penalty.origin[1], penalty.resolution, row, col, width])
+
+    @property
+    def tables(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        return self.goal, self.table, self.table_grid, self.beta, self.beta_grid
 
     def __call__(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Estimated cost to the goal region from map-frame points (n,) x, (n,) y on the map."""
-        h = np.maximum(np.hypot(x - self.gx, y - self.gy) - self.tol, 0.0) if self.straight else np.zeros(len(x))
-        if self.table is not None:
-            ox, oy = self.t_origin
-            # On the map the quotients are positive: truncation is the floor ``ObstacleBound.cell_of`` takes.
-            rows = ((y - oy) / self.t_cell).astype(np.int64)
-            cols = ((x - ox) / self.t_cell).astype(np.int64)
-            h = np.maximum(h, self.table[(rows + 1) * self.t_width + cols + 1])
-        if self.beta is not None:
-            ox, oy = self.b_origin
-            rows = np.floor((y - oy) / self.b_res).astype(np.int64) + self.b_row
-            cols = np.floor((x - ox) / self.b_res).astype(np.int64) + self.b_col
-            h = h + self.beta[rows * self.b_width + cols]
-        return self.scale * h
+        return expansion.estimate(
+            np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float), *self.tables
+        )
 
 
 class MotionPlanner:
@@ -219,7 +227,33 @@ class MotionPlanner:
             math.ceil((ymax - ymin) / self.settings.xy_cell),
             self.settings.yaw_bins,
         )
-        self._px, self._py = self.primitives.points[..., 0], self.primitives.points[..., 1]
+        self._kept_closed_set: FloatArray | None = None
+        self._px = np.ascontiguousarray(self.primitives.points[..., 0])
+        self._py = np.ascontiguousarray(self.primitives.points[..., 1])
+        _, ny, nb = self._cells
+        self._lattice = expansion.Lattice(
+            ends=np.ascontiguousarray(self.primitives.ends, dtype=float),
+            costs=np.ascontiguousarray(self.costs, dtype=float),
+            box=np.array(
+                [
+                    xmin,
+                    xmax,
+                    ymin,
+                    ymax,
+                    1.0 / self.settings.xy_cell,
+                    ny,
+                    nb,
+                    nb / (2.0 * math.pi),
+                    self._reach_all + 1e-6,
+                ]
+            ),  # the farthest end's reach + 1e-6: beyond any end (rounding included)
+            px=self._px,
+            py=self._py,
+            reach=self._reach,
+            free=self._free,
+            slack=self._slack,
+            grid=np.array([self._origin[0], self._origin[1], 1.0 / grid.resolution, self._width]),
+        )
 
     def plan(
         self,
@@ -268,94 +302,77 @@ class MotionPlanner:
         t0: float,
         on_progress: Callable[[int], None] | None,
     ) -> tuple[_Nodes, int, int, float, tuple[float, float]]:
-        """The A* loop: the nodes, the goal node (-1 if the open list ran dry), the expansions and the closest
-        approach (squared distance, point); raises ``PlanningError`` at a limit."""
+        """The A* loop (compiled: ``expansion.run``): the nodes, the goal node (-1 if the open list ran dry), the
+        expansions and the closest approach (squared distance, point); raises ``PlanningError`` at a limit."""
+        best = self._closed_set()
+        nodes = _Nodes(max(1024, 4 * len(self.primitives)))
+        try:
+            return self._run(start_pose, goal_xy, goal_yaw, estimate, t0, on_progress, nodes, best)
+        finally:
+            best[nodes.links[: nodes.counts[0], 0]] = 0.0  # every cell the search wrote holds a node
+
+    def _run(
+        self,
+        start_pose: FloatArray,
+        goal_xy: FloatArray,
+        goal_yaw: float | None,
+        estimate: _Estimate,
+        t0: float,
+        on_progress: Callable[[int], None] | None,
+        nodes: _Nodes,
+        best: FloatArray,
+    ) -> tuple[_Nodes, int, int, float, tuple[float, float]]:
         s = self.settings
-        # Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed (calloc: lazily paged). A
-        # successor is kept where it is unseen or cheaper than the open one: (best == 0) | (g < best).
-        nx, ny, nb = self._cells
-        best = np.zeros(nx * ny * nb)
-        nodes = _Nodes()
         sx, sy, syaw = start_pose.tolist()
-        root = nodes.add([sx], [sy], [syaw], [0.0], [self._key(sx, sy, syaw)], -1, [-1])
-        heap: list[tuple[float, float, int]] = [(float(estimate(start_pose[:1], start_pose[1:2])[0]), 0.0, root)]
-        e0, e1, e2 = (np.ascontiguousarray(self.primitives.ends[:, i]) for i in range(3))
-        costs = self.costs
-        xmin, xmax, ymin, ymax = self._extent
-        reach = self._reach_all + 1e-6  # beyond any end (rounding included)
-        inner_x0, inner_x1, inner_y0, inner_y1 = xmin + reach, xmax - reach, ymin + reach, ymax - reach
-        inv_cell, bin_scale, two_pi = 1.0 / s.xy_cell, nb / (2.0 * math.pi), 2.0 * math.pi
-        gx, gy = float(goal_xy[0]), float(goal_xy[1])
-        tol2 = s.xy_tolerance**2
-        expansions, closest, closest_xy = 0, math.inf, (sx, sy)
-        goal_node = -1
-        node_x, node_y, node_yaw, node_g, node_key = nodes.x, nodes.y, nodes.yaw, nodes.g, nodes.key
-        pop, push = heapq.heappop, heapq.heappush
-        while heap:
-            _, _, n = pop(heap)
-            key = node_key[n]
-            if best[key] < 0.0:
-                continue
-            best[key] = -1.0
-            expansions += 1
-            x, y, yaw = node_x[n], node_y[n], node_yaw[n]
-            d2 = (x - gx) ** 2 + (y - gy) ** 2
-            if d2 < closest:
-                closest, closest_xy = d2, (x, y)
-            if d2 <= tol2 and (goal_yaw is None or abs(float(wrap_angle(yaw - goal_yaw))) <= s.yaw_tolerance):
+        nodes.values[0] = (sx, sy, syaw, 0.0)
+        nodes.links[0] = (self._key(sx, sy, syaw), -1, -1)
+        nodes.heap_f[0], nodes.heap_g[0], nodes.heap_id[0] = (
+            float(estimate(start_pose[:1], start_pose[1:2])[0]),
+            -0.0,
+            0,
+        )
+        nodes.counts[:2] = 1
+        no_heading = math.nan if goal_yaw is None else goal_yaw
+        target = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance**2, no_heading, s.yaw_tolerance, s.max_expansions])
+        closest = np.array([math.inf, sx, sy])
+        lattice, tables, room = self._lattice.arrays(), estimate.tables, len(self.primitives)
+        pending, goal_node = -1, -1
+        while True:
+            code, n = expansion.run(
+                pending, *lattice, best, *tables, target, *nodes.open_arrays(), nodes.counts, closest
+            )
+            pending = n
+            expansions = int(nodes.counts[2])
+            if code == expansion.GOAL:
                 goal_node = n
                 break
-            if expansions >= s.max_expansions:
-                self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, closest, closest_xy, goal_xy)
-            if expansions % 64 == 0:
+            if code == expansion.EXHAUSTED:
+                break
+            if code == expansion.LIMIT:
+                self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, *_closest(closest), goal_xy)
+            if code == expansion.CHECK:
                 if time.perf_counter() - t0 > s.time_limit:
-                    self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, closest, closest_xy, goal_xy)
+                    self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, *_closest(closest), goal_xy)
                 if on_progress is not None and expansions % 256 == 0:
                     on_progress(256)
-            # Every primitive's end pose and closed-set cell at once.
-            c, sn = math.cos(yaw), math.sin(yaw)
-            ex = x + c * e0 - sn * e1
-            ey = y + sn * e0 + c * e1
-            eyaw = (yaw + e2 + math.pi) % two_pi - math.pi
-            kx = ((ex - xmin) * inv_cell).astype(np.int64)
-            ky = ((ey - ymin) * inv_cell).astype(np.int64)
-            kb = np.rint((eyaw + math.pi) * bin_scale).astype(np.int64) % nb
-            keys = (kx * ny + ky) * nb + kb
-            g2 = node_g[n] + costs
-            if inner_x0 <= x < inner_x1 and inner_y0 <= y < inner_y1:  # every end is on the map
-                known = best[keys]
-                idx = np.flatnonzero((known == 0.0) | (g2 < known))
-            else:
-                on_map = (ex >= xmin) & (ex < xmax) & (ey >= ymin) & (ey < ymax)
-                keys[~on_map] = 0
-                known = best[keys]
-                idx = np.flatnonzero(on_map & ((known == 0.0) | (g2 < known)))
-            if idx.size == 0:
-                continue
-            idx = self._collision_free(x, y, c, sn, idx, escape=n == root)
-            if idx.size == 0:
-                continue
-            k_new = keys[idx]
-            if idx.size > 1:
-                # Successors in key order; of two primitives landing in one cell, the cheaper.
-                order = np.lexsort((g2[idx], k_new))
-                idx, k_new = idx[order], k_new[order]
-                repeated = k_new[1:] == k_new[:-1]
-                if repeated.any():
-                    keep = np.concatenate([[True], ~repeated])
-                    idx, k_new = idx[keep], k_new[keep]
-            g_new, px, py = g2[idx], ex[idx], ey[idx]
-            f_new = g_new + estimate(px, py)
-            finite = np.isfinite(f_new)  # the grid heuristic proves some cells cannot reach the goal
-            if not finite.all():
-                idx, k_new, g_new, f_new = idx[finite], k_new[finite], g_new[finite], f_new[finite]
-                px, py = px[finite], py[finite]
-            best[k_new] = g_new
-            g_list = g_new.tolist()
-            first = nodes.add(px.tolist(), py.tolist(), eyaw[idx].tolist(), g_list, k_new.tolist(), n, idx.tolist())
-            for j, (fj, gj) in enumerate(zip(f_new.tolist(), g_list, strict=True)):
-                push(heap, (fj, -gj, first + j))
-        return nodes, goal_node, expansions, closest, closest_xy
+            elif code == expansion.GROW:
+                nodes.make_room(room)
+            elif code == expansion.EXACT:
+                nodes.make_room(room)
+                self._expand_exact(n, nodes, best, tables)
+                pending = -1
+        return nodes, goal_node, int(nodes.counts[2]), *_closest(closest)
+
+    def _expand_exact(self, n: int, nodes: _Nodes, best: FloatArray, tables: tuple[FloatArray, ...]) -> None:
+        """Expand node ``n`` with the collision rule that needs the exact obstacle distance (``_collision_free``):
+        the plan's start (node 0) or a pose outside traversable space."""
+        x, y, yaw, g = nodes.values[n].tolist()
+        idx, keys, g2, ex, ey, eyaw = expansion.successors(x, y, yaw, g, False, *self._lattice.arrays(), best)
+        if idx.size == 0:
+            return
+        free = self._collision_free(x, y, math.cos(yaw), math.sin(yaw), idx, escape=n == 0)
+        keep = np.flatnonzero(np.isin(idx, free))
+        expansion.admit(n, keep, idx, keys, g2, ex, ey, eyaw, best, *tables, *nodes.open_arrays(), nodes.counts)
 
     def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
         """Indices into ``primitives`` of those whose whole path is free from ``pose`` as a plan's start (the
@@ -429,6 +446,19 @@ class MotionPlanner:
         ky = min(max(int((y - ymin) * inv_cell), 0), ny - 1)
         kb = int(np.rint((yaw + math.pi) * (nb / (2.0 * math.pi)))) % nb
         return (kx * ny + ky) * nb + kb
+
+    def _closed_set(self) -> FloatArray:
+        """Per closed-set cell: 0 unseen, the best cost so far while open, -1 closed; a successor is kept where it is
+        unseen or cheaper than the open one. Up to ``KEPT_CLOSED_SET_BYTES`` the array is kept between searches
+        (each puts back the zeros it changed): paging in a fresh one cost 1 to 2 ms on a 20 m map, as much as a
+        short search. A larger one is fresh for each search (calloc pages only what it touches): kept, it would
+        come to hold every page any search touched."""
+        nx, ny, nb = self._cells
+        if 8 * nx * ny * nb > KEPT_CLOSED_SET_BYTES:
+            return np.zeros(nx * ny * nb)
+        if self._kept_closed_set is None:
+            self._kept_closed_set = np.zeros(nx * ny * nb)
+        return self._kept_closed_set
 
     @cached_property
     def _obstacle_bound(self) -> ObstacleBound:
@@ -513,14 +543,14 @@ class MotionPlanner:
     ) -> Plan:
         chain = []
         n = goal_node
-        while nodes.parent[n] >= 0:
+        while nodes.parent(n) >= 0:
             chain.append(n)
-            n = nodes.parent[n]
+            n = nodes.parent(n)
         steps = []
         for n in reversed(chain):
-            i = nodes.prim[n]
+            i = nodes.prim(n)
             prim = self.primitives.primitives[i]
-            begin = nodes.pose(nodes.parent[n])
+            begin = nodes.pose(nodes.parent(n))
             steps.append(
                 PlanStep(
                     cluster_id=int(self.primitives.ids[i]),
@@ -536,7 +566,7 @@ class MotionPlanner:
             start=start_pose,
             goal=(float(goal_xy[0]), float(goal_xy[1]), goal_yaw),
             steps=tuple(steps),
-            cost=nodes.g[goal_node],
+            cost=float(nodes.values[goal_node, 3]),
             expansions=expansions,
             planning_time=elapsed,
             settings=self.settings.to_dict(),
@@ -555,3 +585,8 @@ def _parse_request(start: ArrayLike, goal: ArrayLike) -> tuple[FloatArray, Float
     start_pose[2] = float(wrap_angle(start_pose[2]))
     goal_yaw = float(wrap_angle(goal_arr[2])) if goal_arr.shape == (3,) else None
     return start_pose, goal_arr[:2], goal_yaw
+
+
+def _closest(closest: FloatArray) -> tuple[float, tuple[float, float]]:
+    """The loop's closest approach as the error messages take it: squared distance, (x, y)."""
+    return float(closest[0]), (float(closest[1]), float(closest[2]))
