@@ -228,6 +228,7 @@ class MotionPlanner:
             self.settings.yaw_bins,
         )
         self._kept_closed_set: FloatArray | None = None
+        expansion.compile_once()
         self._px = np.ascontiguousarray(self.primitives.points[..., 0])
         self._py = np.ascontiguousarray(self.primitives.points[..., 1])
         _, ny, nb = self._cells

@@ -12,6 +12,7 @@ numba keeps IEEE arithmetic (no fused multiply-add, no reassociation), its ``hyp
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -342,3 +343,32 @@ def run(
         pending = n
         if counts[2] % CHECK_EVERY == 0:
             return CHECK, n
+
+
+@functools.cache
+def compile_once() -> None:
+    """Compile the loop (or load it from numba's cache) on inputs of the planner's types, once a process, before
+    any search starts its clock: compiling takes some 6 s of CPU the first time, which a search's time limit
+    must not pay."""
+    one, empty = np.zeros(1), np.zeros(0)
+    box = np.array([0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    grid, goal = np.array([0.0, 0.0, 1.0, 1.0]), np.zeros(5)
+    lattice = (
+        np.zeros((1, 3)),
+        one,
+        box,
+        np.zeros((1, 1)),
+        np.zeros((1, 1)),
+        one,
+        np.ones(1, dtype=np.bool_),
+        one,
+        grid,
+    )
+    tables = (goal, empty, np.zeros(4), empty, np.zeros(6))
+    idx, keys, g2, ex, ey, eyaw = successors(0.0, 0.0, 0.0, 0.0, False, *lattice, np.zeros(1))
+    nodes, links = np.zeros((1, 4)), np.zeros((1, 3), dtype=np.int64)
+    heap = (np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64))
+    counts = np.zeros(3, dtype=np.int64)
+    admit(0, idx[:0], idx, keys, g2, ex, ey, eyaw, np.zeros(1), *tables, nodes, links, *heap, counts)
+    run(-1, *lattice, np.zeros(1), *tables, np.zeros(6), nodes, links, *heap, counts, np.zeros(3))
+    estimate(one, one, *tables)
