@@ -186,7 +186,7 @@ def _scenarios_sentence(body: dict[str, Any]) -> str:
     """How the scenarios, their time limits and faults were drawn."""
     draws = body["draws"]
     r = draws["ranges"]
-    return (
+    text = (
         f"Scenarios: worlds {', '.join(f'`{w}`' for w in body['worlds'])} and fault families in turn; start and goal "
         f"{draws['clearance']:g} m clear of obstacles and {draws['route'][0]:g} to {draws['route'][1]:g} m apart along "
         "an 8-connected grid path that keeps the robot's disk clear (no method takes part in the draw); time limit "
@@ -198,9 +198,12 @@ def _scenarios_sentence(body: dict[str, Any]) -> str:
         f"{r['torque'][0]:g} to {r['torque'][1]:g} of the torque; friction {r['friction'][0]:g} to "
         f"{r['friction'][1]:g}; compound (a capped side, a soft side and a payload); one side capped mid-run (at "
         f"{r['cap'][0]:g} to {r['cap'][1]:g} rad/s from {r['onset'][0]:g} to {r['onset'][1]:g} s into the run, "
-        f"coming in over {ONSET_RAMP:g} s; counted in the time limit as if there from the start). `ours-kept` drives "
-        f"{draws['warmups']['count']} other routes of the same robot first and keeps its library."
+        f"coming in over {ONSET_RAMP:g} s; counted in the time limit as if there from the start)."
     )
+    if "ours-kept" in body["arms"]:
+        routes = draws["warmups"]["count"]
+        text += f" `ours-kept` drives {routes} other routes of the same robot first and keeps its library."
+    return text
 
 
 def _per_world(stats: dict[str, Any]) -> list[str]:
