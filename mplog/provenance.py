@@ -106,3 +106,22 @@ def replay_robot(plan_file: str | Path, planned_on: dict[str, Any], given: str |
             f"{recorded['sha256'][:12]}); leave --robot out to replay with that one, or plan again"
         )
     return robot
+
+
+def git_commit() -> str | None:
+    """The commit of the git checkout mplog runs from, with ``-dirty`` if tracked files differ from it; None when
+    mplog is not run from a checkout (an installed wheel) or git is missing."""
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10, check=True
+        ).stdout.strip()
+        changed = subprocess.run(
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", "mplog"],
+            capture_output=True, text=True, timeout=10, check=True,
+        ).stdout.strip()  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return commit + ("-dirty" if changed else "")

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from mplog.bench.plan import kinematic_library, learned_library, random_queries
 from mplog.errors import PlanningError
 from mplog.planning.astar import MotionPlanner, PlannerSettings
-from mplog.planning.benchmark import kinematic_library, learned_library, random_queries
 from mplog.planning.costmap import Costmap
 from mplog.planning.penalty import PenaltyGrid
 from mplog.robot import Robot

@@ -10,10 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mplog.cli import app
-from mplog.io.jsonfile import read_document
-from mplog.planning.astar import MotionPlanner, PlannerSettings
-from mplog.planning.benchmark import (
+from mplog.bench.plan import (
     kinematic_library,
     learned_library,
     random_queries,
@@ -21,6 +18,9 @@ from mplog.planning.benchmark import (
     strewn_world,
     warehouse_world,
 )
+from mplog.cli import app
+from mplog.io.jsonfile import read_document
+from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.planning.peers import compare_with_ompl
 from mplog.world import World

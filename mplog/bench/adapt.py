@@ -240,3 +240,13 @@ def summarize(outcomes: Sequence[Outcome], reference: str = REFERENCE) -> list[A
             interval = (ci.low, ci.high)
             rows.append(ArmSummary(family, arm, k, n, interval, wins, losses, float(p), sum(o.collided for o in mine)))
     return rows
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench adapt``: per family, each arm's successes and its McNemar p against
+    no adaptation."""
+    families: dict[str, list[str]] = {}
+    for r in doc["summary"]:
+        p = "" if r["arm"] == REFERENCE else f" (p {r['p_value']:.2f})"
+        families.setdefault(r["family"], []).append(f"{r['arm']} {r['successes']}/{r['runs']}{p}")
+    return "; ".join(f"{family}: {', '.join(arms)}" for family, arms in families.items())

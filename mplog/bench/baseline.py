@@ -10,6 +10,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from mplog.baseline.calibration import default_calibration
 from mplog.baseline.navigator import Localization, run_dwa
@@ -84,3 +87,53 @@ def benchmark_dwa(
         time_limit,
         on_run,
     )
+
+
+def document(timings: Sequence[BaselineTiming], period: float) -> dict[str, Any]:
+    """The runs of ``mplog bench dwa/mppi --output``: per run its result and cycle times (without every cycle's),
+    then the totals, and where the runs kept every cycle's time (MPPI) their pooled median and 99th percentile."""
+    runs = [
+        {
+            "condition": t.condition,
+            "goal": list(t.goal),
+            "success": t.run.success,
+            "distance_to_goal": t.run.distance_to_goal,
+            "run_time": t.run.run_time,
+            "wall": t.wall,
+            "end_reason": t.run.end_reason,
+            "cycle_time": {k: v for k, v in t.run.details["cycle_time"].items() if not k.endswith("_seconds")},
+        }
+        for t in timings
+    ]
+    body: dict[str, Any] = {
+        "runs": runs,
+        "period": period,
+        "simulated": sum(t.run.run_time for t in timings),
+        "wall": sum(t.wall for t in timings),
+        "slowest_cycle": max(t.cycle_max for t in timings),
+    }
+    if all("cpu_seconds" in t.run.details["cycle_time"] for t in timings):
+        pooled = {}
+        for clock in ("wall", "cpu"):
+            seconds = np.concatenate([t.run.details["cycle_time"][f"{clock}_seconds"] for t in timings])
+            pooled[clock] = {"cycles": len(seconds), "median": float(np.median(seconds))}
+            pooled[clock]["p99"] = float(np.percentile(seconds, 99))
+        body["pooled_cycles"] = pooled
+    return body
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench dwa`` and ``mplog bench mppi``: real-time factor, control cycle times
+    (pooled median and 99th percentile where every cycle was kept, else the slowest) against the period."""
+    reached = sum(r["success"] for r in doc["runs"])
+    text = f"{doc['simulated'] / doc['wall']:.1f}x real time; "
+    pooled = doc.get("pooled_cycles")
+    if pooled:
+        text += (
+            f"cycle CPU median {pooled['cpu']['median'] * 1e3:.1f} ms, p99 {pooled['cpu']['p99'] * 1e3:.1f} ms "
+            f"(wall {pooled['wall']['median'] * 1e3:.1f} / {pooled['wall']['p99'] * 1e3:.1f} ms)"
+        )
+    else:
+        text += f"slowest cycle {doc['slowest_cycle'] * 1e3:.1f} ms"
+    text += f" against the {doc['period'] * 1e3:g} ms period"
+    return text + f"; {reached} of {len(doc['runs'])} runs reached the goal"

@@ -15,8 +15,14 @@ import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
+from typing import Any
 
 from mplog.errors import MplogError
+
+TARGET_SECONDS = 60.0
+TARGET_PEAK_MB = 2048.0
+TARGET_LOSS = 0.10
+"""Target: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
 
 
 @dataclass(frozen=True)
@@ -87,3 +93,17 @@ if __name__ == "__main__":
     n_arg, method_arg, seed_arg, pre_arg = sys.argv[1:5]
     result = run_here(int(n_arg), method_arg, int(seed_arg), int(pre_arg) or None)
     print(json.dumps(asdict(result)))
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench cluster``: the largest run, and two-stage against exact where both ran."""
+    runs = doc["results"]
+    largest = max(runs, key=lambda r: (r["n"], r["method"] == "two-stage"))
+    text = f"{largest['n']:,} MPs ({largest['method']}): {largest['seconds']:.1f} s, {largest['peak_mb']:.0f} MB"
+    by = {(r["n"], r["method"]): r for r in runs}
+    both = [n for n, m in by if m == "exact" and (n, "two-stage") in by]
+    if both:
+        n = max(both)
+        change = by[(n, "two-stage")]["mean_distance"] / by[(n, "exact")]["mean_distance"] - 1.0
+        text += f"; two-stage {100 * change:+.1f}% mean distance against exact at {n:,}"
+    return text

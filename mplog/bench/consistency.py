@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,4 +99,14 @@ def measure_errors(
             on_progress(1)
     return StepErrors(
         np.array(xy), np.array(yaw), np.array(first, dtype=bool), np.array(cluster), plans, np.array(distances)
+    )
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench consistency``: the percentile the thresholds come from."""
+    q = doc["threshold_percentile"]
+    row = next(r for r in doc["percentiles"] if r["steps"] == "all" and r["percentile"] == q)
+    return (
+        f"p{q:g} {row['xy']:.3f} m, {row['yaw']:.3f} rad over {doc['steps']} steps of {doc['plans']} plans "
+        f"-> thresholds {doc['thresholds']['xy']:.2f} m, {doc['thresholds']['yaw']:.2f} rad"
     )

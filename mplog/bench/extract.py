@@ -12,6 +12,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -85,4 +86,12 @@ def benchmark_extract(bag_path: str | Path, options: ExtractOptions | None = Non
         stages=stages,
         register_in_extract=float(result.summary["scans"].get("register_seconds", float("nan"))),
         bare_register=bare,
+    )
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench extract``."""
+    return (
+        f"ratio {doc['ratio']:.3f}; {doc['scans']} scans in {doc['extract_seconds']:.1f} s "
+        f"({doc['scans'] / doc['extract_seconds']:.1f} scans/s), bare register_frame {doc['bare_register']:.1f} s"
     )

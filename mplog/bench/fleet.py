@@ -19,6 +19,11 @@ from typing import Any
 from mplog.fleet.inputs import FleetLog
 from mplog.fleet.store import FleetSettings, content_hash, log_folder
 
+SPEEDUP_TARGET = 1.8
+"""Target: 2 workers extract the fleet at least 1.8 times faster than 1."""
+OVERHEAD_TARGET = 0.05
+"""Target: 1 worker of the engine takes under 5% longer than a plain loop."""
+
 
 @dataclass(frozen=True)
 class FleetTiming:
@@ -74,3 +79,12 @@ def summarize(timings: Sequence[FleetTiming]) -> dict[str, Any]:
         "speedup_over_1_worker": {h: one / w for h, w in walls.items() if one and w and h.startswith("dask")},
         "overhead_of_1_worker_over_loop": (one / loop - 1.0) if one and loop else None,
     }
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench fleet``."""
+    s = doc["summary"]
+    speedups = ", ".join(f"{how.removeprefix('dask, ')} {x:.2f}x" for how, x in s["speedup_over_1_worker"].items())
+    overhead = s["overhead_of_1_worker_over_loop"]
+    over = "not measured" if overhead is None else f"{100 * overhead:+.0f}%"
+    return f"{doc['logs']} logs: over 1 worker {speedups}; engine overhead over the loop {over}"

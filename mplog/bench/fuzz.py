@@ -20,6 +20,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -270,3 +271,12 @@ def real_sources(realdata: Path) -> list[Source]:
         Source("real-nebula", "sqlite3", realdata / "nebula_vlp16"),
     ]
     return [s for s in found if s.path.exists()]
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench fuzz``: runs by outcome."""
+    totals: Counter[str] = Counter()
+    for row in doc["counts"].values():
+        totals.update(row)
+    parts = ", ".join(f"{totals[o]} {o}" for o in OUTCOMES if totals[o])
+    return f"{sum(totals.values())} runs: {parts}"

@@ -12,12 +12,16 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
+
+NAVIGATE_TARGET_RTF = 10.0
+"""Target: navigation with ground-truth localization runs at least 10 times faster than real time."""
 
 FAULT_SETS: dict[str, Faults] = {
     "healthy": Faults(),
@@ -75,3 +79,39 @@ def benchmark_navigate(
             if on_run is not None:
                 on_run(timing)
     return timings
+
+
+def document(timings: Sequence[NavigateTiming]) -> dict[str, Any]:
+    """The runs of ``mplog bench navigate --output``: per run what the table prints, then the totals."""
+    runs = [
+        {
+            "condition": t.condition,
+            "goal": list(t.goal),
+            "success": t.run.success,
+            "distance_to_goal": t.run.distance_to_goal,
+            "run_time": t.run.run_time,
+            "wall": t.wall,
+            "replans": t.run.details["adaptation"]["plans"],
+            "replan_max": t.replan_max,
+            "replan_median": t.replan_median,
+        }
+        for t in timings
+    ]
+    sim, wall = sum(t.run.run_time for t in timings), sum(t.wall for t in timings)
+    return {
+        "runs": runs,
+        "simulated": sim,
+        "wall": wall,
+        "primitive_duration": max(t.primitive_duration for t in timings),
+        "slowest_replan": max(t.replan_max for t in timings),
+    }
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench navigate``."""
+    reached = sum(r["success"] for r in doc["runs"])
+    return (
+        f"{doc['simulated'] / doc['wall']:.1f}x real time; slowest replanning step "
+        f"{doc['slowest_replan'] * 1e3:.0f} ms "
+        f"against a {doc['primitive_duration']:g} s primitive; {reached} of {len(doc['runs'])} runs reached the goal"
+    )

@@ -132,3 +132,14 @@ def measure(bag_path: Path, lidar: str) -> LidarResult:
         mp_error_p95=float(np.percentile(mp, 95)) if mp else float("nan"),
         register_ms=1000.0 * float(s["register_seconds"]) / max(int(s["registered"]), 1),
     )
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench planar``: ATE and primitive path error of each lidar."""
+    return (
+        "; ".join(
+            f"{r['lidar']}: ATE {100 * r['ate_rmse']:.1f} cm, path error median {100 * r['mp_error_median']:.1f} cm"
+            for r in doc["results"]
+        )
+        + f" ({doc['world']}, {doc['duration']:g} s)"
+    )

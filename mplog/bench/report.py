@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from mplog.report.degradation import Degradation, DegradationConfig, estimate_degradation
 from mplog.report.inputs import LogData
@@ -153,3 +154,21 @@ def _problems(case: CaseResult) -> list[str]:
     if abs(ratio / case.truth.radius_ratio - 1.0) > RATIO_TOLERANCE:
         problems.append(f"radius ratio {ratio:.3f} vs {case.truth.radius_ratio:.3f}")
     return problems
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench report``: cases passed, the worst cap and radius ratio errors."""
+    caps, ratios = [], []
+    for c in doc["cases"]:
+        truth, est = c["truth"], c["estimates"]
+        ratios.append(est["radius_ratio"]["value"] / truth["radius_ratio"] - 1.0)
+        for side in ("left", "right"):
+            cap, true_cap = est[side]["cap"], truth[f"{side}_cap"]
+            if cap is not None and true_cap is not None:
+                caps.append(cap["value"] / true_cap - 1.0)
+    passed = sum(not c["problems"] for c in doc["cases"])
+    worst_cap = f"{100 * max(caps, key=abs):+.1f}%" if caps else "none estimated"
+    return (
+        f"{passed}/{len(doc['cases'])} cases pass; cap error at worst {worst_cap}, radius ratio "
+        f"{100 * max(ratios, key=abs):+.1f}% ({doc['duration']:g} s logs)"
+    )

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -23,6 +24,11 @@ from mplog.sim.faults import Faults
 from mplog.sim.record import SimRecord
 from mplog.timeseries import Commands
 from mplog.world import World
+
+SIM_TARGET_RTF = 50.0
+"""Target: the DART part alone runs at least 50 times faster than real time (by CPU time)."""
+HEADING_SPREAD_TARGET = 0.02
+"""Target: the in-place turn's rate varies by at most 2% of its mean over the compass headings."""
 
 _OUTBOUND = ((0.5, 0.0, 2.0), (0.8, 0.8, 2.0), (0.0, 1.5, 1.5), (1.0, -0.5, 1.5), (0.3, 0.0, 1.0), (0.0, 0.0, 1.0))
 """(v m/s, w rad/s, seconds) segments; the script plays them, then their reverse backwards, then a pause."""
@@ -210,3 +216,32 @@ def friction_sweep(
             )
             advance()
     return rows
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench sim`` on the benchmarks page."""
+    main = next(r for r in doc["runs"] if r["time_step"] == doc["time_step"])
+    drift = ", ".join(
+        f"{r['time_step'] * 1e3:g} ms {100 * r['max_position_diff']:.2f} cm"
+        for r in doc["runs"]
+        if r["time_step"] != doc["reference_step"]
+    )
+    return (
+        f"{main['cpu_real_time_factor']:.1f}x by CPU time ({main['real_time_factor']:.1f}x by the wall clock) at "
+        f"{main['time_step'] * 1e3:g} ms; largest drift from {doc['reference_step'] * 1e3:g} ms: {drift}"
+    )
+
+
+def friction_headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench friction``: the heading sweep's spread, the friction sweep's range."""
+    ratios = doc["yaw_ratios"]
+    mean = sum(ratios) / len(ratios)
+    rows = doc["frictions"]
+    turn = [r["yaw_ratio"] for r in rows]
+    start = [r["acceleration"] for r in rows]
+    spread = (max(ratios) - min(ratios)) / mean
+    return (
+        f"in-place yaw ratio {mean:.4f} over {len(ratios)} headings, spread {100 * spread:.2f}%; friction "
+        f"{rows[0]['friction']:g} to {rows[-1]['friction']:g}: yaw ratio {min(turn):.3f} to {max(turn):.3f}, "
+        f"start {min(start):.2f} to {max(start):.2f} m/s2"
+    )

@@ -19,6 +19,7 @@ import pickle
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -196,3 +197,11 @@ def rate_table(outcomes: list[Outcome]) -> list[str]:
             cells = " | ".join(str(c) for c in counts)
             rows.append(f"| {duration:g} s | {baseline} | {len(chosen)} {group} | {cells} |")
     return rows
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench verdict``: verdicts by kind, over every length and baseline."""
+    kinds = [v["kind"] for v in doc["verdicts"]]
+    counts = ", ".join(f"{kinds.count(k)} {k}" for k in KINDS)
+    lengths = ", ".join(f"{d:g}" for d in doc["durations"])
+    return f"{len(kinds)} verdicts ({doc['count']} healthy and {doc['count']} faulty logs of {lengths} s): {counts}"

@@ -17,8 +17,12 @@ bench = typer.Typer(
 )
 app.add_typer(bench, name="bench")
 
-SIM_TARGET_RTF = 50.0
-"""Target: the DART part alone runs at least 50 times faster than real time."""
+
+@bench.callback()
+def mark_start() -> None:
+    from mplog.bench.record import begin
+
+    begin()
 
 
 DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of varied commands per run.")
@@ -27,7 +31,6 @@ COMPARE = typer.Option(
     "0.001,0.002,0.005", "--compare", help="Comma-separated time steps (s) whose trajectories are compared."
 )
 BENCH_WORLD = typer.Option("lab", "--world", help="World: lab, open, a world .toml file, or 'none' (a bare floor).")
-OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_sim).")
 
 
 @bench.command("sim")
@@ -39,11 +42,11 @@ def bench_sim(
     world: str = BENCH_WORLD,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
-    output: Path = OUTPUT,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
-    from mplog.bench.sim import benchmark_sim
-    from mplog.io.jsonfile import write_document
+    from mplog.bench.record import write_bench
+    from mplog.bench.sim import SIM_TARGET_RTF, benchmark_sim
     from mplog.robot import Robot
     from mplog.world import World
 
@@ -67,7 +70,7 @@ def bench_sim(
             f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
         )
     if output is not None:
-        write_document(output, "bench_sim", 1, {"faults": faults.to_dict(), **asdict(result)})
+        write_bench(output, "sim", 1, {"faults": faults.to_dict(), **asdict(result)})
     typer.echo(
         f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
         f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
@@ -77,12 +80,9 @@ def bench_sim(
     )
 
 
-SYNTH_TARGET_RTF = 1.0
-"""Target: synthesizing a log at the default lidar resolution runs faster than real time."""
 SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
 SYNTH_AZIMUTH_STEP = typer.Option(0.2, "--azimuth-step", help="Lidar azimuth step in degrees.")
 SYNTH_FORMAT = typer.Option("mcap", "--format", help="Bag format to write: mcap, db3 or bag1.")
-SYNTH_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_synth).")
 
 
 @bench.command("synth")
@@ -95,7 +95,7 @@ def bench_synth(
     fmt: str = SYNTH_FORMAT,
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
-    output: Path = SYNTH_OUTPUT,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Wall time of `mplog synth` against the simulated time, split into DART, teleop, ray casting and writing.
 
@@ -103,8 +103,9 @@ def bench_synth(
     """
     import tempfile
 
+    from mplog.bench.record import write_bench
+    from mplog.bench.synth import SYNTH_TARGET_RTF
     from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
-    from mplog.io.jsonfile import write_document
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.sim.lidar import Vlp16
@@ -130,7 +131,7 @@ def bench_synth(
     split["other"] = s.wall_time - sum(split.values())
     scans = s.counts["/velodyne_points"]
     if output is not None:
-        write_document(output, "bench_synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
+        write_bench(output, "synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
     verdict = "met" if s.real_time_factor > SYNTH_TARGET_RTF else "MISSED"
     parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in split.items())
     typer.echo(
@@ -158,10 +159,12 @@ def bench_friction(
     fault: list[str] = options.FAULT,
     faults_file: Path = options.FAULTS_FILE,
     headings: str = HEADINGS,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence),
     and how the turn's rate depends on the heading (it should not: the floor has no preferred direction)."""
-    from mplog.bench.sim import friction_sweep, heading_sweep
+    from mplog.bench.record import write_bench
+    from mplog.bench.sim import HEADING_SPREAD_TARGET, friction_sweep, heading_sweep
     from mplog.robot import Robot
 
     mus = _floats(frictions, "--frictions")
@@ -181,23 +184,22 @@ def bench_friction(
     typer.echo(f"{'heading':>8} {'yaw ratio':>9} {'vs mean':>8}")
     for angle, ratio in zip(angles, ratios, strict=True):
         typer.echo(f"{angle:7g}° {ratio:9.4f} {100.0 * (ratio / mean - 1.0):+7.2f}%")
-    spread = 100.0 * (max(ratios) - min(ratios)) / mean
+    spread = (max(ratios) - min(ratios)) / mean
+    verdict = "met" if spread <= HEADING_SPREAD_TARGET else "MISSED"
     typer.echo(
         f"heading sweep: steady turn on the spot at 1 rad/s, friction {faults.friction:g}; "
-        f"spread {spread:.2f}% of the mean {mean:.4f}"
+        f"spread {100 * spread:.2f}% of the mean {mean:.4f} (target <= {100 * HEADING_SPREAD_TARGET:g}%: {verdict})"
     )
+    if output is not None:
+        body = {"payload_kg": payload_kg, "faults": faults.to_dict(), "frictions": [asdict(r) for r in rows]}
+        write_bench(output, "friction", 1, {**body, "headings": list(angles), "yaw_ratios": ratios})
 
 
-CLUSTER_TARGET_SECONDS = 60.0
-CLUSTER_TARGET_PEAK_MB = 2048.0
-CLUSTER_TARGET_LOSS = 0.10
-"""Target: 100,000 MPs in under 60 s and 2 GB; two-stage mean member distance within 10% of exact at 5,000."""
 CLUSTER_SIZES = typer.Option(
     None, "--n", help="Numbers of MPs to cluster, repeatable [default: 500 1000 2000 5000 10000 30000 100000]."
 )
 CLUSTER_EXACT_UP_TO = typer.Option(5000, "--exact-up-to", help="Run exact affinity propagation for N up to this.")
 CLUSTER_TWO_STAGE_FROM = typer.Option(3000, "--two-stage-from", help="Run two-stage clustering for N from this.")
-CLUSTER_OUTPUT = typer.Option(None, "--output", help="Also write the results as versioned JSON (mplog.bench_cluster).")
 
 
 @bench.command("cluster")
@@ -206,15 +208,15 @@ def bench_cluster(
     exact_up_to: int = CLUSTER_EXACT_UP_TO,
     two_stage_from: int = CLUSTER_TWO_STAGE_FROM,
     seed: int = options.SEED,
-    output: Path = CLUSTER_OUTPUT,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Time and peak memory of clustering N teleop-like MPs, exact and two-stage, one process per run."""
     from rich import box
     from rich.console import Console
     from rich.table import Table
 
-    from mplog.bench.cluster import measure
-    from mplog.io.jsonfile import write_document
+    from mplog.bench.cluster import TARGET_LOSS, TARGET_PEAK_MB, TARGET_SECONDS, measure
+    from mplog.bench.record import write_bench
     from mplog.progress import task
 
     sizes = sorted(set(n or [500, 1000, 2000, 5000, 10000, 30000, 100000]))
@@ -251,25 +253,25 @@ def bench_cluster(
         "MPs to their exemplar; * affinity propagation did not converge"
     )
     if output is not None:
-        write_document(output, "bench_cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
+        write_bench(output, "cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
     by = {(r.n, r.method): r for r in results}
     for k in sizes:
         if (k, "exact") in by and (k, "two-stage") in by:
             e, t = by[(k, "exact")], by[(k, "two-stage")]
             change = t.mean_distance / e.mean_distance - 1.0
-            verdict = "met" if abs(change) <= CLUSTER_TARGET_LOSS else "MISSED"
+            verdict = "met" if abs(change) <= TARGET_LOSS else "MISSED"
             typer.echo(
                 f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
-                f"{100 * CLUSTER_TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
+                f"{100 * TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
                 f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
             )
     largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
-    fast = largest.seconds < CLUSTER_TARGET_SECONDS
-    small = largest.peak_mb < CLUSTER_TARGET_PEAK_MB
+    fast = largest.seconds < TARGET_SECONDS
+    small = largest.peak_mb < TARGET_PEAK_MB
     typer.echo(
         f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
-        f"(target < {CLUSTER_TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
-        f"(target < {CLUSTER_TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
+        f"(target < {TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
+        f"(target < {TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
     )
 
 
@@ -293,7 +295,6 @@ PLAN_MAX_EXPANSIONS = typer.Option(
 PLAN_SWEEP = typer.Option(
     False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
 )
-PLAN_OUTPUT = typer.Option(None, "--output", help="Also write the figures as versioned JSON (mplog.bench_plan).")
 PLAN_MARKDOWN = typer.Option(None, "--markdown", help="Also write the tables as Markdown (for the manual).")
 PLAN_LIBRARY = typer.Option(
     None, "--library", help="Use this library (mplog.library or mplog.primitives) as the learned one."
@@ -310,14 +311,14 @@ def bench_plan(
     max_expansions: int = PLAN_MAX_EXPANSIONS,
     sweep: bool = PLAN_SWEEP,
     robot: str = options.ROBOT,
-    output: Path = PLAN_OUTPUT,
+    output: Path = options.BENCH_OUTPUT,
     markdown: Path = PLAN_MARKDOWN,
     library: Path = PLAN_LIBRARY,
 ) -> None:
     """Motion-primitive A* over random start/goal pairs on lab, open, a 50 m strewn map and a warehouse."""
-    from mplog.io.jsonfile import write_document
+    from mplog.bench.plan import DOCUMENT_VERSION, benchmark_plan, report_lines
+    from mplog.bench.record import write_bench
     from mplog.planning.astar import PlannerSettings
-    from mplog.planning.benchmark import benchmark_plan, report_lines
     from mplog.planning.pipeline import load_motions
     from mplog.progress import task
     from mplog.robot import Robot
@@ -343,6 +344,28 @@ def bench_plan(
                 f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
             )
     if output is not None:
-        write_document(output, "bench_plan", 2, asdict(result))
+        write_bench(output, "plan", DOCUMENT_VERSION, asdict(result))
     if markdown is not None:
         markdown.write_text("\n".join(lines) + "\n")
+
+
+PAGE_REPORTS = typer.Option(
+    Path("reports/bench"), "--reports", help="Folder of benchmark outputs (<command>.json, from --output)."
+)
+PAGE_OUTPUT = typer.Option(Path("docs/benchmarks.md"), "--output", "-o", help="The Markdown page to write.")
+
+
+@bench.command("page")
+def bench_page(reports: Path = PAGE_REPORTS, output: Path = PAGE_OUTPUT) -> None:
+    """Write the manual's benchmarks page from the recorded benchmark outputs (a row says where one is missing)."""
+    from mplog.bench.page import BENCHES, read_reports, render
+    from mplog.io.atomic import write_text
+
+    text = render(reports)
+    recorded = read_reports(reports)
+    missing = [b.name for b in BENCHES if b.name not in recorded]
+    write_text(output, text)
+    typer.echo(
+        f"wrote {output}: {len(BENCHES)} benchmarks, {len(recorded)} recorded"
+        + (f", not recorded: {', '.join(missing)}" if missing else "")
+    )

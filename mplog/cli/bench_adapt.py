@@ -17,7 +17,6 @@ ARMS = typer.Option(
     "adapt,no-adapt,paper,kept,predict", "--arms", help="Comma-separated arms: adapt, no-adapt, paper, kept, predict."
 )
 FAMILIES = typer.Option("one side 2-3,compound", "--families", help="Comma-separated fault families.")
-OUTPUT = typer.Option(None, "--output", help="Also write every run's outcome and the summary as JSON.")
 
 
 @bench.command("adapt")
@@ -29,13 +28,13 @@ def bench_adapt(
     arms: str = ARMS,
     families: str = FAMILIES,
     jobs: int = JOBS,
-    output: Path | None = OUTPUT,
+    output: Path | None = options.BENCH_OUTPUT,
 ) -> None:
     """Every arm on the same seeded doorway scenarios: successes (no collision), Wilson 95%, paired with no-adapt."""
     from dataclasses import asdict
 
     from mplog.bench.adapt import compare_arms, draw_scenarios, summarize
-    from mplog.io.jsonfile import write_document
+    from mplog.bench.record import write_bench
     from mplog.progress import task
 
     lib = _library(library, robot)
@@ -50,7 +49,7 @@ def bench_adapt(
         shown[0] = len(outcomes)
         if output is not None:
             body = {"n": n, "seed": seed, "arms": arm_list, "runs": [asdict(o) for o in outcomes]}
-            write_document(output, "bench_adapt", 1, {**body, "summary": [asdict(r) for r in summarize(outcomes)]})
+            write_bench(output, "adapt", 1, {**body, "summary": [asdict(r) for r in summarize(outcomes)]})
 
     with task("bench adapt (runs)", total=runs) as advance:
         outcomes = compare_arms(lib, scenarios, arm_list, jobs, on_done=write)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
 from mplog.cli import options
@@ -14,10 +16,13 @@ def bench_dwa(
     robot: str = options.ROBOT,
     time_limit: float = options.TIME_LIMIT,
     localization: str = options.LOCALIZATION,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """The DWA baseline to (3, 2) and (3, -2), healthy and under the paper's caps: real-time factor and cycle time."""
-    from mplog.bench.baseline import benchmark_dwa
+    from mplog.baseline.dwa import DwaSettings
+    from mplog.bench.baseline import benchmark_dwa, document
     from mplog.bench.navigate import FAULT_SETS, GOALS
+    from mplog.bench.record import write_bench
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World
@@ -33,7 +38,8 @@ def bench_dwa(
             time_limit=time_limit,
             on_run=lambda _: advance(1),
         )
-    typer.echo(f"dwa baseline, {localization}; control period 50 ms")
+    period = DwaSettings.for_robot(Robot.load(robot)).sim_period
+    typer.echo(f"dwa baseline, {localization}; control period {period * 1e3:g} ms")
     typer.echo("condition     goal      result   dist m  sim s  wall s  x real time  cycles  mean ms  max ms  end")
     for t in timings:
         r = t.run
@@ -47,5 +53,7 @@ def bench_dwa(
     slowest = max(t.cycle_max for t in timings)
     typer.echo(
         f"dwa: {sim:.1f} s simulated in {wall:.1f} s wall = {sim / wall:.1f}x real time; slowest control cycle "
-        f"{slowest * 1e3:.1f} ms against the 50 ms period ({'within' if slowest < 0.05 else 'OVER'})"
+        f"{slowest * 1e3:.1f} ms against the {period * 1e3:g} ms period ({'within' if slowest < period else 'OVER'})"
     )
+    if output is not None:
+        write_bench(output, "dwa", 1, {"localization": localization, **document(timings, period)})

@@ -20,14 +20,19 @@ def bench_extract(
     duration: Annotated[float, typer.Option("--duration", help="Seconds of the synthesized lab log.")] = 200.0,
     seed: int = options.SEED,
     world: str = options.WORLD,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Wall time of `mplog extract` against bare KISS-ICP register_frame over the same decoded scans."""
+    from dataclasses import asdict
+
     from mplog.bench.extract import OVERHEAD_TARGET, benchmark_extract
+    from mplog.bench.record import write_bench
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.sim.synth import SynthSettings, synthesize
     from mplog.world import World
 
+    source = str(bag) if bag is not None else f"synthesized {world} log of {duration:g} s, seed {seed}"
     with tempfile.TemporaryDirectory(prefix="mplog-bench-extract-bag-") as folder:
         if bag is None:
             settings = SynthSettings(world=World.load(world), robot=Robot.load("jackal"), duration=duration, seed=seed)
@@ -42,3 +47,5 @@ def bench_extract(
         f"ratio {b.ratio:.3f} (target <= {OVERHEAD_TARGET:g}: {verdict}); extract's split: {split} "
         f"(register_frame inside extract {b.register_in_extract:.2f} s, floor returns left out)"
     )
+    if output is not None:
+        write_bench(output, "extract", 1, {"bag": source, **asdict(b), "ratio": b.ratio})

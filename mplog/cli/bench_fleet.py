@@ -30,18 +30,17 @@ def bench_fleet(
     repeats: Annotated[int, typer.Option("--repeats", help="Times each way is run (medians are reported).")] = 1,
     bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap refits behind each estimate.")] = 50,
     seed: int = options.SEED,
-    output: Annotated[Path | None, typer.Option("--output", help="Write every timing and the summary as JSON.")] = None,
+    output: Path | None = options.BENCH_OUTPUT,
 ) -> None:
     """Extract the same logs with a plain loop and with mplog fleet extract on 1 and --workers workers: wall time, task
     CPU, the speed-up over 1 worker and the engine's overhead over the loop. Wall times depend on the load."""
-    import json
     import os
 
     from mplog.bench.fleet import summarize, time_dask, time_loop
+    from mplog.bench.record import write_bench
     from mplog.errors import InputError
     from mplog.fleet.inputs import collect_logs
     from mplog.fleet.store import FleetSettings
-    from mplog.io.atomic import write_text
 
     counts = sorted({1, workers})
     if repeats < 1 or workers < 1:
@@ -83,5 +82,5 @@ def bench_fleet(
         f"{100 * overhead:+.0f}% (1 worker); load {load:.1f} (wall times depend on it)"
     )
     if output is not None:
-        doc = {"logs": len(fleet), "load": load, "timings": [t.to_dict() for t in timings], "summary": summary}
-        write_text(output, json.dumps(doc, indent=1) + "\n")
+        body = {"logs": len(fleet), "workers": workers, "repeats": repeats, "load": load}
+        write_bench(output, "fleet", 1, {**body, "timings": [t.to_dict() for t in timings], "summary": summary})

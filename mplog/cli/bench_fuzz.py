@@ -24,15 +24,13 @@ def bench_fuzz(
     extract: Annotated[
         bool, typer.Option("--extract/--no-extract", help="Also run mplog extract on each case.")
     ] = True,
-    output: Annotated[Path | None, typer.Option("--output", help="Write every case and the counts as JSON.")] = None,
+    output: Path | None = options.BENCH_OUTPUT,
     seed: int = options.SEED,
 ) -> None:
     """Counts of success, one-line error, traceback, hang and changed input, per storage and command."""
-    import json
-
     from mplog.bench.fuzz import OUTCOMES, make_cases, real_sources, run_case, synthesized_sources, tally
+    from mplog.bench.record import write_bench
     from mplog.errors import InputError
-    from mplog.io.atomic import write_text
 
     if cases < 1 or timeout <= 0:
         raise InputError("--cases must be at least 1 and --timeout positive")
@@ -60,6 +58,8 @@ def bench_fuzz(
     typer.echo(f"{len(outcomes)} runs over {len(made)} cases: {bad} ended otherwise than in success or one error line")
     if output is not None:
         doc = {
+            "cases_per_source": cases,
+            "extract": extract,
             "counts": counts,
             "outcomes": list(OUTCOMES),
             "cases": [
@@ -76,4 +76,4 @@ def bench_fuzz(
                 for o in outcomes
             ],
         }
-        write_text(output, json.dumps(doc, indent=1) + "\n")
+        write_bench(output, "fuzz", 1, doc)

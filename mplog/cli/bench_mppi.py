@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
 
 from mplog.cli import options
@@ -21,6 +23,7 @@ def bench_mppi(
     localization: str = options.LOCALIZATION,
     batch_size: int = BATCH_SIZE,
     stop_tolerance: float = STOP_TOLERANCE,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Nav2 with MPPI to (3, 2) and (3, -2), healthy and under the paper's caps: cycle time and real-time factor."""
     import numpy as np
@@ -28,8 +31,9 @@ def bench_mppi(
     from mplog.baseline.mppi import run_mppi
     from mplog.baseline.mppi.settings import MppiSettings
     from mplog.baseline.navigator import default_calibration
-    from mplog.bench.baseline import benchmark_baseline
+    from mplog.bench.baseline import benchmark_baseline, document
     from mplog.bench.navigate import FAULT_SETS, GOALS
+    from mplog.bench.record import write_bench
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World
@@ -84,3 +88,6 @@ def bench_mppi(
         f"({'within' if np.percentile(cpu, 99) < period_ms else 'OVER'} it by CPU time); "
         f"{sim:.1f} s simulated in {total:.1f} s wall = {sim / total:.2f}x real time"
     )
+    if output is not None:
+        body = {"localization": localization, "batch_size": settings.batch_size, "time_steps": settings.time_steps}
+        write_bench(output, "mppi", 1, {**body, **document(timings, settings.controller_period)})

@@ -9,9 +9,6 @@ import typer
 from mplog.cli import options
 from mplog.cli.bench import bench
 
-NAVIGATE_TARGET_RTF = 10.0
-"""Target: navigation with ground-truth localization runs at least 10 times faster than real time."""
-
 LIBRARY = typer.Option(
     None, "--library", help="Library to navigate with (mplog.library); default the designed library of the robot."
 )
@@ -37,10 +34,12 @@ def bench_navigate(
     robot: str = options.ROBOT,
     time_limit: float = options.TIME_LIMIT,
     no_adapt: bool = NO_ADAPT,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""
     from mplog.adapt.navigate import NavigatorSettings
-    from mplog.bench.navigate import FAULT_SETS, GOALS, benchmark_navigate
+    from mplog.bench.navigate import FAULT_SETS, GOALS, NAVIGATE_TARGET_RTF, benchmark_navigate, document
+    from mplog.bench.record import write_bench
     from mplog.progress import task
     from mplog.world import World
 
@@ -76,6 +75,9 @@ def bench_navigate(
         f"{NAVIGATE_TARGET_RTF:g}x: {'met' if rtf >= NAVIGATE_TARGET_RTF else 'MISSED'}); slowest replanning step "
         f"{worst_replan * 1e3:.1f} ms against a {duration:g} s primitive ({replan_verdict})"
     )
+    if output is not None:
+        library_name = str(library) if library is not None else "designed"
+        write_bench(output, "navigate", 1, {"library": library_name, "adapt": not no_adapt, **document(timings)})
 
 
 @bench.command("consistency")
@@ -84,12 +86,14 @@ def bench_consistency(
     worlds: str = WORLDS,
     pairs: int = PAIRS,
     seed: int = PAIRS_SEED,
+    output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """The healthy robot's end-pose errors replaying a healthy library's plans: where the CCDMP thresholds come from."""
     import numpy as np
 
     from mplog.adapt.consistency import PERCENTILE
     from mplog.bench.consistency import StepErrors, measure_errors
+    from mplog.bench.record import write_bench
     from mplog.primitives.library import Library
     from mplog.progress import task
     from mplog.world import World
@@ -110,9 +114,11 @@ def bench_consistency(
     )
     typer.echo(f"{errors.plans} plans, {len(errors.xy)} steps replayed open loop on the healthy robot ({worlds})")
     typer.echo("steps     percentile  xy m    yaw rad")
+    table = []
     for which in ("all", "first", "chained"):
         for q in (50.0, 90.0, 95.0, 99.0, 100.0):
             xy, yaw = errors.percentile(q, which)
+            table.append({"steps": which, "percentile": q, "xy": xy, "yaw": yaw})
             typer.echo(f"{which:8s}  {q:10g}  {xy:6.3f}  {yaw:7.3f}")
     xy, yaw = errors.percentile(PERCENTILE)
     xy_t, yaw_t = np.ceil(xy * 100) / 100, np.ceil(yaw * 100) / 100
@@ -122,3 +128,8 @@ def bench_consistency(
         f"{yaw_t:.2f} rad (rounded up); {failing:.1%} of these healthy steps fail them; plans came to rest a median "
         f"{np.median(errors.distances_to_goal):.2f} m from their goals"
     )
+    if output is not None:
+        body = {"library": str(library), "worlds": names, "pairs": pairs, "seed": seed, "plans": errors.plans}
+        body |= {"steps": len(errors.xy), "percentiles": table, "threshold_percentile": PERCENTILE}
+        body |= {"thresholds": {"xy": xy_t, "yaw": yaw_t}, "failing": failing}
+        write_bench(output, "consistency", 1, body)

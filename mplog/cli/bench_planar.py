@@ -20,14 +20,12 @@ def bench_planar(
     ] = 0.4,
     world: str = options.WORLD,
     seed: int = options.SEED,
-    output: Annotated[Path | None, typer.Option("--output", help="Write the figures as JSON.")] = None,
+    output: Path | None = options.BENCH_OUTPUT,
 ) -> None:
     """ATE and motion-primitive path error of KISS-ICP on the VLP-16 and on a planar lidar (its +1 degree
     laser as a LaserScan) over the same drive, both against the simulator's ground truth."""
-    import json
-
     from mplog.bench.planar import measure, planar_from_vlp16
-    from mplog.io.atomic import write_text
+    from mplog.bench.record import write_bench
     from mplog.robot import Robot
     from mplog.sim.lidar import Vlp16
     from mplog.sim.synth import SynthSettings, synthesize
@@ -53,4 +51,4 @@ def bench_planar(
     if output is not None:
         doc = {"world": world, "duration": duration, "azimuth_step": azimuth_step, "seed": seed}
         doc["results"] = [r.to_dict() for r in results]
-        write_text(output, json.dumps(doc, indent=1) + "\n")
+        write_bench(output, "planar", 1, doc)

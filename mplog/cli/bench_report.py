@@ -41,8 +41,8 @@ def bench_report(
     import numpy as np
     from rich.console import Console
 
+    from mplog.bench.record import write_bench
     from mplog.bench.report import CAP_TOLERANCE, CASES, RATIO_TOLERANCE, validate
-    from mplog.io.jsonfile import write_document
     from mplog.progress import task
     from mplog.report.verdict import Thresholds
     from mplog.robot import Robot
@@ -108,9 +108,9 @@ def bench_report(
     saturated = sum(d.left.saturated + d.right.saturated for _, d in result.healthy)
     typer.echo(f"    saturation found on {saturated} of {2 * len(result.healthy)} healthy sides")
     if output is not None:
-        write_document(
+        write_bench(
             output,
-            "bench_report",
+            "report",
             1,
             {
                 "duration": duration,

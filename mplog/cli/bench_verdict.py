@@ -21,17 +21,15 @@ def bench_verdict(
     bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap refits behind each interval.")] = 200,
     robot: str = options.ROBOT,
     world: str = options.WORLD,
-    output: Annotated[
-        Path | None, typer.Option("--output", help="Also write every verdict as versioned JSON (mplog.bench_verdict).")
-    ] = None,
+    output: Path | None = options.BENCH_OUTPUT,
 ) -> None:
     """Judge seeded healthy and faulty logs of each length; print how often the verdict is right, wrong or unsure."""
     import time
 
+    from mplog.bench.record import write_bench
     from mplog.bench.verdict import FAULTS, measure, rate_table
     from mplog.cli.bench import _floats
     from mplog.errors import InputError
-    from mplog.io.jsonfile import write_document
     from mplog.progress import task
     from mplog.report.degradation import DegradationConfig
     from mplog.robot import Robot
@@ -58,14 +56,15 @@ def bench_verdict(
         f"{cpu:.0f} s CPU (estimates cached in {workdir})"
     )
     if output is not None:
-        write_document(
+        write_bench(
             output,
-            "bench_verdict",
+            "verdict",
             1,
             {
                 "durations": list(lengths),
                 "count": count,
                 "bootstrap": bootstrap,
+                "cpu_seconds": cpu,
                 "table": rate_table(outcomes),
                 "verdicts": [
                     {

@@ -120,6 +120,12 @@ SCHEDULER = typer.Option(
     metavar="tcp://HOST:PORT",
     help="Run the tasks on this running Dask scheduler's workers instead of on this machine.",
 )
+BENCH_OUTPUT = typer.Option(
+    None,
+    "--output",
+    help="Also write the figures as versioned JSON (mplog.bench_<command>), with the machine, its load at the start "
+    "and end, the date, mplog's version and commit, and the command line.",
+)
 TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given before it is stopped.")
 MCAP = typer.Option(
     None,

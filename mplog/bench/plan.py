@@ -35,6 +35,10 @@ TARGETS_MS = {"short": 10.0, "cross": 50.0, "large": 200.0}
 """Median CPU time each kind of query should take; large maps also 1 s at the 95th percentile."""
 LARGE_P95_MS = 1000.0
 REPLAN_TARGET_MS = 5.0
+COST_EXCESS_TARGET = 0.05
+"""The weighted plan's cost at most 5% over plain A*'s (weight 1), where checked."""
+DOCUMENT_VERSION = 2
+"""Of ``mplog.bench_plan``."""
 
 
 def kinematic_library(size: int) -> list[tuple[int, MotionPrimitive]]:
@@ -390,3 +394,38 @@ def report_lines(result: PlanBenchmark) -> list[str]:
                 f"| {p['mplog_ms'] / p['rrtconnect_ms']:.1f} | {off} / {touch} of {solved} |"
             )
     return lines
+
+
+def _workload(doc: dict[str, Any]) -> Workload:
+    """A workload read back from its JSON (where nan was written as null)."""
+    nan = float("nan")
+    results = [QueryResult(**{k: nan if v is None else v for k, v in r.items()}) for r in doc["results"]]  # type: ignore[arg-type]
+    return Workload(**{**doc, "results": results})
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench plan``: median CPU time per kind of query (range over maps and
+    libraries), replanning, failures, cost over weight 1, and OMPL beside it where it ran."""
+    workloads = [_workload(w) for w in doc["workloads"]]
+    parts = []
+    for kind in TARGETS_MS:
+        medians = [w.median_ms for w in workloads if w.kind == kind]
+        if medians:
+            parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms")
+    replan = [w.replan_median_ms for w in workloads if np.isfinite(w.replan_median_ms)]
+    failed = sum(w.failures for w in workloads)
+    queries = sum(len(w.results) for w in workloads)
+    text = ", ".join(parts) + " (medians)"
+    if replan:
+        text += f"; replanning {min(replan):.1f}-{max(replan):.1f} ms"
+    text += f"; {failed} of {queries} plans stopped at {doc['settings']['max_expansions']:,} expansions"
+    excess = [w.cost_excess[1] for w in workloads if w.cost_excess[2]]
+    if excess:
+        text += f"; cost at most {100 * max(excess):+.1f}% over weight 1"
+    if not doc["peers"]:
+        return text + "; OMPL not run (no --peers)"
+    absent = [p["ompl"] for p in doc["peers"] if "rrtconnect_ms" not in p]
+    if absent:
+        return text + f"; OMPL {absent[0]}"
+    ratios = [p["mplog_ms"] / p["rrtconnect_ms"] for p in doc["peers"]]
+    return text + f"; mplog / OMPL RRTConnect time {min(ratios):.2f}-{max(ratios):.2f}"
