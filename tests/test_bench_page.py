@@ -103,8 +103,8 @@ def test_the_plan_headline_reads_the_workloads_back() -> None:
         "peers": [{"map": "lab (short)", "pairs": 1, "mplog_ms": 5.0, "mplog_length": 1.0, "ompl": "absent"}],
     }
     assert plan_headline(doc) == (
-        "short 6.0-6.0 ms, large 300.0-300.0 ms (medians); replanning 3.0-150.0 ms; 1 of 4 plans stopped at "
-        "10,000 expansions; cost at most +2.0% over weight 1; OMPL absent"
+        "median CPU short 6.0-6.0 ms (1/3 failed), large 300.0-300.0 ms (0/1 failed); failed = stopped at 10,000 "
+        "expansions; replanning 3.0-150.0 ms; cost at most +2.0% over weight 1; OMPL absent"
     )
     assert plan_headline({**doc, "peers": []}).endswith("; OMPL not run (no --peers)")
 
@@ -153,3 +153,17 @@ def test_the_command_writes_the_page_and_refuses_bad_input(tmp_path: Path, mplog
     code, _, err = mplog("bench", "page", "--reports", tmp_path / "reports", "-o", out)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "expected mplog.bench_plan" in err
     assert out.read_text() == written, "a refused run leaves the page as it was"
+
+
+def test_the_verdict_and_fleet_headlines_say_where_it_went_wrong_and_what_more_workers_gained() -> None:
+    from mplog.bench import fleet, verdict
+
+    verdicts = [{"duration": 20.0, "kind": "miss"}, {"duration": 20.0, "kind": "right"}]
+    verdicts += [{"duration": 60.0, "kind": "right"}, {"duration": 60.0, "kind": "inconclusive"}]
+    assert verdict.headline({"durations": [20.0, 60.0], "count": 1, "verdicts": verdicts}) == (
+        "4 verdicts (1 healthy and 1 faulty logs of 20, 60 s): 2 right, 1 inconclusive, 0 false alarm, 1 miss, "
+        "0 confusion; the wrong ones on 20 s logs"
+    )
+    summary = {"speedup_over_1_worker": {"dask, 1 workers": 1.0, "dask, 2 workers": 1.5}}
+    doc = {"logs": 4, "summary": {**summary, "overhead_of_1_worker_over_loop": 0.25}}
+    assert fleet.headline(doc) == "4 logs: over 1 worker 2 workers 1.50x; engine overhead over the loop +25%"

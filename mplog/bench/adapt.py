@@ -246,7 +246,7 @@ def headline(doc: dict[str, Any]) -> str:
     """The measured cell of ``mplog bench adapt``: per family, each arm's successes and its McNemar p against
     no adaptation."""
     families: dict[str, list[str]] = {}
-    for r in doc["summary"]:
+    for r in sorted(doc["summary"], key=lambda r: doc["arms"].index(r["arm"])):
         p = "" if r["arm"] == REFERENCE else f" (p {r['p_value']:.2f})"
         families.setdefault(r["family"], []).append(f"{r['arm']} {r['successes']}/{r['runs']}{p}")
     return "; ".join(f"{family}: {', '.join(arms)}" for family, arms in families.items())

@@ -84,7 +84,11 @@ def summarize(timings: Sequence[FleetTiming]) -> dict[str, Any]:
 def headline(doc: dict[str, Any]) -> str:
     """The measured cell of ``mplog bench fleet``."""
     s = doc["summary"]
-    speedups = ", ".join(f"{how.removeprefix('dask, ')} {x:.2f}x" for how, x in s["speedup_over_1_worker"].items())
+    speedups = ", ".join(
+        f"{how.removeprefix('dask, ')} {x:.2f}x"
+        for how, x in s["speedup_over_1_worker"].items()
+        if how != "dask, 1 workers"
+    )
     overhead = s["overhead_of_1_worker_over_loop"]
     over = "not measured" if overhead is None else f"{100 * overhead:+.0f}%"
     return f"{doc['logs']} logs: over 1 worker {speedups}; engine overhead over the loop {over}"

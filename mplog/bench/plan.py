@@ -409,16 +409,15 @@ def headline(doc: dict[str, Any]) -> str:
     workloads = [_workload(w) for w in doc["workloads"]]
     parts = []
     for kind in TARGETS_MS:
-        medians = [w.median_ms for w in workloads if w.kind == kind]
-        if medians:
-            parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms")
+        chosen = [w for w in workloads if w.kind == kind]
+        if chosen:
+            medians = [w.median_ms for w in chosen]
+            failed = f"{sum(w.failures for w in chosen)}/{sum(len(w.results) for w in chosen)}"
+            parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms ({failed} failed)")
+    text = f"median CPU {', '.join(parts)}; failed = stopped at {doc['settings']['max_expansions']:,} expansions"
     replan = [w.replan_median_ms for w in workloads if np.isfinite(w.replan_median_ms)]
-    failed = sum(w.failures for w in workloads)
-    queries = sum(len(w.results) for w in workloads)
-    text = ", ".join(parts) + " (medians)"
     if replan:
         text += f"; replanning {min(replan):.1f}-{max(replan):.1f} ms"
-    text += f"; {failed} of {queries} plans stopped at {doc['settings']['max_expansions']:,} expansions"
     excess = [w.cost_excess[1] for w in workloads if w.cost_excess[2]]
     if excess:
         text += f"; cost at most {100 * max(excess):+.1f}% over weight 1"

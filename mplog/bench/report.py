@@ -167,8 +167,10 @@ def headline(doc: dict[str, Any]) -> str:
             if cap is not None and true_cap is not None:
                 caps.append(cap["value"] / true_cap - 1.0)
     passed = sum(not c["problems"] for c in doc["cases"])
+    failed = ", ".join(f"{c['name']}: {'; '.join(c['problems'])}" for c in doc["cases"] if c["problems"])
     worst_cap = f"{100 * max(caps, key=abs):+.1f}%" if caps else "none estimated"
-    return (
+    text = (
         f"{passed}/{len(doc['cases'])} cases pass; cap error at worst {worst_cap}, radius ratio "
         f"{100 * max(ratios, key=abs):+.1f}% ({doc['duration']:g} s logs)"
     )
+    return text + (f"; failing: {failed}" if failed else "")

@@ -204,4 +204,6 @@ def headline(doc: dict[str, Any]) -> str:
     kinds = [v["kind"] for v in doc["verdicts"]]
     counts = ", ".join(f"{kinds.count(k)} {k}" for k in KINDS)
     lengths = ", ".join(f"{d:g}" for d in doc["durations"])
-    return f"{len(kinds)} verdicts ({doc['count']} healthy and {doc['count']} faulty logs of {lengths} s): {counts}"
+    text = f"{len(kinds)} verdicts ({doc['count']} healthy and {doc['count']} faulty logs of {lengths} s): {counts}"
+    wrong = sorted({v["duration"] for v in doc["verdicts"] if v["kind"] in KINDS[2:]})
+    return text + (f"; the wrong ones on {', '.join(f'{d:g}' for d in wrong)} s logs" if wrong else "")
