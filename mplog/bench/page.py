@@ -163,10 +163,10 @@ not in timed unit tests); each takes `--help`, and `--output FILE` writes its fi
 start and end, the UTC date, mplog's version and git commit, and the exact command line.
 
 The table below is generated from those files (`reports/bench/<command>.json`) by `mplog bench page`;
-the pages of each stage give the details. Wall-clock figures depend on the load: the machine these ran on
-has the CPUs given in the last column and was shared with other work, whose load is given beside each
-figure. Where a command shows options, the default workload would have taken far longer there; the
-options are part of the recorded command.
+the pages of each stage give the details. The command column is the recorded command line (without its
+`--output`): a run on a workload other than the default shows it there. Wall-clock figures depend on the
+load: the machine these ran on has the CPUs given in the last column and was shared with other work, and
+the 1-minute load average at the start and end of each run is given beside its figures.
 """
 
 REFRESH = """\
