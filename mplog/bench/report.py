@@ -227,3 +227,23 @@ def validation_doc(
         ],
         "healthy": [{"seed": s, "estimates": d.to_dict()} for s, d in result.healthy],
     }
+
+
+def headline(doc: dict[str, Any]) -> str:
+    """The measured cell of ``mplog bench report``: cases passed, the worst cap and radius ratio errors."""
+    caps, ratios = [], []
+    for c in doc["cases"]:
+        truth, est = c["truth"], c["estimates"]
+        ratios.append(est["radius_ratio"]["value"] / truth["radius_ratio"] - 1.0)
+        for side in ("left", "right"):
+            cap, true_cap = est[side]["cap"], truth[f"{side}_cap"]
+            if cap is not None and true_cap is not None:
+                caps.append(cap["value"] / true_cap - 1.0)
+    passed = sum(not c["problems"] for c in doc["cases"])
+    failed = ", ".join(f"{c['name']}: {'; '.join(c['problems'])}" for c in doc["cases"] if c["problems"])
+    worst_cap = f"{100 * max(caps, key=abs):+.1f}%" if caps else "none estimated"
+    text = (
+        f"{passed}/{len(doc['cases'])} cases pass; cap error at worst {worst_cap}, radius ratio "
+        f"{100 * max(ratios, key=abs):+.1f}% ({doc['duration']:g} s logs)"
+    )
+    return text + (f"; failing: {failed}" if failed else "")

@@ -41,6 +41,7 @@ def bench_report(
     """Synthesize a healthy reference and one log per fault, report on each, and print estimate against truth."""
     import time
 
+    from mplog.bench.record import write_bench
     from mplog.bench.report import (
         CAP_TOLERANCE,
         RATIO_TOLERANCE,
@@ -48,7 +49,6 @@ def bench_report(
         healthy_spread_lines,
         validation_doc,
     )
-    from mplog.io.jsonfile import write_document
     from mplog.report.verdict import Thresholds
 
     start = time.perf_counter()
@@ -57,7 +57,7 @@ def bench_report(
     for line in [*case_lines(result.cases), *healthy_spread_lines(result.healthy, Thresholds())]:
         typer.echo(line)
     if output is not None:
-        write_document(output, "bench_report", 1, validation_doc(result, duration, azimuth_step, seed, wall))
+        write_bench(output, "report", 1, validation_doc(result, duration, azimuth_step, seed, wall))
     passed = sum(c.passed for c in result.cases)
     typer.echo(
         f"bench report: {passed}/{len(result.cases)} cases pass (verdict names the fault, caps within "
