@@ -85,7 +85,14 @@ def test_the_penalty_grid_and_the_calibration(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "report", ["table1/table1.json", "table1/onboard/table1.json", "suite/suite.json", "hard/hard.json"]
+    "report",
+    [
+        "table1/table1.json",
+        "table1/onboard/table1.json",
+        "suite/suite.json",
+        "hard/hard.json",
+        "hard-ablation/hard.json",
+    ],
 )
 def test_the_committed_experiments(report):
     check(json.loads((REPO / "reports" / report).read_text()))
