@@ -141,6 +141,13 @@ class _Nodes:
             self.heap_g = np.concatenate([self.heap_g, np.empty(grow)])
             self.heap_id = np.concatenate([self.heap_id, np.empty(grow, dtype=np.int64)])
 
+    def start(self, pose: tuple[float, float, float], key: int, f: float) -> None:
+        """The root: node 0, the only entry of the open list."""
+        self.values[0] = (*pose, 0.0)
+        self.links[0] = (key, -1, -1)
+        self.heap_f[0], self.heap_g[0], self.heap_id[0] = f, -0.0, 0
+        self.counts[:2] = 1
+
     def pose(self, n: int) -> FloatArray:
         return self.values[n, :3].copy()
 
@@ -305,63 +312,43 @@ class MotionPlanner:
     ) -> tuple[_Nodes, int, int, float, tuple[float, float]]:
         """The A* loop (compiled: ``expansion.run``): the nodes, the goal node (-1 if the open list ran dry), the
         expansions and the closest approach (squared distance, point); raises ``PlanningError`` at a limit."""
-        best = self._closed_set()
-        nodes = _Nodes(max(1024, 4 * len(self.primitives)))
-        try:
-            return self._run(start_pose, goal_xy, goal_yaw, estimate, t0, on_progress, nodes, best)
-        finally:
-            best[nodes.links[: nodes.counts[0], 0]] = 0.0  # every cell the search wrote holds a node
-
-    def _run(
-        self,
-        start_pose: FloatArray,
-        goal_xy: FloatArray,
-        goal_yaw: float | None,
-        estimate: _Estimate,
-        t0: float,
-        on_progress: Callable[[int], None] | None,
-        nodes: _Nodes,
-        best: FloatArray,
-    ) -> tuple[_Nodes, int, int, float, tuple[float, float]]:
         s = self.settings
         sx, sy, syaw = start_pose.tolist()
-        nodes.values[0] = (sx, sy, syaw, 0.0)
-        nodes.links[0] = (self._key(sx, sy, syaw), -1, -1)
-        nodes.heap_f[0], nodes.heap_g[0], nodes.heap_id[0] = (
-            float(estimate(start_pose[:1], start_pose[1:2])[0]),
-            -0.0,
-            0,
-        )
-        nodes.counts[:2] = 1
+        nodes = _Nodes(max(1024, 4 * len(self.primitives)))
+        nodes.start((sx, sy, syaw), self._key(sx, sy, syaw), float(estimate(start_pose[:1], start_pose[1:2])[0]))
         no_heading = math.nan if goal_yaw is None else goal_yaw
         target = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance**2, no_heading, s.yaw_tolerance, s.max_expansions])
         closest = np.array([math.inf, sx, sy])
         lattice, tables, room = self._lattice.arrays(), estimate.tables, len(self.primitives)
+        best = self._closed_set()
         pending, goal_node = -1, -1
-        while True:
-            code, n = expansion.run(
-                pending, *lattice, best, *tables, target, *nodes.open_arrays(), nodes.counts, closest
-            )
-            pending = n
-            expansions = int(nodes.counts[2])
-            if code == expansion.GOAL:
-                goal_node = n
-                break
-            if code == expansion.EXHAUSTED:
-                break
-            if code == expansion.LIMIT:
-                self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, *_closest(closest), goal_xy)
-            if code == expansion.CHECK:
-                if time.perf_counter() - t0 > s.time_limit:
-                    self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, *_closest(closest), goal_xy)
-                if on_progress is not None and expansions % 256 == 0:
-                    on_progress(256)
-            elif code == expansion.GROW:
-                nodes.make_room(room)
-            elif code == expansion.EXACT:
-                nodes.make_room(room)
-                self._expand_exact(n, nodes, best, tables)
-                pending = -1
+        try:
+            while True:
+                code, n = expansion.run(
+                    pending, *lattice, best, *tables, target, *nodes.open_arrays(), nodes.counts, closest
+                )
+                pending = n
+                expansions = int(nodes.counts[2])
+                if code == expansion.GOAL:
+                    goal_node = n
+                    break
+                if code == expansion.EXHAUSTED:
+                    break
+                if code == expansion.LIMIT:
+                    self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, *_closest(closest), goal_xy)
+                if code == expansion.CHECK:
+                    if time.perf_counter() - t0 > s.time_limit:
+                        self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, *_closest(closest), goal_xy)
+                    if on_progress is not None and expansions % 256 == 0:
+                        on_progress(256)
+                elif code == expansion.GROW:
+                    nodes.make_room(room)
+                elif code == expansion.EXACT:
+                    nodes.make_room(room)
+                    self._expand_exact(n, nodes, best, tables)
+                    pending = -1
+        finally:
+            best[nodes.links[: nodes.counts[0], 0]] = 0.0  # every cell the search wrote holds a node
         return nodes, goal_node, int(nodes.counts[2]), *_closest(closest)
 
     def _expand_exact(self, n: int, nodes: _Nodes, best: FloatArray, tables: tuple[FloatArray, ...]) -> None:
