@@ -124,8 +124,9 @@ class _Nodes:
         self.heap_id = np.empty(capacity, dtype=np.int64)
         self.counts = np.zeros(3, dtype=np.int64)
 
-    def open_arrays(self) -> tuple[FloatArray, NDArray[np.int64], FloatArray, FloatArray, NDArray[np.int64]]:
-        return self.values, self.links, self.heap_f, self.heap_g, self.heap_id
+    def tree(self) -> expansion.Tree:
+        """The arrays as the compiled loop takes them (new ones after ``make_room``)."""
+        return expansion.Tree(self.values, self.links, self.heap_f, self.heap_g, self.heap_id, self.counts)
 
     def make_room(self, more: int) -> None:
         """Room for ``more`` nodes and open-list entries."""
@@ -167,26 +168,23 @@ class _Estimate:
     def __init__(self, planner: MotionPlanner, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> None:
         s = planner.settings
         scale = s.heuristic_weight * planner.cost_per_metre
-        self.goal = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance, scale, float(s.heuristic != "none")])
-        self.table, self.table_grid = np.zeros(0), np.zeros(4)
+        goal = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance, scale, float(s.heuristic != "none")])
+        table, table_grid = np.zeros(0), np.zeros(4)
         if s.heuristic == "grid":
             bound = planner._obstacle_bound
-            self.table = bound.flat_table(goal_xy, s.xy_tolerance)
-            self.table_grid = np.array([bound.origin[0], bound.origin[1], bound.cell, bound.open.shape[1] + 2])
+            table = bound.flat_table(goal_xy, s.xy_tolerance)
+            table_grid = np.array([bound.origin[0], bound.origin[1], bound.cell, bound.open.shape[1] + 2])
         # Without failures beta is zero everywhere: adding it would change nothing.
-        self.beta, self.beta_grid = np.zeros(0), np.zeros(6)
+        beta, beta_grid = np.zeros(0), np.zeros(6)
         if penalty is not None and penalty.failures and penalty.values.any():
-            self.beta, width, row, col = penalty.padded_over(planner.costmap.grid.extent)
-            self.beta_grid = np.array([penalty.origin[0], penalty.origin[1], penalty.resolution, row, col, width])
-
-    @property
-    def tables(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-        return self.goal, self.table, self.table_grid, self.beta, self.beta_grid
+            beta, width, row, col = penalty.padded_over(planner.costmap.grid.extent)
+            beta_grid = np.array([penalty.origin[0], penalty.origin[1], penalty.resolution, row, col, width])
+        self.heuristic = expansion.Heuristic(goal, table, table_grid, beta, beta_grid)
 
     def __call__(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Estimated cost to the goal region from map-frame points (n,) x, (n,) y on the map."""
         return expansion.estimate(
-            np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float), *self.tables
+            np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(y, dtype=float), self.heuristic
         )
 
 
@@ -319,14 +317,12 @@ class MotionPlanner:
         no_heading = math.nan if goal_yaw is None else goal_yaw
         target = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance**2, no_heading, s.yaw_tolerance, s.max_expansions])
         closest = np.array([math.inf, sx, sy])
-        lattice, tables, room = self._lattice.arrays(), estimate.tables, len(self.primitives)
+        lattice, heuristic, room = self._lattice, estimate.heuristic, len(self.primitives)
         best = self._closed_set()
         pending, goal_node = -1, -1
         try:
             while True:
-                code, n = expansion.run(
-                    pending, *lattice, best, *tables, target, *nodes.open_arrays(), nodes.counts, closest
-                )
+                code, n = expansion.run(pending, lattice, best, heuristic, target, nodes.tree(), closest)
                 pending = n
                 expansions = int(nodes.counts[2])
                 if code == expansion.GOAL:
@@ -345,22 +341,22 @@ class MotionPlanner:
                     nodes.make_room(room)
                 elif code == expansion.EXACT:
                     nodes.make_room(room)
-                    self._expand_exact(n, nodes, best, tables)
+                    self._expand_exact(n, nodes, best, heuristic)
                     pending = -1
         finally:
             best[nodes.links[: nodes.counts[0], 0]] = 0.0  # every cell the search wrote holds a node
         return nodes, goal_node, int(nodes.counts[2]), *_closest(closest)
 
-    def _expand_exact(self, n: int, nodes: _Nodes, best: FloatArray, tables: tuple[FloatArray, ...]) -> None:
+    def _expand_exact(self, n: int, nodes: _Nodes, best: FloatArray, heuristic: expansion.Heuristic) -> None:
         """Expand node ``n`` with the collision rule that needs the exact obstacle distance (``_collision_free``):
         the plan's start (node 0) or a pose outside traversable space."""
         x, y, yaw, g = nodes.values[n].tolist()
-        idx, keys, g2, ex, ey, eyaw = expansion.successors(x, y, yaw, g, False, *self._lattice.arrays(), best)
+        idx, keys, g2, ex, ey, eyaw = expansion.successors(x, y, yaw, g, False, self._lattice, best)
         if idx.size == 0:
             return
         free = self._collision_free(x, y, math.cos(yaw), math.sin(yaw), idx, escape=n == 0)
         keep = np.flatnonzero(np.isin(idx, free))
-        expansion.admit(n, keep, idx, keys, g2, ex, ey, eyaw, best, *tables, *nodes.open_arrays(), nodes.counts)
+        expansion.admit(n, keep, idx, keys, g2, ex, ey, eyaw, best, heuristic, nodes.tree())
 
     def successors(self, pose: ArrayLike) -> tuple[NDArray[np.int64], FloatArray]:
         """Indices into ``primitives`` of those whose whole path is free from ``pose`` as a plan's start (the

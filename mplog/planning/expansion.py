@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -30,21 +30,23 @@ time limit); arrays too small for the next expansion; an expansion for the plann
 CHECK_EVERY = 64
 
 
-@numba.njit(cache=True)
-def estimate(
-    x: FloatArray,
-    y: FloatArray,
-    goal: FloatArray,
-    table: FloatArray,
-    table_grid: FloatArray,
-    beta: FloatArray,
-    beta_grid: FloatArray,
-) -> FloatArray:
-    """The heuristic at map-frame points (n,) ``x``, (n,) ``y`` (``astar._Estimate`` describes it).
+class Heuristic(NamedTuple):
+    """What ``estimate`` reads (``astar._Estimate`` describes the heuristic). ``goal``: x, y, tolerance, scale
+    (weight x least cost per metre), straight (1 or 0). ``table_grid``: origin x, y, cell, padded width
+    (``table`` empty for none). ``beta_grid``: origin x, y, resolution, row and column offset, padded width
+    (``beta`` empty for none)."""
 
-    ``goal``: x, y, tolerance, scale (weight x least cost per metre), straight (1 or 0). ``table_grid``: origin x,
-    y, cell, padded width (``table`` empty for none). ``beta_grid``: origin x, y, resolution, row and column
-    offset, padded width (``beta`` empty for none)."""
+    goal: FloatArray
+    table: FloatArray
+    table_grid: FloatArray
+    beta: FloatArray
+    beta_grid: FloatArray
+
+
+@numba.njit(cache=True)
+def estimate(x: FloatArray, y: FloatArray, heuristic: Heuristic) -> FloatArray:
+    """The heuristic at map-frame points (n,) ``x``, (n,) ``y``."""
+    goal, table, table_grid, beta, beta_grid = heuristic
     gx, gy, tol, scale, straight = goal[0], goal[1], goal[2], goal[3], goal[4] != 0.0
     h = np.zeros(x.size)
     for i in range(x.size):
@@ -62,13 +64,12 @@ def estimate(
     return h
 
 
-@dataclass(frozen=True)
-class Lattice:
-    """What the loop needs of the planner, as arrays numba takes. ``box``: xmin, xmax, ymin, ymax, 1 / closed-set
-    cell, cells in y, heading bins, bins per radian, reach of the farthest primitive end (+ rounding). ``grid``:
-    origin x, y, 1 / resolution and width of the padded traversability ``free``; ``slack`` how far a state's
-    samples may reach and stay free; ``px``, ``py`` (primitives, samples) and ``reach`` the primitives'
-    collision samples and their farthest one."""
+class Lattice(NamedTuple):
+    """What the loop needs of the planner, as arrays (numba takes a NamedTuple of them whole). ``box``: xmin,
+    xmax, ymin, ymax, 1 / closed-set cell, cells in y, heading bins, bins per radian, reach of the farthest
+    primitive end (+ rounding). ``grid``: origin x, y, 1 / resolution and width of the padded traversability
+    ``free``; ``slack`` how far a state's samples may reach and stay free; ``px``, ``py`` (primitives, samples)
+    and ``reach`` the primitives' collision samples and their farthest one."""
 
     ends: FloatArray
     costs: FloatArray
@@ -80,9 +81,18 @@ class Lattice:
     slack: FloatArray
     grid: FloatArray
 
-    def arrays(self) -> tuple[np.ndarray, ...]:
-        """The fields in order, as ``successors`` and ``run`` take them (``dataclasses.astuple`` would copy)."""
-        return self.ends, self.costs, self.box, self.px, self.py, self.reach, self.free, self.slack, self.grid
+
+class Tree(NamedTuple):
+    """The search's nodes and open list (``astar._Nodes`` holds and grows them). ``nodes``: x, y, yaw, g;
+    ``links``: closed-set key, parent, primitive; the open list a binary heap of (f, -g, node id) in ``heap_f``,
+    ``heap_g``, ``heap_id``; ``counts``: nodes, open-list entries, expansions."""
+
+    nodes: FloatArray
+    links: IntArray
+    heap_f: FloatArray
+    heap_g: FloatArray
+    heap_id: IntArray
+    counts: IntArray
 
 
 @numba.njit(cache=True)
@@ -108,26 +118,13 @@ def _plain(x: float, y: float, free: np.ndarray, slack: FloatArray, grid: FloatA
 
 @numba.njit(cache=True)
 def successors(
-    x: float,
-    y: float,
-    yaw: float,
-    g: float,
-    check: bool,
-    ends: FloatArray,
-    costs: FloatArray,
-    box: FloatArray,
-    px: FloatArray,
-    py: FloatArray,
-    reach: FloatArray,
-    free: np.ndarray,
-    slack: FloatArray,
-    grid: FloatArray,
-    best: FloatArray,
+    x: float, y: float, yaw: float, g: float, check: bool, lattice: Lattice, best: FloatArray
 ) -> tuple[IntArray, IntArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """The successors of (x, y, yaw) at cost ``g``: each primitive's end on the map, in a closed-set cell unseen or
     held by a costlier state (``best``: 0 unseen, -1 closed), and, with ``check``, collision-free by the plain
     rule (a pose with slack skips the lookups of primitives that stay within it). Primitive indices, cell keys,
     costs, end x, y and yaw."""
+    ends, costs, box, px, py, reach, free, slack, grid = lattice
     xmin, xmax, ymin, ymax, inv_cell = box[0], box[1], box[2], box[3], box[4]
     ny, nb, bin_scale, far = int(box[5]), int(box[6]), box[7], box[8]
     two_pi = 2.0 * math.pi
@@ -241,24 +238,16 @@ def admit(
     ey: FloatArray,
     eyaw: FloatArray,
     best: FloatArray,
-    goal: FloatArray,
-    table: FloatArray,
-    table_grid: FloatArray,
-    beta: FloatArray,
-    beta_grid: FloatArray,
-    nodes: FloatArray,
-    links: IntArray,
-    heap_f: FloatArray,
-    heap_g: FloatArray,
-    heap_id: IntArray,
-    counts: IntArray,
+    heuristic: Heuristic,
+    tree: Tree,
 ) -> None:
     """Add the collision-free successors (positions ``keep`` of ``successors``' arrays) of node ``parent``: the
     cheapest in each cell, in order of cell key, where the heuristic is finite (the grid bound proves some cells
     cannot reach the goal). Their costs enter ``best``, they become nodes (``nodes``: x, y, yaw, g; ``links``:
-    key, parent, primitive) and enter the open list. ``counts``: nodes, open-list entries."""
+    key, parent, primitive) and enter the open list."""
+    nodes, links, heap_f, heap_g, heap_id, counts = tree
     chosen = _cheapest_per_cell(keys, g2, keep)
-    f = g2[chosen] + estimate(ex[chosen], ey[chosen], goal, table, table_grid, beta, beta_grid)
+    f = g2[chosen] + estimate(ex[chosen], ey[chosen], heuristic)
     for a in range(chosen.size):
         if not np.isfinite(f[a]):
             continue
@@ -275,28 +264,11 @@ def admit(
 @numba.njit(cache=True)
 def run(
     pending: int,
-    ends: FloatArray,
-    costs: FloatArray,
-    box: FloatArray,
-    px: FloatArray,
-    py: FloatArray,
-    reach: FloatArray,
-    free: np.ndarray,
-    slack: FloatArray,
-    grid: FloatArray,
+    lattice: Lattice,
     best: FloatArray,
-    goal: FloatArray,
-    table: FloatArray,
-    table_grid: FloatArray,
-    beta: FloatArray,
-    beta_grid: FloatArray,
+    heuristic: Heuristic,
     target: FloatArray,
-    nodes: FloatArray,
-    links: IntArray,
-    heap_f: FloatArray,
-    heap_g: FloatArray,
-    heap_id: IntArray,
-    counts: IntArray,
+    tree: Tree,
     closest: FloatArray,
 ) -> tuple[int, int]:
     """A* from the open list until something in ``GOAL`` ... ``EXACT`` happens; returns it and its node.
@@ -304,7 +276,9 @@ def run(
     tolerance, heading (nan: any), heading tolerance, max expansions. ``counts``: nodes, open-list entries,
     expansions; ``closest``: squared distance, x, y of the expanded state nearest the goal."""
     gx, gy, tol2, goal_yaw, yaw_tol, limit = target[0], target[1], target[2], target[3], target[4], target[5]
-    room = ends.shape[0]
+    free, slack, grid = lattice.free, lattice.slack, lattice.grid
+    nodes, links, heap_f, heap_g, heap_id, counts = tree
+    room = lattice.ends.shape[0]
     while True:
         if pending >= 0:
             n = pending
@@ -313,13 +287,10 @@ def run(
                 return EXACT, n
             if counts[0] + room > nodes.shape[0] or counts[1] + room > heap_f.shape[0]:
                 return GROW, n
-            idx, keys, g2, ex, ey, eyaw = successors(
-                x, y, yaw, nodes[n, 3], True, ends, costs, box, px, py, reach, free, slack, grid, best
-            )
+            idx, keys, g2, ex, ey, eyaw = successors(x, y, yaw, nodes[n, 3], True, lattice, best)
             if idx.size:
                 keep = np.arange(idx.size)
-                admit(n, keep, idx, keys, g2, ex, ey, eyaw, best, goal, table, table_grid, beta, beta_grid,
-                      nodes, links, heap_f, heap_g, heap_id, counts)  # fmt: skip
+                admit(n, keep, idx, keys, g2, ex, ey, eyaw, best, heuristic, tree)
             pending = -1
         if counts[1] == 0:
             return EXHAUSTED, -1
@@ -352,23 +323,20 @@ def compile_once() -> None:
     must not pay."""
     one, empty = np.zeros(1), np.zeros(0)
     box = np.array([0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0])
-    grid, goal = np.array([0.0, 0.0, 1.0, 1.0]), np.zeros(5)
-    lattice = (
-        np.zeros((1, 3)),
-        one,
-        box,
-        np.zeros((1, 1)),
-        np.zeros((1, 1)),
-        one,
-        np.ones(1, dtype=np.bool_),
-        one,
-        grid,
+    grid = np.array([0.0, 0.0, 1.0, 1.0])
+    lattice = Lattice(
+        np.zeros((1, 3)), one, box, np.zeros((1, 1)), np.zeros((1, 1)), one, np.ones(1, dtype=np.bool_), one, grid
     )
-    tables = (goal, empty, np.zeros(4), empty, np.zeros(6))
-    idx, keys, g2, ex, ey, eyaw = successors(0.0, 0.0, 0.0, 0.0, False, *lattice, np.zeros(1))
-    nodes, links = np.zeros((1, 4)), np.zeros((1, 3), dtype=np.int64)
-    heap = (np.zeros(1), np.zeros(1), np.zeros(1, dtype=np.int64))
-    counts = np.zeros(3, dtype=np.int64)
-    admit(0, idx[:0], idx, keys, g2, ex, ey, eyaw, np.zeros(1), *tables, nodes, links, *heap, counts)
-    run(-1, *lattice, np.zeros(1), *tables, np.zeros(6), nodes, links, *heap, counts, np.zeros(3))
-    estimate(one, one, *tables)
+    heuristic = Heuristic(np.zeros(5), empty, np.zeros(4), empty, np.zeros(6))
+    idx, keys, g2, ex, ey, eyaw = successors(0.0, 0.0, 0.0, 0.0, False, lattice, np.zeros(1))
+    tree = Tree(
+        np.zeros((1, 4)),
+        np.zeros((1, 3), dtype=np.int64),
+        one,
+        one,
+        np.zeros(1, dtype=np.int64),
+        np.zeros(3, dtype=np.int64),
+    )
+    admit(0, idx[:0], idx, keys, g2, ex, ey, eyaw, np.zeros(1), heuristic, tree)
+    run(-1, lattice, np.zeros(1), heuristic, np.zeros(6), tree, np.zeros(3))
+    estimate(one, one, heuristic)
