@@ -3,26 +3,35 @@ reports (speed targets live in the bench, not here)."""
 
 from __future__ import annotations
 
+import json
 import math
 import sys
+from dataclasses import asdict
 
 import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from mplog.bench.plan import (
+    PlanBenchmark,
+    QueryResult,
+    Workload,
+    _workload,
+    headline,
     kinematic_library,
     learned_library,
     random_queries,
+    report_lines,
     run_queries,
     strewn_world,
     warehouse_world,
 )
 from mplog.cli import app
-from mplog.io.jsonfile import read_document
+from mplog.io.jsonfile import dumps_line, read_document
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.planning.peers import compare_with_ompl
+from mplog.primitives.primitive import MotionPrimitive
 from mplog.world import World
 
 RADIUS = 0.33
@@ -36,14 +45,63 @@ def test_kinematic_libraries_have_the_sizes_they_promise(size):
     assert np.any(ends[:, 2] > 0.1) and np.any(ends[:, 2] < -0.1)  # turns both ways
 
 
-@pytest.mark.parametrize("size", [10, 40, 200])
-def test_learned_libraries_move_and_drift(size):
-    pairs = learned_library(size)
-    assert len(pairs) == size
+@pytest.fixture(scope="module")
+def learned10() -> list[tuple[int, MotionPrimitive]]:
+    return learned_library(10)
+
+
+@pytest.mark.parametrize("size", [10, 40])  # 200 takes about 5 s of clustering: the bench's, not a unit test's
+def test_learned_libraries_are_about_the_size_asked_and_move_and_drift(size, learned10):
+    pairs = learned10 if size == 10 else learned_library(size)
+    assert abs(len(pairs) - size) <= max(2, size // 10)  # as many exemplars as affinity propagation found
+    assert [i for i, _ in pairs] == list(range(len(pairs)))
     ends = np.array([p.end_pose for _, p in pairs])
     assert np.all((np.hypot(ends[:, 0], ends[:, 1]) > 0.05) | (np.abs(ends[:, 2]) > 0.2))
     straight = np.abs(ends[:, 2]) < 0.2
     assert np.all(ends[straight, 2] != 0.0)  # no primitive keeps its heading exactly, as logged ones do not
+
+
+def test_the_learned_library_of_10_turns_both_ways_and_goes_straight(learned10):
+    ends = np.array([p.end_pose for _, p in learned10])
+    assert np.sum(ends[:, 2] > 0.3) >= 2 and np.sum(ends[:, 2] < -0.3) >= 2  # arcs or spins, left and right
+    straight = (np.abs(ends[:, 2]) < 0.05) & (ends[:, 0] > 0.3) & (np.abs(ends[:, 1]) < 0.05)
+    assert np.any(straight)
+
+
+def test_the_learned_library_is_the_same_for_the_same_seed(learned10):
+    again = learned_library(10, seed=0)
+    assert [i for i, _ in again] == [i for i, _ in learned10]
+    for (_, a), (_, b) in zip(again, learned10, strict=True):
+        assert np.array_equal(a.path, b.path) and np.array_equal(a.commands, b.commands)
+
+
+def _hand_made_workload() -> Workload:
+    nan = float("nan")
+    results = [
+        QueryResult(cpu_ms=2.0, expansions=100, cost=1.0, length=1.0),  # 20 us per expansion
+        QueryResult(cpu_ms=3.0, expansions=50, cost=1.0, length=1.0),  # 60
+        QueryResult(cpu_ms=1.0, expansions=10, cost=1.0, length=1.0),  # 100
+        QueryResult(cpu_ms=9.0, expansions=0, cost=nan, length=nan),  # failed: not counted
+    ]
+    return Workload("lab", "short", "designed", 40, results)
+
+
+def test_time_per_expansion_is_the_median_over_found_plans_in_microseconds():
+    w = _hand_made_workload()
+    assert w.us_per_expansion == pytest.approx(60.0)
+    assert math.isnan(Workload("lab", "short", "designed", 40, [w.results[-1]]).us_per_expansion)
+    bench = PlanBenchmark(1, 1, PlannerSettings().to_dict(), [w], 100.0, "0.0 0.0 0.0")
+    header, _, row = report_lines(bench)[2:5]
+    column = [c.strip() for c in header.split("|")].index("us / expansion (found)")
+    assert [c.strip() for c in row.split("|")][column] == "60.0"
+
+
+def test_time_per_expansion_is_read_back_from_the_json_without_a_stored_field():
+    w = _hand_made_workload()
+    doc = json.loads(dumps_line(asdict(PlanBenchmark(1, 1, PlannerSettings().to_dict(), [w], 100.0, "0.0"))))
+    assert "us_per_expansion" not in doc["workloads"][0]  # derived, so old documents read the same
+    assert _workload(doc["workloads"][0]).us_per_expansion == pytest.approx(60.0)
+    assert "; 60.0-60.0 us per expansion; " in headline(doc)
 
 
 def test_strewn_worlds_are_seeded_and_as_dense_as_the_lab():

@@ -3,10 +3,12 @@
 Maps: the lab and open worlds (short queries, 2.5 to 4.5 m apart), open cross-map (at least 12 m apart), a
 50 m room strewn with obstacles as densely as the lab, and a generated 100 m x 60 m warehouse (racks and
 aisles) at 5 cm. Libraries: a designed one (forward kinematics of the unicycle, 40 primitives) and learned
-ones: the windows of generated teleoperation (``mplog.bench.teleop_primitives``, drifting in heading as
-extracted primitives do) or a library file. Per query: CPU time of this process (the machine may be shared),
-expansions, cost; then replanning to the same goal from where the plan's first step ends (as the navigator
-does, reusing the heuristic), and, on a subset, the cost of plain A* (weight 1) to check the weighted plan.
+ones: the exemplars mplog's clustering learns from the windows of generated teleoperation
+(``learned_library``; they drift in heading as extracted primitives do), about 10, 40 and 200 of them, or a
+library file. Per query: CPU time of this process (the machine may be shared), expansions, cost; then
+replanning to the same goal from where the plan's first step ends (as the navigator does, reusing the
+heuristic), and, on a subset, the cost of plain A* (weight 1) to check the weighted plan. Per workload also
+the median CPU time per expansion of the plans found (derived from the stored results).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
+from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.kinematic import control_sampled_primitives
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
@@ -38,7 +41,7 @@ REPLAN_TARGET_MS = 5.0
 COST_EXCESS_TARGET = 0.05
 """The weighted plan's cost at most 5% over plain A*'s (weight 1), where checked."""
 DOCUMENT_VERSION = 2
-"""Of ``mplog.bench_plan``."""
+"""Of ``mplog.bench_plan`` (the time per expansion is derived from the stored results: no new version)."""
 
 
 def kinematic_library(size: int) -> list[tuple[int, MotionPrimitive]]:
@@ -99,11 +102,30 @@ def warehouse_world(seed: int = 0) -> World:
                             "cylinder": cylinders})  # fmt: skip
 
 
+LEARNED_LOG_SECONDS = 2600.0
+"""Generated teleoperation the learned libraries are clustered from (at least; 13 s per primitive above 200)."""
+
+
 def learned_library(size: int, seed: int = 0) -> list[tuple[int, MotionPrimitive]]:
-    """``size`` primitives cut from generated teleoperation, as extraction cuts a log: they drift in heading."""
-    prims = synthetic_teleop_primitives(duration=2.0 * size + 60.0, seed=seed)
+    """What mplog learns from a log for ``--clusters size``: the enabled exemplars (cluster id, primitive) of
+    ``build_library`` with ``ClusterSettings(clusters=size, method="two-stage")``, the product's defaults
+    otherwise, over the moving windows of ``LEARNED_LOG_SECONDS`` of generated teleoperation of ``seed``
+    (``mplog.bench.teleop_primitives``; they drift in heading as extracted primitives do).
+
+    One log for 10, 40 and 200: about 2,400 windows (the few that barely move, under 5 cm and 0.2 rad, are
+    left out: a planner gains nothing from them), so 12 or more per cluster at 200. Affinity propagation
+    searches its preference for about ``size`` clusters and may end a few off (it gives 10, 40 and 200 for
+    seed 0); the library has as many primitives as it found, and the bench reports that count. Two-stage
+    because exact affinity propagation over these windows takes 30 s of CPU for 10 clusters (and 28 s for 200
+    over half of them); ``method="auto"`` would choose two-stage too above 2,000 windows. Measured, seed 0, on
+    a shared 2-core machine, the log's generation included: 1.7 to 2.2 s of CPU for 10, 2.4 to 2.9 s for 40,
+    3.2 to 4.7 s for 200 (wall a quarter less: scikit-learn's k-means uses both cores). Deterministic for a
+    given seed (the clustering's own seed is the default, 0).
+    """
+    prims = synthetic_teleop_primitives(duration=max(LEARNED_LOG_SECONDS, 13.0 * size), seed=seed)
     moving = [p for p in prims if np.hypot(*p.end_pose[:2]) > 0.05 or abs(p.end_pose[2]) > 0.2]
-    return list(enumerate(moving[:size]))
+    library = build_library(moving, ClusterSettings(clusters=size, method="two-stage"))
+    return library.enabled_exemplars()
 
 
 @dataclass(frozen=True)
@@ -177,6 +199,12 @@ class Workload:
         """Over the plans found (nan if none)."""
         ok = self._ok()
         return float(np.median([r.expansions for r in ok])) if ok else float("nan")
+
+    @property
+    def us_per_expansion(self) -> float:
+        """Median over the plans found of CPU time per expansion, microseconds (heuristic included; nan if none)."""
+        per = [1e3 * r.cpu_ms / r.expansions for r in self._ok() if r.expansions > 0]
+        return float(np.median(per)) if per else float("nan")
 
     @property
     def replan_median_ms(self) -> float:
@@ -320,14 +348,16 @@ def benchmark_plan(
     radius = robot.footprint_radius
     designed = ("designed", kinematic_library(40))
     learned = (library_name, list(library)) if library is not None else ("learned", learned_library(40))
+    # The learned 10 and 200 on the large maps, clustered once for both (seconds each: ``learned_library``).
+    other_sizes = [] if library is not None else [("learned", learned_library(n)) for n in (10, 200)]
     maps = [
         ("lab", "short", lambda: Costmap.from_world(World.load("lab"), radius), (2.5, 4.5), [designed, learned]),
         ("open", "short", lambda: Costmap.from_world(World.load("open"), radius), (2.5, 4.5), [designed, learned]),
         ("open", "cross", lambda: Costmap.from_world(World.load("open"), radius), (12.0, 30.0), [designed, learned]),
         ("strewn 50 m", "large", lambda: Costmap.from_world(strewn_world(50.0), radius), (25.0, 80.0),
-         [designed, learned, *([] if library is not None else [("learned", learned_library(n)) for n in (10, 200)])]),
+         [designed, learned, *other_sizes]),
         ("warehouse 100 x 60 m", "large", lambda: Costmap.from_world(warehouse_world(), radius), (30.0, 120.0),
-         [designed, learned, *([] if library is not None else [("learned", learned_library(n)) for n in (10, 200)])]),
+         [designed, learned, *other_sizes]),
     ]  # fmt: skip
     workloads, peer_rows = [], []
     for seed, (map_name, kind, build, apart, libraries) in enumerate(maps):
@@ -360,9 +390,9 @@ def report_lines(result: PlanBenchmark) -> list[str]:
         f"time; load average at the end {result.load}; peak "
         f"resident memory {result.peak_rss_mb:.0f} MB.",
         "",
-        "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions (found) | replan ms "
-        "| cost over weight 1 (median / max, pairs) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions (found) | us / expansion (found) "
+        "| replan ms | cost over weight 1 (median / max, pairs) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for w in result.workloads:
         target = f"{TARGETS_MS[w.kind]:g}" + (f" / p95 {LARGE_P95_MS:g}" if w.kind == "large" else "")
@@ -370,7 +400,8 @@ def report_lines(result: PlanBenchmark) -> list[str]:
         excess = f"{100 * med:+.2f}% / {100 * top:+.2f}% ({n})" if n else "not checked"
         lines.append(
             f"| {w.map_name} ({w.kind}) | {w.library} | {w.primitives} | {w.median_ms:.1f} | {w.p95_ms:.1f} | {target} "
-            f"| {w.failures} | {w.median_expansions:.0f} | {w.replan_median_ms:.1f} | {excess} |"
+            f"| {w.failures} | {w.median_expansions:.0f} | {w.us_per_expansion:.1f} | {w.replan_median_ms:.1f} "
+            f"| {excess} |"
         )
     if result.peers:
         lines += [
@@ -405,7 +436,9 @@ def _workload(doc: dict[str, Any]) -> Workload:
 
 def headline(doc: dict[str, Any]) -> str:
     """The measured cell of ``mplog bench plan``: median CPU time per kind of query (range over maps and
-    libraries), replanning, failures, cost over weight 1, and OMPL beside it where it ran."""
+    libraries), failures, time per expansion, replanning, cost over weight 1, and OMPL beside it where it ran.
+
+    The time per expansion is derived from the stored results, so documents written before it read the same."""
     workloads = [_workload(w) for w in doc["workloads"]]
     parts = []
     for kind in TARGETS_MS:
@@ -415,6 +448,9 @@ def headline(doc: dict[str, Any]) -> str:
             failed = f"{sum(w.failures for w in chosen)}/{sum(len(w.results) for w in chosen)}"
             parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms ({failed} failed)")
     text = f"median CPU {', '.join(parts)}; failed = stopped at {doc['settings']['max_expansions']:,} expansions"
+    per = [w.us_per_expansion for w in workloads if np.isfinite(w.us_per_expansion)]
+    if per:
+        text += f"; {min(per):.1f}-{max(per):.1f} us per expansion"
     replan = [w.replan_median_ms for w in workloads if np.isfinite(w.replan_median_ms)]
     if replan:
         text += f"; replanning {min(replan):.1f}-{max(replan):.1f} ms"
