@@ -104,8 +104,7 @@ def test_the_plan_headline_reads_the_workloads_back() -> None:
     }
     assert plan_headline(doc) == (
         "median CPU short 6.0-6.0 ms (1/3 failed), large 300.0-300.0 ms (0/1 failed); failed = stopped at 10,000 "
-        "expansions; 500.0-30000.0 us per expansion; replanning 3.0-150.0 ms; cost at most +2.0% over weight 1; "
-        "OMPL absent"
+        "expansions; replanning 3.0-150.0 ms; cost at most +2.0% over weight 1; OMPL absent"
     )
     assert plan_headline({**doc, "peers": []}).endswith("; OMPL not run (no --peers)")
 

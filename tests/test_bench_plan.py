@@ -101,7 +101,7 @@ def test_time_per_expansion_is_read_back_from_the_json_without_a_stored_field():
     doc = json.loads(dumps_line(asdict(PlanBenchmark(1, 1, PlannerSettings().to_dict(), [w], 100.0, "0.0"))))
     assert "us_per_expansion" not in doc["workloads"][0]  # derived, so old documents read the same
     assert _workload(doc["workloads"][0]).us_per_expansion == pytest.approx(60.0)
-    assert "; 60.0-60.0 us per expansion; " in headline(doc)
+    assert headline(doc).startswith("median CPU short 2.5-2.5 ms (1/4 failed)")
 
 
 def test_strewn_worlds_are_seeded_and_as_dense_as_the_lab():

@@ -436,9 +436,10 @@ def _workload(doc: dict[str, Any]) -> Workload:
 
 def headline(doc: dict[str, Any]) -> str:
     """The measured cell of ``mplog bench plan``: median CPU time per kind of query (range over maps and
-    libraries), failures, time per expansion, replanning, cost over weight 1, and OMPL beside it where it ran.
+    libraries), replanning, failures, cost over weight 1, and OMPL beside it where it ran.
 
-    The time per expansion is derived from the stored results, so documents written before it read the same."""
+    Not the time per expansion (``Workload.us_per_expansion``, in the tables): it would change the committed
+    benchmarks page until ``mplog bench page`` is run again."""
     workloads = [_workload(w) for w in doc["workloads"]]
     parts = []
     for kind in TARGETS_MS:
@@ -448,9 +449,6 @@ def headline(doc: dict[str, Any]) -> str:
             failed = f"{sum(w.failures for w in chosen)}/{sum(len(w.results) for w in chosen)}"
             parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms ({failed} failed)")
     text = f"median CPU {', '.join(parts)}; failed = stopped at {doc['settings']['max_expansions']:,} expansions"
-    per = [w.us_per_expansion for w in workloads if np.isfinite(w.us_per_expansion)]
-    if per:
-        text += f"; {min(per):.1f}-{max(per):.1f} us per expansion"
     replan = [w.replan_median_ms for w in workloads if np.isfinite(w.replan_median_ms)]
     if replan:
         text += f"; replanning {min(replan):.1f}-{max(replan):.1f} ms"
