@@ -13,6 +13,7 @@ from planning_helpers import arc, arc_library, densify, distance_to_cells, dista
 
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import se2_compose, wrap_angle
+from mplog.planning import expansion
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
 from mplog.primitives.kinematic import designed_library
@@ -114,7 +115,7 @@ def _brute_force(planner: MotionPlanner, start, goal, tol: float) -> float:
 def test_astar_cost_equals_dijkstra_and_brute_force_on_a_lattice(seed):
     cm = _lattice_map(seed)
     start, goal = (-1.55, -1.55, 0.0), (1.45, 1.05)
-    kwargs = {"xy_cell": 0.1, "yaw_bins": 4, "xy_tolerance": 0.05, "turn_penalty": 0.1}
+    kwargs = {"xy_cell": 0.1, "yaw_bins": 4, "xy_tolerance": 0.05, "turn_penalty": 0.1, "escalate_after": 0}
     weighted = MotionPlanner(LATTICE, cm, PlannerSettings(heuristic_weight=1.5, **kwargs))
     if not (cm.is_traversable(start[:2]) and cm.is_traversable(goal)):
         pytest.skip("random blocks covered the start or goal")
@@ -252,7 +253,44 @@ def test_search_limits_say_how_close_the_search_came(lab):
         MotionPlanner(arc_library(), cm, PlannerSettings(max_expansions=5)).plan((0, 0, 0), (3.0, 2.0))
 
 
+def test_a_long_search_raises_its_weight_and_keeps_that_bound():
+    grid = empty_grid(size=10.0, resolution=0.05, origin=(-5.0, -5.0))
+    cm = Costmap.from_grid(with_cells(grid, [(r, 100) for r in range(20, 200)]), JACKAL.footprint_radius)  # x = 0
+    pairs = designed_library(JACKAL).enabled_exemplars()
+
+    def plan(**kwargs):
+        return MotionPlanner(pairs, cm, PlannerSettings(**kwargs)).plan((-2.0, 0.0, 3.1), (2.0, 0.0))
+
+    optimum = plan(heuristic_weight=1.0, escalate_after=0)
+    steady = plan(escalate_after=0)
+    assert steady.expansions > 1000
+    raised = plan(escalate_after=64, escalated_weight=3.0)
+    assert raised.expansions < steady.expansions / 10
+    assert optimum.cost - 1e-9 <= raised.cost <= 3.0 * optimum.cost
+    assert plan(escalate_after=64, escalated_weight=1.05).expansions == steady.expansions  # never lower, no change
+
+
+def test_reweighing_the_open_list_gives_every_entry_its_new_f_and_keeps_heap_order():
+    rng = np.random.default_rng(0)
+    n = 50
+    nodes = np.column_stack([rng.uniform(-5, 5, (n, 2)), np.zeros(n), rng.uniform(0, 10, n)])
+    tree = expansion.Tree(
+        nodes, np.zeros((n, 3), dtype=np.int64), rng.uniform(0, 20, n), -nodes[:, 3], np.arange(n), np.array([n, n, 0])
+    )
+    goal = np.array([1.0, 2.0, 0.0, 2.0, 1.0])  # straight line to (1, 2) times 2
+    expansion.reweigh(expansion.Heuristic(goal, np.zeros(0), np.zeros(4), np.zeros(0), np.zeros(6)), tree)
+    f = nodes[tree.heap_id, 3] + 2.0 * np.hypot(nodes[tree.heap_id, 0] - 1.0, nodes[tree.heap_id, 1] - 2.0)
+    np.testing.assert_array_equal(tree.heap_f, f)
+    popped = [expansion._heap_pop(tree.heap_f, tree.heap_g, tree.heap_id, size) for size in range(n, 0, -1)]
+    order = nodes[popped, 3] + 2.0 * np.hypot(nodes[popped, 0] - 1.0, nodes[popped, 1] - 2.0)
+    assert np.all(np.diff(order) >= 0.0)
+
+
 def test_bad_settings_are_config_errors():
+    with pytest.raises(ConfigError, match="escalate after"):
+        PlannerSettings(escalate_after=-1)
+    with pytest.raises(ConfigError, match="escalated weight"):
+        PlannerSettings(escalated_weight=0.5)
     with pytest.raises(ConfigError):
         PlannerSettings(yaw_bins=0)
     with pytest.raises(ConfigError):

@@ -19,6 +19,7 @@ from mplog.bench.plan import (
     _workload,
     headline,
     kinematic_library,
+    large_optimum_costs,
     learned_library,
     random_queries,
     report_lines,
@@ -143,6 +144,16 @@ def test_queries_are_planned_replanned_and_checked_against_weight_1():
     assert math.isnan(results[2].optimum_cost)
 
 
+def test_large_maps_are_checked_against_weight_1_in_a_child_process():
+    lab = Costmap.from_world(World.load("lab"), RADIUS)
+    lib = kinematic_library(40)
+    queries = random_queries(lab, 2, (2.5, 4.5), seed=1)
+    plain = PlannerSettings(heuristic_weight=1.0, escalate_after=0)
+    costs = large_optimum_costs(lib, lab, plain, queries)
+    here = MotionPlanner(lib, lab, PlannerSettings(heuristic_weight=1.0, escalate_after=0, heuristic_cell=0.1))
+    assert costs == [here.plan(q.start, q.goal).cost for q in queries]
+
+
 def test_without_ompl_the_peer_columns_say_so(strewn, monkeypatch):
     monkeypatch.setitem(sys.modules, "ompl", None)  # import ompl now raises ImportError
     row = compare_with_ompl("strewn", strewn, random_queries(strewn, 1, (3.0, 6.0)), [])
@@ -162,7 +173,8 @@ def test_ompl_paths_are_timed_and_checked_with_the_exact_rule(strewn):
 @pytest.mark.slow
 def test_bench_plan_runs_and_writes_its_figures(tmp_path):
     out, md = tmp_path / "bench.json", tmp_path / "bench.md"
-    args = ["bench", "plan", "--pairs", "1", "--large-pairs", "1", "--checked", "1", "--max-expansions", "500"]
+    args = ["bench", "plan", "--pairs", "1", "--large-pairs", "1", "--checked", "1", "--checked-large", "0"]
+    args += ["--max-expansions", "500"]
     result = CliRunner().invoke(app, [*args, "--output", str(out), "--markdown", str(md)])
     assert result.exit_code == 0, result.output
     lines = result.stdout.strip().splitlines()

@@ -10,7 +10,7 @@ from planning_helpers import empty_grid, with_cells
 
 from mplog.errors import PlanningError
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import corner_field, cost_field, follow, grid_astar
+from mplog.planning.grid_search import cost_field, follow, grid_astar
 from mplog.planning.heuristic import ObstacleBound
 
 
@@ -33,23 +33,6 @@ def test_grid_astar_finds_a_shortest_traversable_path(costmap):
     table = bound.table(np.array([1.5, 0.0]), 0.0)
     row, col = bound.cell_of(path.xy[:1])
     assert 3.0 < table[row[0], col[0]] <= path.length
-
-
-def test_corner_field_steps_along_open_cells_only():
-    open_cells = np.ones((6, 8), dtype=bool)
-    open_cells[:, 4] = False  # a closed column of cells: corners on either side stay joined only along it
-    open_cells[5, 4] = True  # ...through the top cell
-    sources = np.zeros((7, 9), dtype=bool)
-    sources[0, 0] = True
-    field = corner_field(open_cells, sources, 0.1)
-    assert field[0, 0] == 0.0
-    assert field[3, 3] == pytest.approx(0.3 * math.sqrt(2))
-    assert field[0, 4] == pytest.approx(0.4)  # the side of closed cell (0, 4) still borders open cell (0, 3)
-    # Past the closed column only over its top cell: up to corner (5, 4), along its side, down from (5, 5).
-    assert field[0, 6] == pytest.approx(0.1 * (6 + 5 * math.sqrt(2)))
-    assert np.isfinite(field).all()
-    open_cells[5, 4] = False
-    assert np.isinf(corner_field(open_cells, sources, 0.1)[0, 6])
 
 
 def test_grid_astar_errors(costmap):

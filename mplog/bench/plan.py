@@ -14,11 +14,12 @@ the median CPU time per expansion of the plans found (derived from the stored re
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
 import resource
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -262,6 +263,40 @@ def run_queries(
     return out
 
 
+LARGE_OPTIMUM_EXPANSIONS = 5_000_000
+"""Plain A* on a 100 m map takes 0.1 to 1.5 million expansions (measured on 8 warehouse queries)."""
+
+
+def large_optimum_costs(
+    pairs: Sequence[tuple[int, MotionPrimitive]], costmap: Costmap, settings: PlannerSettings, queries: Sequence[Query]
+) -> list[float]:
+    """The cost of plain A* (``settings``, weight 1) for each query (nan where it finds none), planned in a forked
+    process: its search trees take a gigabyte or more, which the bench's peak memory (the planner's own, at the
+    settings under test) must not count. Obstacle-bound cells of 0.1 m: a tighter bound, still admissible, so the
+    same optimum in fewer expansions."""
+    exact = replace(settings, heuristic_cell=0.1, max_expansions=LARGE_OPTIMUM_EXPANSIONS, time_limit=3600.0)
+
+    def work() -> list[float]:
+        planner = MotionPlanner(pairs, costmap, exact)
+        costs = []
+        for q in queries:
+            try:
+                costs.append(planner.plan(q.start, q.goal).cost)
+            except PlanningError:
+                costs.append(float("nan"))
+        return costs
+
+    context = multiprocessing.get_context("fork")
+    answer = context.SimpleQueue()
+    child = context.Process(target=lambda: answer.put(work()))
+    child.start()
+    child.join()
+    if child.exitcode != 0:
+        raise RuntimeError(f"the plain A* check stopped with exit code {child.exitcode}")
+    costs: list[float] = answer.get()
+    return costs
+
+
 def sweep_pairs(seed: int = 0) -> list[tuple[World, tuple[float, float, float], tuple[float, float]]]:
     """Seeded start/goal pairs 0.6 m clear of obstacles: in the lab at least 3 m apart, in open at least 8 m."""
     rng = np.random.default_rng(seed)
@@ -336,15 +371,16 @@ def benchmark_plan(
     checked: int = 10,
     peers: bool = False,
     peer_pairs: int = 10,
+    checked_large: int = 3,
 ) -> PlanBenchmark:
     """Every map x library of the module docstring over ``pairs`` queries each (``large_pairs`` on the large
-    maps); ``checked`` of them also with
-    weight 1; ``peers`` runs the first ``peer_pairs`` queries of each map through OMPL as well
+    maps); ``checked`` of them also with weight 1 (``checked_large`` on the large maps, in a child process:
+    ``large_optimum_costs``); ``peers`` runs the first ``peer_pairs`` queries of each map through OMPL as well
     (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
     from mplog.planning.peers import compare_with_ompl
 
     settings = settings or PlannerSettings()
-    optimum_settings = PlannerSettings(**{**settings.to_dict(), "heuristic_weight": 1.0})
+    optimum_settings = PlannerSettings(**{**settings.to_dict(), "heuristic_weight": 1.0, "escalate_after": 0})
     radius = robot.footprint_radius
     designed = ("designed", kinematic_library(40))
     learned = (library_name, list(library)) if library is not None else ("learned", learned_library(40))
@@ -365,9 +401,11 @@ def benchmark_plan(
         queries = random_queries(costmap, large_pairs if kind == "large" else pairs, apart, seed=seed)
         for name, lib in libraries:
             planner = MotionPlanner(lib, costmap, settings)
-            # Plain A* is checked where it finishes in reasonable time: not on the large maps.
             optimum = MotionPlanner(lib, costmap, optimum_settings) if kind != "large" else None
             results = run_queries(planner, queries, optimum, checked)
+            if kind == "large" and checked_large > 0:
+                best = large_optimum_costs(lib, costmap, optimum_settings, queries[:checked_large])
+                results[: len(best)] = [replace(r, optimum_cost=c) for r, c in zip(results, best, strict=False)]
             workloads.append(Workload(map_name, kind, name, len(lib), results))
             advance(1)
         if peers:

@@ -286,11 +286,14 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
 
 PLAN_PAIRS = typer.Option(50, "--pairs", help="Seeded random start/goal pairs per map.")
 PLAN_CHECKED = typer.Option(10, "--checked", help="Pairs per short/cross workload also planned with weight 1.")
+PLAN_CHECKED_LARGE = typer.Option(
+    3, "--checked-large", help="Pairs per large workload also planned with weight 1 (seconds each, in a child process)."
+)
 PLAN_PEERS = typer.Option(False, "--peers", help="Also plan the first --peer-pairs pairs per map with OMPL.")
 PLAN_PEER_PAIRS = typer.Option(10, "--peer-pairs", help="Pairs per map OMPL plans (each takes about 1.5 s).")
 PLAN_LARGE_PAIRS = typer.Option(50, "--large-pairs", help="Pairs on the 50 m and warehouse maps.")
 PLAN_MAX_EXPANSIONS = typer.Option(
-    10_000, "--max-expansions", help="Expansions per plan before it counts as failed (not wall time: the load varies)."
+    200_000, "--max-expansions", help="Expansions per plan before it counts as failed (not wall time: the load varies)."
 )
 PLAN_SWEEP = typer.Option(
     False, "--sweep", help="Also time heuristic weights 1/1.05 x cells 0.1/0.15/0.2 m x 36/72 bins on 10 pairs."
@@ -305,6 +308,7 @@ PLAN_LIBRARY = typer.Option(
 def bench_plan(
     pairs: int = PLAN_PAIRS,
     checked: int = PLAN_CHECKED,
+    checked_large: int = PLAN_CHECKED_LARGE,
     peers: bool = PLAN_PEERS,
     peer_pairs: int = PLAN_PEER_PAIRS,
     large_pairs: int = PLAN_LARGE_PAIRS,
@@ -329,7 +333,7 @@ def bench_plan(
     with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
         result = benchmark_plan(
             Robot.load(robot), pairs, large_pairs, settings, sweep=sweep, advance=advance, library=loaded,
-            library_name=name, checked=checked, peers=peers, peer_pairs=peer_pairs,
+            library_name=name, checked=checked, checked_large=checked_large, peers=peers, peer_pairs=peer_pairs,
         )  # fmt: skip
     lines = report_lines(result)
     for line in lines:

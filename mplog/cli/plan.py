@@ -32,7 +32,15 @@ HEURISTIC = typer.Option(
 )
 HEURISTIC_CELL = typer.Option(0.2, "--heuristic-cell", help="Coarse cell (m) of the grid heuristic.")
 HEURISTIC_WEIGHT = typer.Option(
-    1.05, "--heuristic-weight", help="Weighted A*: plans cost at most this times the optimum; 1 is plain A*."
+    1.05,
+    "--heuristic-weight",
+    help="Weighted A*: plans cost at most this times the optimum; 1 is plain A* (with --escalate-after 0).",
+)
+ESCALATE_AFTER = typer.Option(
+    5000, "--escalate-after", help="Expansions after which the weight becomes --escalated-weight (0: never)."
+)
+ESCALATED_WEIGHT = typer.Option(
+    1.15, "--escalated-weight", help="The heuristic weight of a search past --escalate-after expansions."
 )
 XY_CELL = typer.Option(0.15, "--xy-cell", help="Closed-set cell size (m).")
 YAW_BINS = typer.Option(72, "--yaw-bins", help="Closed-set heading bins.")
@@ -62,6 +70,8 @@ def plan_command(
     heuristic: str = HEURISTIC,
     heuristic_cell: float = HEURISTIC_CELL,
     heuristic_weight: float = HEURISTIC_WEIGHT,
+    escalate_after: int = ESCALATE_AFTER,
+    escalated_weight: float = ESCALATED_WEIGHT,
     xy_cell: float = XY_CELL,
     yaw_bins: int = YAW_BINS,
     max_expansions: int = MAX_EXPANSIONS,
@@ -85,6 +95,8 @@ def plan_command(
         heuristic=heuristic,  # type: ignore[arg-type]
         heuristic_cell=heuristic_cell,
         heuristic_weight=heuristic_weight,
+        escalate_after=escalate_after,
+        escalated_weight=escalated_weight,
         max_expansions=max_expansions,
         time_limit=search_time_limit,
     )

@@ -13,11 +13,12 @@ exceeds the true cost and is consistent, so with ``heuristic_weight = 1`` and on
 whose ends land on cell representatives) A* returns exactly the cost Dijkstra (``heuristic="none"``)
 returns; with continuous states the answer is optimal up to the cell discretisation. The default weight
 of 1.05 makes it weighted A*: with a consistent heuristic and no re-expansion the plan costs at most
-1.05 times that optimum. ``heuristic="grid"`` (the default) takes the larger of the straight line and an
-obstacle-aware lower bound on a coarse grid (``mplog.planning.heuristic``, admissible by construction,
-kept per goal so replanning to one goal reuses it): far fewer expansions around obstacles. The beta penalty
-grid (``penalty.py``) is added to either, as the paper does, to steer the search away from places where
-executions failed (see there for what that costs).
+1.05 times that optimum; a search still going after ``escalate_after`` expansions (5,000) raises the weight
+to ``escalated_weight`` (1.15), and its plan's bound with it. ``heuristic="grid"`` (the default) takes the
+larger of the straight line and an obstacle-aware lower bound on a coarse grid (``mplog.planning.heuristic``,
+admissible by construction, kept per goal so replanning to one goal reuses it): far fewer expansions around
+obstacles. The beta penalty grid (``penalty.py``) is added to either, as the paper does, to steer the search
+away from places where executions failed (see there for what that costs).
 
 The goal is reached when an expanded state lies within ``xy_tolerance`` of the goal and, if the goal has
 a heading, within ``yaw_tolerance`` of it. Successor generation and collision checks run on arrays: one
@@ -47,7 +48,7 @@ from numpy.typing import ArrayLike, NDArray
 from mplog.errors import ConfigError, InputError, PlanningError
 from mplog.geometry import FloatArray, se2_compose, wrap_angle
 from mplog.grid import UNKNOWN
-from mplog.planning import expansion
+from mplog.planning import corner_field, expansion
 from mplog.planning.costmap import Costmap
 from mplog.planning.heuristic import ObstacleBound
 from mplog.planning.penalty import PenaltyGrid
@@ -88,6 +89,16 @@ class PlannerSettings:
     """The heuristic is multiplied by this (weighted A*): the plan costs at most this many times the
     optimum on the search graph; 1 gives plain A*. In the sweep, weight 1 took 181 ms median and 2,444
     expansions, 1.05 took 14 ms and 170 expansions, for plans 0.25% costlier on average (0.85% at most)."""
+    escalate_after: int = 5000
+    """Expansions after which a search that has not reached the goal raises its heuristic weight to
+    ``escalated_weight`` (from the first check, every 64 expansions, at or past it; 0: never). The obstacle bound
+    is admissible, so it falls short of what primitives can do by their own overhead (turns, a lattice's detours:
+    3 to 4% on the warehouse map), and at 1.05 a long query expands a wide band around its route: measured on 12
+    warehouse queries, 59,207 expansions median at 1.05 against 2,058 at 1.15. Short queries finish long before,
+    at ``heuristic_weight``."""
+    escalated_weight: float = 1.15
+    """The weight after ``escalate_after`` (it never lowers ``heuristic_weight``): such a plan costs at most this many
+    times the optimum. Plain A* is ``heuristic_weight`` 1 with ``escalate_after`` 0."""
     max_expansions: int = 200_000
     time_limit: float = 10.0
     """Seconds of search before giving up."""
@@ -101,6 +112,8 @@ class PlannerSettings:
             (self.heuristic in ("euclidean", "grid", "none"), f"unknown heuristic '{self.heuristic}'"),
             (self.heuristic_cell > 0, f"heuristic cell must be positive, got {self.heuristic_cell}"),
             (self.heuristic_weight >= 1, f"heuristic weight must be 1 or more, got {self.heuristic_weight}"),
+            (self.escalate_after >= 0, f"escalate after must be zero or positive, got {self.escalate_after}"),
+            (self.escalated_weight >= 1, f"escalated weight must be 1 or more, got {self.escalated_weight}"),
             (self.max_expansions >= 1, f"max expansions must be at least 1, got {self.max_expansions}"),
             (self.time_limit > 0, f"time limit must be positive, got {self.time_limit}"),
         ]
@@ -167,6 +180,7 @@ class _Estimate:
 
     def __init__(self, planner: MotionPlanner, goal_xy: FloatArray, penalty: PenaltyGrid | None) -> None:
         s = planner.settings
+        self._cost_per_metre = planner.cost_per_metre
         scale = s.heuristic_weight * planner.cost_per_metre
         goal = np.array([goal_xy[0], goal_xy[1], s.xy_tolerance, scale, float(s.heuristic != "none")])
         table, table_grid = np.zeros(0), np.zeros(4)
@@ -180,6 +194,12 @@ class _Estimate:
             beta, width, row, col = penalty.padded_over(planner.costmap.grid.extent)
             beta_grid = np.array([penalty.origin[0], penalty.origin[1], penalty.resolution, row, col, width])
         self.heuristic = expansion.Heuristic(goal, table, table_grid, beta, beta_grid)
+
+    def weighted(self, weight: float) -> expansion.Heuristic:
+        """The same heuristic with another weight."""
+        goal = self.heuristic.goal.copy()
+        goal[3] = weight * self._cost_per_metre
+        return self.heuristic._replace(goal=goal)
 
     def __call__(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Estimated cost to the goal region from map-frame points (n,) x, (n,) y on the map."""
@@ -234,6 +254,8 @@ class MotionPlanner:
         )
         self._kept_closed_set: FloatArray | None = None
         expansion.compile_once()
+        if self.settings.heuristic == "grid":
+            corner_field.compile_once()
         self._px = np.ascontiguousarray(self.primitives.points[..., 0])
         self._py = np.ascontiguousarray(self.primitives.points[..., 1])
         _, ny, nb = self._cells
@@ -320,6 +342,7 @@ class MotionPlanner:
         lattice, heuristic, room = self._lattice, estimate.heuristic, len(self.primitives)
         best = self._closed_set()
         pending, goal_node = -1, -1
+        escalate = s.escalate_after > 0 and s.escalated_weight > s.heuristic_weight
         try:
             while True:
                 code, n = expansion.run(pending, lattice, best, heuristic, target, nodes.tree(), closest)
@@ -333,6 +356,9 @@ class MotionPlanner:
                 if code == expansion.LIMIT:
                     self._fail_limit(f"--max-expansions {s.max_expansions}", expansions, *_closest(closest), goal_xy)
                 if code == expansion.CHECK:
+                    if escalate and expansions >= s.escalate_after:
+                        heuristic, escalate = estimate.weighted(s.escalated_weight), False
+                        expansion.reweigh(heuristic, nodes.tree())
                     if time.perf_counter() - t0 > s.time_limit:
                         self._fail_limit(f"--time-limit {s.time_limit:g} s", expansions, *_closest(closest), goal_xy)
                     if on_progress is not None and expansions % 256 == 0:

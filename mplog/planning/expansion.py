@@ -214,7 +214,13 @@ def _heap_pop(f: FloatArray, ng: FloatArray, ids: IntArray, size: int) -> int:
     top = ids[0]
     size -= 1
     f[0], ng[0], ids[0] = f[size], ng[size], ids[size]
-    i = 0
+    _sift_down(f, ng, ids, size, 0)
+    return top
+
+
+@numba.njit(cache=True)
+def _sift_down(f: FloatArray, ng: FloatArray, ids: IntArray, size: int, i: int) -> None:
+    """Move entry ``i`` down the heap of ``size`` entries to its place."""
     while True:
         low, left, right = i, 2 * i + 1, 2 * i + 2
         if left < size and _less(f, ng, ids, left, low):
@@ -222,9 +228,22 @@ def _heap_pop(f: FloatArray, ng: FloatArray, ids: IntArray, size: int) -> int:
         if right < size and _less(f, ng, ids, right, low):
             low = right
         if low == i:
-            return top
+            return
         _swap(f, ng, ids, i, low)
         i = low
+
+
+@numba.njit(cache=True)
+def reweigh(heuristic: Heuristic, tree: Tree) -> None:
+    """Give every open-list entry the f of ``heuristic`` (a new weight) and restore the heap."""
+    nodes, _, heap_f, heap_g, heap_id, counts = tree
+    size = counts[1]
+    ids = heap_id[:size]
+    h = estimate(nodes[ids, 0], nodes[ids, 1], heuristic)
+    for i in range(size):
+        heap_f[i] = -heap_g[i] + h[i]
+    for i in range(size // 2 - 1, -1, -1):
+        _sift_down(heap_f, heap_g, heap_id, size, i)
 
 
 @numba.njit(cache=True)
@@ -339,4 +358,5 @@ def compile_once() -> None:
     )
     admit(0, idx[:0], idx, keys, g2, ex, ey, eyaw, np.zeros(1), heuristic, tree)
     run(-1, lattice, np.zeros(1), heuristic, np.zeros(6), tree, np.zeros(3))
+    reweigh(heuristic, tree)
     estimate(one, one, heuristic)

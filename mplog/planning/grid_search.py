@@ -1,7 +1,6 @@
-"""Search on grid cells: 8-connected A* (the planning benchmark's baseline and the suite's reachability check),
-the corner field (a lower bound on the distance from
-any point to a goal region, the motion-primitive planner's obstacle-aware heuristic), and the cost field to a
-goal over per-cell costs (normal navigation's global planner, ``mplog.baseline.global_planner``).
+"""Search on grid cells: 8-connected A* (the planning benchmark's baseline and the suite's reachability check)
+and the cost field to a goal over per-cell costs (normal navigation's global planner,
+``mplog.baseline.global_planner``).
 
 A* searches the costmap's ``traversable`` cells (where the robot's centre may stand), moving to the 8
 neighbours at a cost of one cell or one cell diagonal. It does not cut corners (a diagonal move needs both
@@ -25,8 +24,6 @@ from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.costmap import Costmap
 
-OCTILE_OVERSTATEMENT = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
-"""The most an 8-connected grid distance exceeds the straight line it stands for (at 22.5 degrees)."""
 _MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
@@ -39,42 +36,6 @@ class GridPath:
     expansions: int
     planning_time: float
     """Seconds the search took."""
-
-
-def corner_field(open_cells: NDArray[np.bool_], sources: NDArray[np.bool_], cell: float) -> FloatArray:
-    """(rows + 1, cols + 1) metres of 8-connected steps between the corners of the cells, from every corner to
-    the nearest corner marked in ``sources``; inf if none can be reached.
-
-    A step runs along a cell side that borders an open cell, or across the diagonal of an open cell: every
-    step lies inside the union of the open cells (closed squares). That makes it a lower bound by
-    construction: a shortest curve in that union between two corners is a polyline turning only at corners,
-    and each of its straight pieces is followed, inside the cells it crosses, by a staircase of sides and
-    diagonals of the octile length of the piece, at most ``OCTILE_OVERSTATEMENT`` (8.24%) longer. So
-    ``field / OCTILE_OVERSTATEMENT`` never exceeds the length of a curve in the open cells between the corners.
-    """
-    rows, cols = open_cells.shape
-    ids = np.arange((rows + 1) * (cols + 1)).reshape(rows + 1, cols + 1)
-    padded = np.pad(open_cells, 1, constant_values=False)  # padded[r + 1, c + 1] is cell (r, c)
-    src: list[NDArray[np.int64]] = []
-    dst: list[NDArray[np.int64]] = []
-    weight: list[FloatArray] = []
-
-    def connect(a: NDArray[np.int64], b: NDArray[np.int64], ok: NDArray[np.bool_], length: float) -> None:
-        src.extend((a[ok], b[ok]))
-        dst.extend((b[ok], a[ok]))
-        weight.append(np.full(2 * int(ok.sum()), length))
-
-    # Corner (r, c) is the lower-left corner of cell (r, c); cells (r - 1, c - 1) .. (r, c) surround it.
-    side_c = padded[:-1, 1:-1] | padded[1:, 1:-1]  # the side from corner (r, c) to (r, c + 1): cells (r - 1, c), (r, c)
-    connect(ids[:, :-1], ids[:, 1:], side_c, cell)
-    side_r = padded[1:-1, :-1] | padded[1:-1, 1:]  # from corner (r, c) to (r + 1, c): cells (r, c - 1), (r, c)
-    connect(ids[:-1, :], ids[1:, :], side_r, cell)
-    connect(ids[:-1, :-1], ids[1:, 1:], open_cells, cell * math.sqrt(2.0))  # across cell (r, c)
-    connect(ids[:-1, 1:], ids[1:, :-1], open_cells, cell * math.sqrt(2.0))
-    n = ids.size
-    graph = csr_matrix((np.concatenate(weight), (np.concatenate(src), np.concatenate(dst))), shape=(n, n))
-    field = dijkstra(graph, directed=True, indices=np.flatnonzero(sources), min_only=True)
-    return field.reshape(ids.shape)
 
 
 def cost_field(enter: FloatArray, goal_rc: tuple[int, int]) -> tuple[FloatArray, NDArray[np.int64]]:

@@ -1,7 +1,7 @@
 """The planner's obstacle-aware heuristic: a lower bound on the path length from any point to a goal region.
 
 Computed on a coarse grid (``cell`` metres, a whole number of costmap cells) so that a 100 m x 60 m map at
-5 cm takes one sparse Dijkstra over 150,000 corners instead of 2.4 million cells, and kept per goal, so
+5 cm takes one Dijkstra over 150,000 corners instead of 2.4 million cells, and kept per goal, so
 replanning to the same goal reuses it. It is admissible by construction:
 
 - a coarse cell is open when it holds a costmap cell whose centre is at least ``robot_radius - resolution /
@@ -9,12 +9,13 @@ replanning to the same goal reuses it. It is admissible by construction:
   point half the sample spacing from a traversable sample is in a cell at most that plus a cell diagonal
   nearer to obstacles, which the margin covers (``costmap.py``); a point of an escaping path is at least
   ``robot_radius`` from every obstacle square, and its cell centre at most half a diagonal nearer;
-- ``grid_search.corner_field`` gives, from every corner of the coarse grid, at most ``OCTILE_OVERSTATEMENT``
-  times the length of any curve inside the open cells to a corner near the goal region;
+- ``corner_field.corner_field`` gives, from every corner of the coarse grid, at most
+  ``CORNER_FIELD_OVERSTATEMENT`` times the length of any curve inside the open cells to a corner near the goal
+  region;
 - a point ``p`` in a cell with corner ``c`` is joined to ``c`` inside that cell (at most a cell diagonal), and
   so is the end of a plan to the nearest corner of its own cell (at most half a diagonal). So every plan
-  from anywhere in the cell is at least ``field(c) / OCTILE_OVERSTATEMENT`` less one and a half diagonals
-  long, for each of the cell's corners: one table lookup per state.
+  from anywhere in the cell is at least ``field(c) / CORNER_FIELD_OVERSTATEMENT`` less one and a half
+  diagonals long, for each of the cell's corners: one table lookup per state.
 
 The bound is taken with the straight line (whichever is larger) and, like it, scaled by the least cost a
 primitive pays per metre. A bound of infinity means no plan from there can reach the goal.
@@ -29,8 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from mplog.geometry import FloatArray
+from mplog.planning.corner_field import CORNER_FIELD_OVERSTATEMENT, corner_field
 from mplog.planning.costmap import Costmap
-from mplog.planning.grid_search import OCTILE_OVERSTATEMENT, corner_field
 
 CACHED_GOALS = 4
 """Goals whose corner fields are kept (a navigator replans to one goal; a benchmark alternates few)."""
@@ -55,7 +56,7 @@ class ObstacleBound:
 
     def table(self, goal_xy: FloatArray, tolerance: float) -> FloatArray:
         """(rows, cols) of the coarse grid: a lower bound (metres, inf if unreachable) on the path length from any
-        point of each cell to the goal region: ``max(field(c)) / OCTILE_OVERSTATEMENT`` over the cell's corners,
+        point of each cell to the goal region: ``max(field(c)) / CORNER_FIELD_OVERSTATEMENT`` over the cell's corners,
         less a cell diagonal (to that corner) and half a diagonal (at the goal)."""
         key = (float(goal_xy[0]), float(goal_xy[1]), float(tolerance))
         if key in self._tables:
@@ -70,7 +71,7 @@ class ObstacleBound:
             near[int(r[0]) : int(r[0]) + 2, int(c[0]) : int(c[0]) + 2] = True
         field = corner_field(self.open, near, self.cell)
         corners = np.maximum(np.maximum(field[:-1, :-1], field[:-1, 1:]), np.maximum(field[1:, :-1], field[1:, 1:]))
-        result = np.maximum(corners / OCTILE_OVERSTATEMENT - 1.5 * math.sqrt(2.0) * self.cell, 0.0)
+        result = np.maximum(corners / CORNER_FIELD_OVERSTATEMENT - 1.5 * math.sqrt(2.0) * self.cell, 0.0)
         self._tables[key] = result
         if len(self._tables) > CACHED_GOALS:
             self._tables.popitem(last=False)
