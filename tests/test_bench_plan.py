@@ -188,3 +188,6 @@ def test_bench_plan_runs_and_writes_its_figures(tmp_path):
         ("warehouse 100 x 60 m", "learned", 200),
     ]
     assert all(len(w["results"]) == 1 for w in doc["workloads"]) and doc["peak_rss_mb"] > 0
+    # A fresh process per large map planned there and reported its peak: at least the imports and a costmap.
+    peaks = doc["planning_peak_mb"]
+    assert list(peaks) == ["strewn 50 m", "warehouse 100 x 60 m"] and all(mb > 50 for mb in peaks.values())

@@ -16,11 +16,14 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import pickle
 import resource
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -29,7 +32,6 @@ from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
-from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.kinematic import control_sampled_primitives
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
@@ -123,6 +125,8 @@ def learned_library(size: int, seed: int = 0) -> list[tuple[int, MotionPrimitive
     3.2 to 4.7 s for 200 (wall a quarter less: scikit-learn's k-means uses both cores). Deterministic for a
     given seed (the clustering's own seed is the default, 0).
     """
+    from mplog.primitives.cluster import ClusterSettings, build_library  # scikit-learn: not in planning_peak_mb's
+
     prims = synthetic_teleop_primitives(duration=max(LEARNED_LOG_SECONDS, 13.0 * size), seed=seed)
     moving = [p for p in prims if np.hypot(*p.end_pose[:2]) > 0.05 or abs(p.end_pose[2]) > 0.2]
     library = build_library(moving, ClusterSettings(clusters=size, method="two-stage"))
@@ -228,11 +232,14 @@ class PlanBenchmark:
     settings: dict
     workloads: list[Workload]
     peak_rss_mb: float
-    """Largest resident memory of the bench process, MB (after the largest map)."""
+    """Largest resident memory of the bench process, MB (after the largest map; the libraries' clustering and
+    OMPL included)."""
     load: str
     """``uptime``'s load averages when the bench ended."""
     peers: list[dict] = field(default_factory=list)
     discretisation: list[dict] = field(default_factory=list)
+    planning_peak_mb: dict[str, float] = field(default_factory=dict)
+    """Per large map: the peak resident memory of a fresh process planning on it (``planning_peak_mb``)."""
 
 
 def run_queries(
@@ -261,6 +268,45 @@ def run_queries(
                 best = optimum.plan(q.start, q.goal).cost
         out.append(QueryResult(cpu, plan.expansions, plan.cost, plan.length, replan, best))
     return out
+
+
+LARGE_MAPS: dict[str, Callable[[], World]] = {
+    "strewn 50 m": lambda: strewn_world(50.0),
+    "warehouse 100 x 60 m": warehouse_world,
+}
+
+
+def planning_peak_mb(
+    map_name: str,
+    radius: float,
+    libraries: Sequence[Sequence[tuple[int, MotionPrimitive]]],
+    queries: Sequence[Query],
+    settings: PlannerSettings,
+) -> float:
+    """The peak resident memory (MB) of a fresh Python process that builds the costmap of the large map
+    ``map_name`` and plans ``queries`` on it with each library in turn, one planner at a time: what planning
+    there costs a process (imports, costmap, planner, search), without the bench's own baggage (the libraries'
+    clustering, OMPL, the CLI, the other maps). A new interpreter rather than a forked or spawned child, which
+    would carry or re-import the bench's modules."""
+    work = pickle.dumps((map_name, radius, libraries, queries, settings))
+    code = "import sys; from mplog.bench.plan import plan_and_report_peak; plan_and_report_peak(sys.stdin.buffer)"
+    done = subprocess.run([sys.executable, "-c", code], input=work, capture_output=True, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"the memory probe on {map_name} failed: {done.stderr.decode(errors='replace')[-300:]}")
+    return float(done.stdout.decode().split()[-1])
+
+
+def plan_and_report_peak(source: BinaryIO) -> None:
+    """``planning_peak_mb``'s process: read its pickled arguments from ``source``, plan, print the peak (MB)."""
+    map_name, radius, libraries, queries, settings = pickle.load(source)
+    costmap = Costmap.from_world(LARGE_MAPS[map_name](), radius)
+    for lib in libraries:
+        planner = MotionPlanner(lib, costmap, settings)
+        for q in queries:
+            with contextlib.suppress(PlanningError):
+                planner.plan(q.start, q.goal)
+        del planner
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
 
 
 LARGE_OPTIMUM_EXPANSIONS = 5_000_000
@@ -372,11 +418,14 @@ def benchmark_plan(
     peers: bool = False,
     peer_pairs: int = 10,
     checked_large: int = 3,
+    memory_pairs: int = 10,
 ) -> PlanBenchmark:
     """Every map x library of the module docstring over ``pairs`` queries each (``large_pairs`` on the large
     maps); ``checked`` of them also with weight 1 (``checked_large`` on the large maps, in a child process:
-    ``large_optimum_costs``); ``peers`` runs the first ``peer_pairs`` queries of each map through OMPL as well
-    (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few minutes)."""
+    ``large_optimum_costs``); ``memory_pairs`` of each large map are planned again in a fresh process to measure
+    the planner's memory there (``planning_peak_mb``); ``peers`` runs the first ``peer_pairs`` queries of each
+    map through OMPL as well (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few
+    minutes)."""
     from mplog.planning.peers import compare_with_ompl
 
     settings = settings or PlannerSettings()
@@ -390,12 +439,14 @@ def benchmark_plan(
         ("lab", "short", lambda: Costmap.from_world(World.load("lab"), radius), (2.5, 4.5), [designed, learned]),
         ("open", "short", lambda: Costmap.from_world(World.load("open"), radius), (2.5, 4.5), [designed, learned]),
         ("open", "cross", lambda: Costmap.from_world(World.load("open"), radius), (12.0, 30.0), [designed, learned]),
-        ("strewn 50 m", "large", lambda: Costmap.from_world(strewn_world(50.0), radius), (25.0, 80.0),
+        ("strewn 50 m", "large", lambda: Costmap.from_world(LARGE_MAPS["strewn 50 m"](), radius), (25.0, 80.0),
          [designed, learned, *other_sizes]),
-        ("warehouse 100 x 60 m", "large", lambda: Costmap.from_world(warehouse_world(), radius), (30.0, 120.0),
+        ("warehouse 100 x 60 m", "large", lambda: Costmap.from_world(LARGE_MAPS["warehouse 100 x 60 m"](), radius),
+         (30.0, 120.0),
          [designed, learned, *other_sizes]),
     ]  # fmt: skip
     workloads, peer_rows = [], []
+    planning_peak: dict[str, float] = {}
     for seed, (map_name, kind, build, apart, libraries) in enumerate(maps):
         costmap = build()
         queries = random_queries(costmap, large_pairs if kind == "large" else pairs, apart, seed=seed)
@@ -408,6 +459,9 @@ def benchmark_plan(
                 results[: len(best)] = [replace(r, optimum_cost=c) for r, c in zip(results, best, strict=False)]
             workloads.append(Workload(map_name, kind, name, len(lib), results))
             advance(1)
+        if kind == "large" and memory_pairs > 0:
+            planning_peak[map_name] = planning_peak_mb(map_name, radius, [lib for _, lib in libraries],
+                                                       queries[:memory_pairs], settings)  # fmt: skip
         if peers:
             mine = [r for w in workloads[-len(libraries) :] if w.library == "designed" for r in w.results]
             label = f"{map_name} ({kind})"
@@ -415,7 +469,14 @@ def benchmark_plan(
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     table = sweep_settings(designed[1], settings, advance) if sweep else []
     load = " ".join(f"{v:.1f}" for v in os.getloadavg())
-    return PlanBenchmark(pairs, large_pairs, settings.to_dict(), workloads, peak, load, peer_rows, table)
+    return PlanBenchmark(pairs, large_pairs, settings.to_dict(), workloads, peak, load, peer_rows, table, planning_peak)
+
+
+def _planning_memory(peaks: dict[str, float]) -> str:
+    """The fresh-process peaks per large map, as the table's first line gives them."""
+    if not peaks:
+        return ""
+    return "; of a fresh process planning there: " + ", ".join(f"{name} {mb:.0f} MB" for name, mb in peaks.items())
 
 
 def report_lines(result: PlanBenchmark) -> list[str]:
@@ -423,10 +484,11 @@ def report_lines(result: PlanBenchmark) -> list[str]:
     s = result.settings
     lines = [
         f"{result.pairs} seeded start/goal pairs per map ({result.large_pairs} on the large ones); CPU time of the "
-        f"bench process; heuristic {s['heuristic']}, weight {s['heuristic_weight']:g}, closed set {s['xy_cell']:g} m x "
+        f"bench process; heuristic {s['heuristic']}, weight {s['heuristic_weight']:g} "
+        f"({s['escalated_weight']:g} after {s['escalate_after']:,} expansions), closed set {s['xy_cell']:g} m x "
         f"{s['yaw_bins']} headings; a plan that stops at {s['max_expansions']:,} expansions counts as failed, with its "
-        f"time; load average at the end {result.load}; peak "
-        f"resident memory {result.peak_rss_mb:.0f} MB.",
+        f"time; load average at the end {result.load}; peak resident memory of the bench process "
+        f"{result.peak_rss_mb:.0f} MB{_planning_memory(result.planning_peak_mb)}.",
         "",
         "| map | library | MPs | median ms | p95 ms | target ms | failed | expansions (found) | us / expansion (found) "
         "| replan ms | cost over weight 1 (median / max, pairs) |",
@@ -487,6 +549,9 @@ def headline(doc: dict[str, Any]) -> str:
             failed = f"{sum(w.failures for w in chosen)}/{sum(len(w.results) for w in chosen)}"
             parts.append(f"{kind} {min(medians):.1f}-{max(medians):.1f} ms ({failed} failed)")
     text = f"median CPU {', '.join(parts)}; failed = stopped at {doc['settings']['max_expansions']:,} expansions"
+    peaks = doc.get("planning_peak_mb", {})
+    if peaks:
+        text += f"; memory planning on the large maps {max(peaks.values()):.0f} MB at most"
     replan = [w.replan_median_ms for w in workloads if np.isfinite(w.replan_median_ms)]
     if replan:
         text += f"; replanning {min(replan):.1f}-{max(replan):.1f} ms"

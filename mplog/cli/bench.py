@@ -286,6 +286,9 @@ def _floats(text: str, option: str) -> tuple[float, ...]:
 
 PLAN_PAIRS = typer.Option(50, "--pairs", help="Seeded random start/goal pairs per map.")
 PLAN_CHECKED = typer.Option(10, "--checked", help="Pairs per short/cross workload also planned with weight 1.")
+PLAN_MEMORY_PAIRS = typer.Option(
+    10, "--memory-pairs", help="Pairs per large map planned again in a fresh process to measure its memory (0: none)."
+)
 PLAN_CHECKED_LARGE = typer.Option(
     3, "--checked-large", help="Pairs per large workload also planned with weight 1 (seconds each, in a child process)."
 )
@@ -309,6 +312,7 @@ def bench_plan(
     pairs: int = PLAN_PAIRS,
     checked: int = PLAN_CHECKED,
     checked_large: int = PLAN_CHECKED_LARGE,
+    memory_pairs: int = PLAN_MEMORY_PAIRS,
     peers: bool = PLAN_PEERS,
     peer_pairs: int = PLAN_PEER_PAIRS,
     large_pairs: int = PLAN_LARGE_PAIRS,
@@ -333,7 +337,8 @@ def bench_plan(
     with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
         result = benchmark_plan(
             Robot.load(robot), pairs, large_pairs, settings, sweep=sweep, advance=advance, library=loaded,
-            library_name=name, checked=checked, checked_large=checked_large, peers=peers, peer_pairs=peer_pairs,
+            library_name=name, checked=checked, checked_large=checked_large, memory_pairs=memory_pairs,
+            peers=peers, peer_pairs=peer_pairs,
         )  # fmt: skip
     lines = report_lines(result)
     for line in lines:
