@@ -23,6 +23,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
@@ -306,7 +307,9 @@ def plan_and_report_peak(source: BinaryIO) -> None:
             with contextlib.suppress(PlanningError):
                 planner.plan(q.start, q.goal)
         del planner
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+    # VmHWM, the peak of this process's own memory: getrusage's ru_maxrss keeps the forking parent's across exec.
+    status = Path("/proc/self/status").read_text().split("VmHWM:")[1]
+    print(float(status.split()[0]) / 1024.0)
 
 
 LARGE_OPTIMUM_EXPANSIONS = 5_000_000
