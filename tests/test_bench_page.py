@@ -76,6 +76,9 @@ def test_a_recorded_row_shows_the_command_the_figures_and_when() -> None:
         "51.2x by CPU time (40.0x by the wall clock) at 2 ms; largest drift from 1 ms: 2 ms 1.23 cm, 5 ms 5.00 cm"
     )
     assert cells[4] == "2026-01-02 03:04 UTC, 2 min; load 1.2 to 2.5 on 2 CPUs; mplog 0.1.0 at 0123456"
+    # The files a bench wrote are not its workload.
+    tables = {**RECORDED, "command": "mplog bench plan --markdown /tmp/t.md --peers --output reports/bench/plan.json"}
+    assert page.row(_bench("sim"), {**SIM_DOC, "recorded": tables}).startswith("| `mplog bench plan --peers` |")
 
 
 def test_a_bench_without_its_file_says_it_was_not_recorded(tmp_path: Path) -> None:

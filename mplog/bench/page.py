@@ -163,10 +163,11 @@ not in timed unit tests); each takes `--help`, and `--output FILE` writes its fi
 start and end, the UTC date, mplog's version and git commit, and the exact command line.
 
 The table below is generated from those files (`reports/bench/<command>.json`) by `mplog bench page`;
-the pages of each stage give the details. The command column is the recorded command line (without its
-`--output`): a run on a workload other than the default shows it there. Wall-clock figures depend on the
-load: the machine these ran on has the CPUs given in the last column and was shared with other work, and
-the 1-minute load average at the start and end of each run is given beside its figures.
+the pages of each stage give the details. The command column is the recorded command line (without the
+files it wrote, `--output` and `--markdown`): a run on a workload other than the default shows it there.
+Wall-clock figures depend on the load: the machine these ran on has the CPUs given in the last column and
+was shared with other work, and the 1-minute load average at the start and end of each run is given beside
+its figures.
 """
 
 REFRESH = """\
@@ -193,12 +194,17 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
+FILE_OPTIONS = ("--output", "--markdown")
+"""Options that name where a bench wrote its figures (this very document, its tables): not the workload."""
+
+
 def _command(recorded: dict[str, Any]) -> str:
-    """The recorded command line without its ``--output FILE`` (where this very document went)."""
+    """The recorded command line without the files it wrote (``FILE_OPTIONS``)."""
     words = recorded["command"].split(" ")
-    if "--output" in words:
-        i = words.index("--output")
-        del words[i : i + 2]
+    for option in FILE_OPTIONS:
+        if option in words:
+            i = words.index(option)
+            del words[i : i + 2]
     return " ".join(words)
 
 
