@@ -271,7 +271,8 @@ def family_figure(
     ax_rate.set_xticks(range(len(worlds)), worlds)
     ax_rate.set_ylim(0, 105)
     ax_rate.set_ylabel("success (%), Wilson 95% interval")
-    ax_rate.legend(fontsize=8)
+    if mine:  # a short run may draw no scenario of this family: an empty figure, without a legend
+        ax_rate.legend(fontsize=8)
     times = [[r["run_time"] for r in mine if r["arm"] == arm and r["success"]] for arm in arms]
     ax_time.boxplot([t if t else [np.nan] for t in times], tick_labels=list(arms))
     ax_time.set_ylabel("time to goal of successful runs (s)")
