@@ -93,9 +93,9 @@ class PlannerSettings:
     """Expansions after which a search that has not reached the goal raises its heuristic weight to
     ``escalated_weight`` (from the first check, every 64 expansions, at or past it; 0: never). The obstacle bound
     is admissible, so it falls short of what primitives can do by their own overhead (turns, a lattice's detours:
-    3 to 4% on the warehouse map), and at 1.05 a long query expands a wide band around its route: measured on 12
-    warehouse queries, 59,207 expansions median at 1.05 against 2,058 at 1.15. Short queries finish long before,
-    at ``heuristic_weight``."""
+    plans cost 2 to 5% more than the bound at their start on 7 warehouse queries), and at 1.05 a long query
+    expands a wide band around its route: measured on 12 warehouse queries, 59,207 expansions median at 1.05
+    against 2,058 at 1.15. Short queries finish long before, at ``heuristic_weight``."""
     escalated_weight: float = 1.15
     """The weight after ``escalate_after`` (it never lowers ``heuristic_weight``): such a plan costs at most this many
     times the optimum. Plain A* is ``heuristic_weight`` 1 with ``escalate_after`` 0."""
