@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from mplog.adapt.demo import verify_under_fault
 from mplog.bench.consistency import measure_errors
-from mplog.bench.navigate import benchmark_navigate
+from mplog.bench.navigate import benchmark_navigate, primitive_duration, replan_times
 from mplog.cli import app
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import RunResult
@@ -45,10 +45,12 @@ def test_measured_errors_of_a_healthy_library_are_small(tmp_path) -> None:
 
 
 def test_benchmark_navigate_times_a_run() -> None:
-    (timing,) = benchmark_navigate(observed_library(), World.load("open"), ["right capped"], [(2.5, 1.0)])
+    library = observed_library()
+    (timing,) = benchmark_navigate(library, World.load("open"), ["right capped"], [(2.5, 1.0)])
     assert timing.run.success and timing.wall > 0 and timing.real_time_factor > 0
     # Speed (real-time factor, replanning against a primitive's second) is the bench's verdict (wall clock).
-    assert 0 < timing.replan_median <= timing.replan_max and timing.primitive_duration == 1.0
+    replan_max, replan_median = replan_times(timing)
+    assert 0 < replan_median <= replan_max and primitive_duration(library) == 1.0
 
 
 def test_bench_consistency_prints_thresholds(tmp_path) -> None:

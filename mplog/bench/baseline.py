@@ -7,63 +7,17 @@ real robot gives them.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from mplog.baseline.calibration import default_calibration
 from mplog.baseline.navigator import Localization, run_dwa
+from mplog.bench.timed_runs import TimedRun, time_runs
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
-from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
-
-
-@dataclass(frozen=True)
-class BaselineTiming:
-    condition: str
-    goal: tuple[float, float]
-    run: RunResult
-    wall: float
-    """Wall seconds of the whole run (simulation, planning, control)."""
-
-    @property
-    def real_time_factor(self) -> float:
-        return self.run.run_time / self.wall if self.wall > 0 else float("inf")
-
-    @property
-    def cycle_mean(self) -> float:
-        return float(self.run.details["cycle_time"]["mean"])
-
-    @property
-    def cycle_max(self) -> float:
-        return float(self.run.details["cycle_time"]["max"])
-
-
-def benchmark_baseline(
-    run: Callable[[NavigationTask], RunResult],
-    world: World,
-    robot: Robot,
-    conditions: Mapping[str, Faults],
-    goals: Sequence[tuple[float, float]],
-    time_limit: float = 20.0,
-    on_run: Callable[[BaselineTiming], None] | None = None,
-) -> list[BaselineTiming]:
-    """``run`` every goal under every condition, each timed on the wall clock."""
-    timings = []
-    for name, faults in conditions.items():
-        for goal in goals:
-            task = NavigationTask(world, robot, goal, faults=faults, time_limit=time_limit)
-            start = time.perf_counter()
-            result = run(task)
-            timing = BaselineTiming(name, tuple(goal), result, time.perf_counter() - start)  # type: ignore[arg-type]
-            timings.append(timing)
-            if on_run is not None:
-                on_run(timing)
-    return timings
 
 
 def benchmark_dwa(
@@ -73,12 +27,12 @@ def benchmark_dwa(
     goals: Sequence[tuple[float, float]],
     localization: Localization = "wheel-odometry",
     time_limit: float = 20.0,
-    on_run: Callable[[BaselineTiming], None] | None = None,
-) -> list[BaselineTiming]:
+    on_run: Callable[[TimedRun], None] | None = None,
+) -> list[TimedRun]:
     """The DWA baseline to every goal under every condition; the calibration is loaded (or measured) once,
     outside the timings."""
     calibration = default_calibration(robot)
-    return benchmark_baseline(
+    return time_runs(
         lambda task: run_dwa(task, localization=localization, calibration=calibration),
         world,
         robot,
@@ -89,7 +43,7 @@ def benchmark_dwa(
     )
 
 
-def document(timings: Sequence[BaselineTiming], period: float) -> dict[str, Any]:
+def document(timings: Sequence[TimedRun], period: float) -> dict[str, Any]:
     """The runs of ``mplog bench dwa/mppi --output``: per run its result and cycle times (without every cycle's),
     then the totals, and where the runs kept every cycle's time (MPPI) their pooled median and 99th percentile."""
     runs = [
@@ -110,7 +64,7 @@ def document(timings: Sequence[BaselineTiming], period: float) -> dict[str, Any]
         "period": period,
         "simulated": sum(t.run.run_time for t in timings),
         "wall": sum(t.wall for t in timings),
-        "slowest_cycle": max(t.cycle_max for t in timings),
+        "slowest_cycle": slowest_cycle(timings),
     }
     if all("cpu_seconds" in t.run.details["cycle_time"] for t in timings):
         pooled = {}
@@ -120,6 +74,11 @@ def document(timings: Sequence[BaselineTiming], period: float) -> dict[str, Any]
             pooled[clock]["p99"] = float(np.percentile(seconds, 99))
         body["pooled_cycles"] = pooled
     return body
+
+
+def slowest_cycle(timings: Sequence[TimedRun]) -> float:
+    """Seconds of the slowest control cycle of all the runs."""
+    return max(float(t.run.details["cycle_time"]["max"]) for t in timings)
 
 
 def headline(doc: dict[str, Any]) -> str:

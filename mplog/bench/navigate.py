@@ -9,15 +9,13 @@ faster than one primitive).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
+from mplog.bench.timed_runs import TimedRun, time_runs
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
-from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
 
 NAVIGATE_TARGET_RTF = 10.0
@@ -33,29 +31,6 @@ FAULT_SETS: dict[str, Faults] = {
 GOALS: tuple[tuple[float, float], ...] = ((3.0, 2.0), (3.0, -2.0))
 
 
-@dataclass(frozen=True)
-class NavigateTiming:
-    condition: str
-    goal: tuple[float, float]
-    run: RunResult
-    wall: float
-    """Wall seconds of the whole run (simulation, planning, voting)."""
-    primitive_duration: float
-    """Seconds of the library's longest primitive."""
-
-    @property
-    def real_time_factor(self) -> float:
-        return self.run.run_time / self.wall if self.wall > 0 else float("inf")
-
-    @property
-    def replan_max(self) -> float:
-        return float(self.run.details["adaptation"]["replan_time_max"])
-
-    @property
-    def replan_median(self) -> float:
-        return float(self.run.details["adaptation"]["replan_time_median"])
-
-
 def benchmark_navigate(
     library: Library,
     world: World,
@@ -63,25 +38,33 @@ def benchmark_navigate(
     goals: Sequence[tuple[float, float]] = GOALS,
     time_limit: float = 20.0,
     settings: NavigatorSettings | None = None,
-    on_run: Callable[[NavigateTiming], None] | None = None,
-) -> list[NavigateTiming]:
-    """Navigate every goal under every condition, each from a fresh copy of ``library``."""
-    timings = []
-    duration = max(c.exemplar.duration for c in library)
-    for name in conditions:
-        for goal in goals:
-            fresh = Library.from_dict(library.to_dict())
-            task = NavigationTask(world, library.robot, goal=goal, faults=FAULT_SETS[name], time_limit=time_limit)
-            start = time.perf_counter()
-            run = run_adaptive(task, fresh, settings)
-            timing = NavigateTiming(name, goal, run, time.perf_counter() - start, duration)
-            timings.append(timing)
-            if on_run is not None:
-                on_run(timing)
-    return timings
+    on_run: Callable[[TimedRun], None] | None = None,
+) -> list[TimedRun]:
+    """Navigate every goal under every condition, each from a fresh copy of ``library`` (copied inside the
+    timing: a few milliseconds against seconds of driving)."""
+    return time_runs(
+        lambda task: run_adaptive(task, Library.from_dict(library.to_dict()), settings),
+        world,
+        library.robot,
+        {name: FAULT_SETS[name] for name in conditions},
+        goals,
+        time_limit,
+        on_run,
+    )
 
 
-def document(timings: Sequence[NavigateTiming]) -> dict[str, Any]:
+def primitive_duration(library: Library) -> float:
+    """Seconds of the library's longest primitive: what one replanning step must beat."""
+    return max(c.exemplar.duration for c in library)
+
+
+def replan_times(timing: TimedRun) -> tuple[float, float]:
+    """The slowest and the median replanning step of a run, in seconds."""
+    adaptation = timing.run.details["adaptation"]
+    return float(adaptation["replan_time_max"]), float(adaptation["replan_time_median"])
+
+
+def document(timings: Sequence[TimedRun], duration: float) -> dict[str, Any]:
     """The runs of ``mplog bench navigate --output``: per run what the table prints, then the totals."""
     runs = [
         {
@@ -92,8 +75,8 @@ def document(timings: Sequence[NavigateTiming]) -> dict[str, Any]:
             "run_time": t.run.run_time,
             "wall": t.wall,
             "replans": t.run.details["adaptation"]["plans"],
-            "replan_max": t.replan_max,
-            "replan_median": t.replan_median,
+            "replan_max": replan_times(t)[0],
+            "replan_median": replan_times(t)[1],
         }
         for t in timings
     ]
@@ -102,8 +85,8 @@ def document(timings: Sequence[NavigateTiming]) -> dict[str, Any]:
         "runs": runs,
         "simulated": sim,
         "wall": wall,
-        "primitive_duration": max(t.primitive_duration for t in timings),
-        "slowest_replan": max(t.replan_max for t in timings),
+        "primitive_duration": duration,
+        "slowest_replan": max(replan_times(t)[0] for t in timings),
     }
 
 

@@ -31,9 +31,10 @@ def bench_mppi(
     from mplog.baseline.mppi import run_mppi
     from mplog.baseline.mppi.settings import MppiSettings
     from mplog.baseline.navigator import default_calibration
-    from mplog.bench.baseline import benchmark_baseline, document
+    from mplog.bench.baseline import document
     from mplog.bench.navigate import FAULT_SETS, GOALS
     from mplog.bench.record import write_bench
+    from mplog.bench.timed_runs import time_runs
     from mplog.progress import task
     from mplog.robot import Robot
     from mplog.world import World
@@ -43,7 +44,7 @@ def bench_mppi(
     calibration = default_calibration(bot)
     settings = MppiSettings.for_robot(bot, calibration.track_scale, batch_size=batch_size)
     with task("bench mppi (runs)", total=len(FAULT_SETS) * len(GOALS)) as advance:
-        timings = benchmark_baseline(
+        timings = time_runs(
             lambda t: run_mppi(
                 t,
                 localization=localization,

@@ -38,7 +38,15 @@ def bench_navigate(
 ) -> None:
     """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""
     from mplog.adapt.navigate import NavigatorSettings
-    from mplog.bench.navigate import FAULT_SETS, GOALS, NAVIGATE_TARGET_RTF, benchmark_navigate, document
+    from mplog.bench.navigate import (
+        FAULT_SETS,
+        GOALS,
+        NAVIGATE_TARGET_RTF,
+        benchmark_navigate,
+        document,
+        primitive_duration,
+        replan_times,
+    )
     from mplog.bench.record import write_bench
     from mplog.progress import task
     from mplog.world import World
@@ -58,16 +66,16 @@ def bench_navigate(
     )
     typer.echo("condition     goal      result   dist m  sim s  wall s  x real time  replans  replan max ms  median ms")
     for t in timings:
-        r = t.run
+        r, (replan_max, replan_median) = t.run, replan_times(t)
         typer.echo(
             f"{t.condition:12s}  ({t.goal[0]:g}, {t.goal[1]:g})  {'reached' if r.success else 'missed':7s}  "
             f"{r.distance_to_goal:6.2f}  {r.run_time:5.1f}  {t.wall:6.2f}  {t.real_time_factor:11.1f}  "
-            f"{r.details['adaptation']['plans']:7d}  {t.replan_max * 1e3:13.1f}  {t.replan_median * 1e3:9.1f}"
+            f"{r.details['adaptation']['plans']:7d}  {replan_max * 1e3:13.1f}  {replan_median * 1e3:9.1f}"
         )
     sim = sum(t.run.run_time for t in timings)
     wall = sum(t.wall for t in timings)
-    worst_replan = max(t.replan_max for t in timings)
-    duration = max(t.primitive_duration for t in timings)
+    worst_replan = max(replan_times(t)[0] for t in timings)
+    duration = primitive_duration(lib)
     rtf = sim / wall if wall > 0 else float("inf")
     replan_verdict = "met" if worst_replan < duration else "MISSED"
     typer.echo(
@@ -77,7 +85,8 @@ def bench_navigate(
     )
     if output is not None:
         library_name = str(library) if library is not None else "designed"
-        write_bench(output, "navigate", 1, {"library": library_name, "adapt": not no_adapt, **document(timings)})
+        body = {"library": library_name, "adapt": not no_adapt, **document(timings, duration)}
+        write_bench(output, "navigate", 1, body)
 
 
 @bench.command("consistency")
