@@ -34,7 +34,7 @@ def test_the_healthy_robot_reaches_both_lab_goals(goal):
     assert run.run_time < 12.0 and run.path_length < 1.1 * np.hypot(*goal)
     assert run.planner == "mppi" and run.details["recoveries"] == [] and run.estimate is None
     cycles = run.details["cycle_time"]
-    assert cycles["batch_size"] == 500 and cycles["cycles"] == len(run.commands)
+    assert cycles["batch_size"] == 500 and cycles["cycles"] == len(run.commands) - 1  # and the stop
 
 
 def test_the_goal_checker_stops_at_the_tasks_stop_tolerance(tmp_path):
@@ -61,7 +61,7 @@ def test_the_same_seed_gives_the_same_run_and_a_log_extract_can_read(tmp_path):
 
     with AnyReader([log]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/cmd_vel"] == len(first.commands) == counts["/mplog/localization"]
+    assert counts["/cmd_vel"] == len(first.commands) == counts["/mplog/localization"] + 1  # and the stop
     assert counts["/mplog/plan"] == len(first.details["plans"]) and counts["/ground_truth"] >= 90
 
 

@@ -14,6 +14,7 @@ from mplog.cli import app, main
 from mplog.errors import ConfigError, PlanningError
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
+from mplog.sim.rest import STOP_TIME
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
 
@@ -61,9 +62,9 @@ def test_the_healthy_robot_reaches_both_lab_goals(goal):
 def test_a_run_under_each_fault_ends_and_writes_a_valid_result(tmp_path, faults):
     task = _task((3.0, -2.0), time_limit=8.0, **faults)
     run = run_dwa(task)
-    assert run.end_reason in ENDINGS and run.run_time <= task.time_limit + 1e-6
+    assert run.end_reason in ENDINGS and run.run_time <= task.time_limit + STOP_TIME + 1e-6
     assert run.planner == "dwa" and run.faults == task.faults
-    assert len(run.commands) == run.details["cycles"] and run.details["plans"]
+    assert len(run.commands) == run.details["cycles"] + 1 and run.details["plans"]  # and the stop
     again = RunResult.load(run.save(tmp_path / "run.json"))
     for name in ("success", "distance_to_goal", "path_length", "run_time", "end_reason"):
         assert again.summary()[name] == run.summary()[name]
@@ -88,7 +89,7 @@ def test_runs_are_deterministic_and_write_a_log_extract_can_read(tmp_path):
 
     with AnyReader([log]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/cmd_vel"] == len(first.commands) == counts["/mplog/localization"]
+    assert counts["/cmd_vel"] == len(first.commands) == counts["/mplog/localization"] + 1  # and the stop
     assert counts["/mplog/plan"] == len(first.details["plans"]) and counts["/ground_truth"] >= 140
 
 

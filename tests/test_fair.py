@@ -104,6 +104,24 @@ def test_every_arm_of_a_trial_runs_under_the_same_rules() -> None:
     assert runs["dwa"].details["settings"]["dwa"]["xy_goal_tolerance"] == 0.1
 
 
+def test_every_navigator_is_judged_at_rest_after_the_same_stop() -> None:
+    """Ours, the DWA and MPPI on a task they cannot finish in 1 s: each stops at the time limit, sends a zero
+    twist there and is given the same STOP_TIME to come to rest, so no arm is judged mid-motion."""
+    from mplog.sim.rest import STOP_TIME
+
+    task = dataclasses.replace(LAB_TASK, goal=(3.0, 0.0), time_limit=1.0)
+    inputs = ArmInput(task, "ground-truth", designed_library(ROBOT).to_dict())
+    [runs] = run_trials([Trial("0", task, {})], ("ours-no-adapt", "dwa", "mppi"), inputs)
+    for arm, run in runs.items():
+        assert run.end_reason == "time limit", arm
+        assert run.run_time == pytest.approx(1.0 + STOP_TIME, abs=0.011), arm
+        last = run.commands.t[-1]
+        assert last == pytest.approx(1.0, abs=0.011) and run.commands.v[-1] == run.commands.w[-1] == 0.0, arm
+        assert np.all(run.commands.t[:-1] < last), arm
+        resting = run.trajectory.t >= run.trajectory.t[-1] - 0.1
+        assert np.ptp(run.trajectory.poses[resting, 0]) < 0.01, arm  # at rest by the end
+
+
 def test_wheel_odometry_is_the_same_for_every_method() -> None:
     """The localizer every arm gets integrates the encoders on the shipped calibration's track."""
     loc = localizer_for("wheel-odometry", LAB_TASK)

@@ -11,13 +11,13 @@ from adapt_helpers import observed_library
 from typer.testing import CliRunner
 
 from mplog.adapt.navigate import run_adaptive
-from mplog.adapt.verify import STOP_TIME
 from mplog.cli import app, main
 from mplog.errors import PlanningError
 from mplog.extraction import ExtractOptions, extract
 from mplog.localization import NoisyGroundTruth
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
+from mplog.sim.rest import STOP_TIME
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
 

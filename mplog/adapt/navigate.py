@@ -48,7 +48,7 @@ import numpy as np
 
 from mplog.adapt.consistency import DEFAULT_XY, DEFAULT_YAW, ConsistencySettings, ccdmp, end_pose_error
 from mplog.adapt.drive_model import fit_drive_model
-from mplog.adapt.verify import STOP_TIME, observed_primitive
+from mplog.adapt.verify import observed_primitive
 from mplog.adapt.voting import Case, VotingSettings, add_prediction, vote
 from mplog.errors import ConfigError, PlanningError
 from mplog.geometry import FloatArray, se2_compose
@@ -60,6 +60,7 @@ from mplog.planning.plan import Plan, PlanStep
 from mplog.planning.primitive_set import PrimitiveSet
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive
+from mplog.sim.rest import come_to_rest
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
@@ -195,12 +196,8 @@ def run_adaptive(
         end_reason, reached_at = _drive(
             task, library, settings, localizer, sim, costmap, penalty, state, run_log, on_progress
         )
-        state.sent.append((sim.time, 0.0, 0.0))
-        stop_from = sim.time
-        chunk = sim.step(0.0, 0.0, STOP_TIME)
+        stop_from = come_to_rest(sim, state.sent, run_log)
         if run_log is not None:
-            run_log.command(stop_from, 0.0, 0.0)
-            run_log.states(chunk)
             run_log.event(stop_from, {"kind": "end", "reason": end_reason})
     summary = _adaptation_summary(library, state, enabled_before, clusters_before)
     library.record("navigate", world=task.world.name, goal=list(task.goal), faults=task.faults.describe(), **summary)

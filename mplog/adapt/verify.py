@@ -29,11 +29,10 @@ from mplog.planning.plan import Plan
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.provenance import short
 from mplog.sim.record import SimRecord
+from mplog.sim.rest import come_to_rest
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
 
-STOP_TIME = 0.5
-"""Seconds of a zero command after the last step, for the robot to come to rest."""
 PLANNER = "open-loop"
 
 
@@ -141,8 +140,7 @@ def verify_plan(
         )
         if on_progress is not None:
             on_progress(step.duration)
-    sent.append((sim.time, 0.0, 0.0))
-    sim.step(0.0, 0.0, STOP_TIME)
+    come_to_rest(sim, sent)
     t, v, w = (np.array(c) for c in zip(*sent, strict=True))
     if log is not None:
         _write_log(log, task, plan, sim.record, sent)

@@ -46,6 +46,7 @@ from mplog.geometry import FloatArray
 from mplog.localization import LOCALIZATIONS, GroundTruth, Localizer, WheelOdometryLocalizer, localizer_for
 from mplog.odometry.wheel import WheelOdometry
 from mplog.planning.costmap import Costmap
+from mplog.sim.rest import come_to_rest
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
@@ -148,11 +149,13 @@ def run_dwa(
             chunk = sim.step(cycle.v, cycle.w * scale, min(period, task.time_limit - t))
             odometry.update(chunk)
             record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
+        cycles = len(sent)
+        come_to_rest(sim, sent, run_log)
 
     t_sent, v_sent, w_sent = np.array(sent, dtype=float).reshape(-1, 3).T
     details = {
         "outcome": end_reason,
-        "cycles": len(sent),
+        "cycles": cycles,
         "cycle_time": {"mean": float(np.mean(cycle_times or [0.0])), "max": float(np.max(cycle_times or [0.0]))},
         "plans": plans,
         "local_planner_failures": navigator.local_failures,

@@ -37,6 +37,7 @@ from mplog.geometry import FloatArray
 from mplog.localization import LidarLocalizer, Localizer, localizer_for
 from mplog.odometry.wheel import WheelOdometry
 from mplog.planning.costmap import Costmap
+from mplog.sim.rest import come_to_rest
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands, Trajectory
 
@@ -139,6 +140,8 @@ def run_mppi(
             chunk = sim.step(cycle.v, cycle.w * scale, min(cycle.period, task.time_limit - t))
             odometry.update(chunk)
             record_cycle(run_log, on_progress, t, cycle.v, cycle.w, pose, chunk, sim.time - t)
+        cycles = len(sent)
+        come_to_rest(sim, sent, run_log)
 
     t_sent, v_sent, w_sent = np.array(sent, dtype=float).reshape(-1, 3).T
     estimate = None
@@ -146,7 +149,7 @@ def run_mppi(
         estimate = Trajectory(np.array([b[0] for b in believed]), np.stack([b[1] for b in believed]))
     details = {
         "outcome": end_reason,
-        "cycles": len(sent),
+        "cycles": cycles,
         "cycle_time": cycle_time_summary(wall_times, cpu_times, settings.batch_size, settings.time_steps),
         "plans": plans,
         "controller_failures": navigator.controller_failures,
