@@ -41,7 +41,7 @@ def benchmark_navigate(
     on_run: Callable[[TimedRun], None] | None = None,
 ) -> list[TimedRun]:
     """Navigate every goal under every condition, each from a fresh copy of ``library`` (copied inside the
-    timing: a few milliseconds against seconds of driving)."""
+    timing: about 2 ms for the designed library, against tenths of a second of wall time a run)."""
     return time_runs(
         lambda task: run_adaptive(task, Library.from_dict(library.to_dict()), settings),
         world,
@@ -66,27 +66,29 @@ def replan_times(timing: TimedRun) -> tuple[float, float]:
 
 def document(timings: Sequence[TimedRun], duration: float) -> dict[str, Any]:
     """The runs of ``mplog bench navigate --output``: per run what the table prints, then the totals."""
-    runs = [
-        {
-            "condition": t.condition,
-            "goal": list(t.goal),
-            "success": t.run.success,
-            "distance_to_goal": t.run.distance_to_goal,
-            "run_time": t.run.run_time,
-            "wall": t.wall,
-            "replans": t.run.details["adaptation"]["plans"],
-            "replan_max": replan_times(t)[0],
-            "replan_median": replan_times(t)[1],
-        }
-        for t in timings
-    ]
+    runs = []
+    for t in timings:
+        replan_max, replan_median = replan_times(t)
+        runs.append(
+            {
+                "condition": t.condition,
+                "goal": list(t.goal),
+                "success": t.run.success,
+                "distance_to_goal": t.run.distance_to_goal,
+                "run_time": t.run.run_time,
+                "wall": t.wall,
+                "replans": t.run.details["adaptation"]["plans"],
+                "replan_max": replan_max,
+                "replan_median": replan_median,
+            }
+        )
     sim, wall = sum(t.run.run_time for t in timings), sum(t.wall for t in timings)
     return {
         "runs": runs,
         "simulated": sim,
         "wall": wall,
         "primitive_duration": duration,
-        "slowest_replan": max(replan_times(t)[0] for t in timings),
+        "slowest_replan": max(r["replan_max"] for r in runs),
     }
 
 

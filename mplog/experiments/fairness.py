@@ -4,11 +4,12 @@
 - One stop rule: every navigator stops when its own localization puts it within the task's ``stop_tolerance``;
   success is judged on the true end pose within ``xy_tolerance`` and no collision (``RunResult.success``).
 - One localization kind for every arm (``RunResult.localization``).
-- One compute-time accounting (``COMPUTE_TIME``): every navigator's simulation holds still while it computes
-  (ours plans between primitives, move_base computes a control cycle between control periods), so a slow
-  planner never pays in simulated time and a fast one gains nothing. Wall time is reported beside it.
-- One ending (``ENDING``): every run, whoever drives and however it stops, ends with the same zero twist held
-  ``STOP_TIME`` (``mplog.sim.rest``), so every arm is judged at rest.
+- One compute-time accounting (``STATED_RULES["compute_time"]``): every navigator's simulation holds still
+  while it computes (ours plans between primitives, move_base computes a control cycle between control
+  periods), so a slow planner never pays in simulated time and a fast one gains nothing. Wall time is reported
+  beside it.
+- One ending (``STATED_RULES["ending"]``): every run, whoever drives and however it stops, ends with the same
+  zero twist held ``STOP_TIME`` (``mplog.sim.rest``), so every arm is judged at rest.
 """
 
 from __future__ import annotations
@@ -19,8 +20,11 @@ from typing import Any
 from mplog.sim.rest import STOP_TIME
 from mplog.sim.run_result import RunResult
 
-COMPUTE_TIME = "the simulation holds still while a method computes"
-ENDING = f"every run ends with a zero twist held {STOP_TIME:g} s and is judged at rest"
+STATED_RULES = {
+    "compute_time": "the simulation holds still while a method computes",
+    "ending": f"every run ends with a zero twist held {STOP_TIME:g} s and is judged at rest",
+}
+"""The rules every experiment's record and report state in words, beside the numbers its arms share."""
 RULES = ("world", "start", "goal", "faults", "time_limit", "xy_tolerance", "stop_tolerance", "localization", "seed")
 """What every arm of one scenario must share, as each run reports it."""
 

@@ -31,7 +31,7 @@ from mplog.defaults import DEFAULT_ARMS, HARD_FAMILIES, HARD_WORLDS
 from mplog.errors import InputError
 from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
 from mplog.experiments.clearance import closest_approach
-from mplog.experiments.fairness import COMPUTE_TIME, ENDING, RULES, check_same_rules, rules_of
+from mplog.experiments.fairness import RULES, STATED_RULES, check_same_rules, rules_of
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.runner import Trial, check_localization, run_row, run_trials
 from mplog.experiments.scenarios import (
@@ -130,8 +130,7 @@ class HardSettings:
             "localization": self.localization,
             "stop_tolerance": self.stop_tolerance,
             "xy_tolerance": self.xy_tolerance,
-            "compute_time": COMPUTE_TIME,
-            "ending": ENDING,
+            **STATED_RULES,
         }
 
 

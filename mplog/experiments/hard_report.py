@@ -177,9 +177,9 @@ def _rules_sentence(rules: dict[str, Any]) -> str:
     return (
         "Rules, the same for every arm (checked on every run's own record): the same world, start, goal, faults, "
         f"time limit and seed; localization {loc}; each arm stops when its own localization puts it within "
-        f"{rules['stop_tolerance']:g} m of the goal; {rules['compute_time']}; {rules['ending']}. Success: the true "
-        "end pose within "
-        f"{rules['xy_tolerance']:g} m of the goal and no contact with an obstacle on the way."
+        f"{rules['stop_tolerance']:g} m of the goal; {rules['compute_time']}; {rules['ending']}. "
+        f"Success: the true end pose within {rules['xy_tolerance']:g} m of the goal and no contact with an "
+        "obstacle on the way."
     )
 
 

@@ -42,7 +42,7 @@ import numpy as np
 from mplog.defaults import METHOD_ARMS
 from mplog.errors import InputError
 from mplog.experiments.arms import ARMS, ArmInput, parse_arms
-from mplog.experiments.fairness import COMPUTE_TIME, ENDING
+from mplog.experiments.fairness import STATED_RULES
 from mplog.experiments.figures import arm_label, plot_suite
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.report_parts import arms_sentence, heading, library_time, outcome_mark
@@ -186,8 +186,7 @@ def _write(
         "localization": settings.localization,
         "xy_tolerance": settings.xy_tolerance,
         "stop_tolerance": settings.stop_tolerance,
-        "compute_time": COMPUTE_TIME,
-        "ending": ENDING,
+        **STATED_RULES,
         "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": {
             **healthy.to_dict(),
@@ -368,9 +367,8 @@ def _scenarios_sentence(body: dict[str, Any]) -> str:
         f"{draws['torque_range'][0]:g} to {draws['torque_range'][1]:g}. Localization: "
         + describe_localization(body["localization"])
         + f". Every arm stops when its own localization puts it within {body['stop_tolerance']:g} m of the "
-        f"goal; {body['compute_time']}; {body['ending']}. Success: ending within {tol:g} m of the goal (true pose) "
-        "without touching "
-        "an obstacle."
+        f"goal; {body['compute_time']}; {body['ending']}. "
+        f"Success: ending within {tol:g} m of the goal (true pose) without touching an obstacle."
     )
 
 

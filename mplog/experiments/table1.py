@@ -32,7 +32,7 @@ import numpy as np
 from mplog.defaults import METHOD_ARMS
 from mplog.errors import InputError
 from mplog.experiments.arms import ARMS, ArmInput, parse_arms
-from mplog.experiments.fairness import COMPUTE_TIME, ENDING
+from mplog.experiments.fairness import STATED_RULES
 from mplog.experiments.figures import arm_label, plot_condition_paths, plot_condition_wheels
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.report_parts import arms_sentence, heading, library_time
@@ -216,8 +216,7 @@ def _write(
         "xy_tolerance": settings.xy_tolerance,
         "stop_tolerance": settings.stop_tolerance,
         "localization": settings.localization,
-        "compute_time": COMPUTE_TIME,
-        "ending": ENDING,
+        **STATED_RULES,
         "arms": {arm: ARMS[arm].description for arm in settings.arms},
         "library": _library_doc(healthy),
         "rows": rows,
@@ -394,9 +393,9 @@ def _rules_sentence(body: dict[str, Any]) -> str:
     return (
         f"Runs: from the origin facing +x in `{body['world']}`, {body['time_limit']:g} s limit for every arm, "
         f"each stops when its own localization puts it within {body['stop_tolerance']:g} m of the goal; "
-        f"{body['compute_time']}; {body['ending']}. Success (Result 1) = ending within {tol:g} m of the goal "
-        "(true pose) without "
-        f"touching an obstacle. Localization: {describe_localization(body['localization'])}"
+        f"{body['compute_time']}; {body['ending']}. "
+        f"Success (Result 1) = ending within {tol:g} m of the goal (true pose) without touching an obstacle. "
+        f"Localization: {describe_localization(body['localization'])}"
         + (", so only the planners differ." if body["localization"] == "ground-truth" else ".")
         + " Each cell is **paper / mplog** (the paper ran ours and move_base only); the paper's Result column marks "
         "runs that ended up to 0.77 m away as successes, here only those within the tolerance count."
