@@ -14,7 +14,7 @@ import numpy as np
 
 from mplog.baseline.calibration import default_calibration
 from mplog.baseline.navigator import Localization, run_dwa
-from mplog.bench.timed_runs import TimedRun, time_runs
+from mplog.bench.timed_runs import TimedRun, time_runs, totals
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.world import World
@@ -48,12 +48,7 @@ def document(timings: Sequence[TimedRun], period: float) -> dict[str, Any]:
     then the totals, and where the runs kept every cycle's time (MPPI) their pooled median and 99th percentile."""
     runs = [
         {
-            "condition": t.condition,
-            "goal": list(t.goal),
-            "success": t.run.success,
-            "distance_to_goal": t.run.distance_to_goal,
-            "run_time": t.run.run_time,
-            "wall": t.wall,
+            **t.record(),
             "end_reason": t.run.end_reason,
             "cycle_time": {k: v for k, v in t.run.details["cycle_time"].items() if not k.endswith("_seconds")},
         }
@@ -62,8 +57,7 @@ def document(timings: Sequence[TimedRun], period: float) -> dict[str, Any]:
     body: dict[str, Any] = {
         "runs": runs,
         "period": period,
-        "simulated": sum(t.run.run_time for t in timings),
-        "wall": sum(t.wall for t in timings),
+        **totals(timings),
         "slowest_cycle": slowest_cycle(timings),
     }
     if all("cpu_seconds" in t.run.details["cycle_time"] for t in timings):

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
-from mplog.bench.timed_runs import TimedRun, time_runs
+from mplog.bench.timed_runs import TimedRun, time_runs, totals
 from mplog.primitives.library import Library
 from mplog.sim.faults import Faults
 from mplog.world import World
@@ -71,22 +71,15 @@ def document(timings: Sequence[TimedRun], duration: float) -> dict[str, Any]:
         replan_max, replan_median = replan_times(t)
         runs.append(
             {
-                "condition": t.condition,
-                "goal": list(t.goal),
-                "success": t.run.success,
-                "distance_to_goal": t.run.distance_to_goal,
-                "run_time": t.run.run_time,
-                "wall": t.wall,
+                **t.record(),
                 "replans": t.run.details["adaptation"]["plans"],
                 "replan_max": replan_max,
                 "replan_median": replan_median,
             }
         )
-    sim, wall = sum(t.run.run_time for t in timings), sum(t.wall for t in timings)
     return {
         "runs": runs,
-        "simulated": sim,
-        "wall": wall,
+        **totals(timings),
         "primitive_duration": duration,
         "slowest_replan": max(r["replan_max"] for r in runs),
     }

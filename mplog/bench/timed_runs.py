@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
@@ -24,6 +25,22 @@ class TimedRun:
     @property
     def real_time_factor(self) -> float:
         return self.run.run_time / self.wall if self.wall > 0 else float("inf")
+
+    def record(self) -> dict[str, Any]:
+        """What every bench's JSON gives of a run, before its navigator's own timings."""
+        return {
+            "condition": self.condition,
+            "goal": list(self.goal),
+            "success": self.run.success,
+            "distance_to_goal": self.run.distance_to_goal,
+            "run_time": self.run.run_time,
+            "wall": self.wall,
+        }
+
+
+def totals(timings: Sequence[TimedRun]) -> dict[str, float]:
+    """Simulated and wall seconds of all the runs."""
+    return {"simulated": sum(t.run.run_time for t in timings), "wall": sum(t.wall for t in timings)}
 
 
 def time_runs(
