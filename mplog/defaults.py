@@ -31,6 +31,10 @@ LOCALIZATIONS = ("ground-truth", "wheel-odometry", "kiss-icp")
 """What ``mplog.localization.localizer_for`` builds: the simulator's pose, wheel odometry, KISS-ICP on the
 simulated VLP-16."""
 
+EXTRACT_LOCALIZATIONS = ("auto", "kiss-icp", "wheel-odometry", "fused")
+"""Where an extracted trajectory comes from (``mplog.odometry.source``): ``kiss-icp`` and ``wheel-odometry``
+mean what they mean to a navigator; ``fused`` is the lidar with the wheel odometry as its prior."""
+
 # Clustering (mplog.primitives.cluster.ClusterSettings).
 CLUSTER_METHODS = ("auto", "exact", "two-stage")
 TWO_STAGE_ABOVE = 2000

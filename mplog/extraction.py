@@ -10,6 +10,12 @@ times (``io.clock``): sound stamps time the messages, zero, frozen or foreign on
 times with a note. ``clock="header"`` and ``clock="receive"`` force one for every topic; messages
 without a header (``geometry_msgs/Twist``) always take their receive time.
 
+The trajectory's source is ``options.localization`` (``mplog.odometry.source``): lidar odometry alone, the
+wheel odometry as it is, or both fused (the lidar with the odometry as its prior), ``auto`` choosing from
+what the bag holds; a planar lidar's scans are registered by ``mplog.odometry.planar``, a 3D lidar's by
+``mplog.odometry.lidar``. Where the bag has wheel odometry the lidar's trajectory is compared with it, and
+where the mounting had to be assumed, the motion is checked against it (notes say what was found).
+
 Commands are taken as the robot's base controller executes them: a command not followed by another
 within ``command_timeout`` stops the robot (``Commands.with_timeout``). A scan stamped before the scan
 received before it (it arrived late, out of order) is skipped and counted.
@@ -34,23 +40,25 @@ from mplog.io.bag import Bag, TopicInfo, open_bag, resolve_bag_path
 from mplog.io.clock import ClockChoice, choose_clocks
 from mplog.io.jsonfile import write_document
 from mplog.io.map_files import save_map
-from mplog.io.messages import LASER_SCAN, ODOMETRY, TWIST, message_time, transforms_of
+from mplog.io.messages import LASER_SCAN, ODOMETRY, TWIST, message_time
 from mplog.io.pointcloud import Scan, scan_decoder
 from mplog.io.results_mcap import write_results_mcap
-from mplog.io.series import SeriesCollector
+from mplog.io.series import SeriesCollector, read_poses
 from mplog.io.side_data import SIDE_FILES, SideData, read_joint_states_and_truth, write_side_files
 from mplog.io.topics import (
     TopicChoice,
     choose_command_topic,
+    choose_odometry_topic,
     choose_pose_topic,
     choose_scan_topic,
-    tf_static_topic,
 )
 from mplog.io.tum import write_tum
-from mplog.odometry.extrinsic import static_extrinsic
+from mplog.odometry.extrinsic import Mounting, read_mounting
 from mplog.odometry.ground import Ground, estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
 from mplog.odometry.occupancy import MapConfig, OccupancyMapper
+from mplog.odometry.planar import MIN_BEAMS, PlanarConfig, PlanarOdometry
+from mplog.odometry.source import SourceChoice, agreement, choose_source, mounting_notes
 from mplog.odometry.trajectory import (
     base_to_sensor,
     pitch_of,
@@ -91,8 +99,10 @@ class ExtractOptions:
     cmd_topic: str | None = None
     pose_topic: str | None = None
     """A localization to use instead of lidar odometry (Odometry, PoseStamped, PoseWithCovarianceStamped)."""
+    localization: str = "auto"
+    """The trajectory's source: ``auto``, ``kiss-icp``, ``wheel-odometry`` or ``fused`` (``mplog.odometry.source``)."""
     extrinsic: tuple[float, float, float, float, float, float] | None = None
-    """base_link -> sensor as x y z roll pitch yaw; overrides /tf_static."""
+    """base_link -> sensor as x y z roll pitch yaw; overrides /tf_static and /tf."""
     base_frame: str = "base_link"
     clock: str = "auto"
     command_timeout: float = COMMAND_TIMEOUT
@@ -104,6 +114,7 @@ class ExtractOptions:
     yaw error worse). The sensor trajectory and the map use the raw poses; a given localization
     (``pose_topic``) is taken as it is."""
     odometry: OdometryConfig = field(default_factory=OdometryConfig)
+    planar: PlanarConfig = field(default_factory=PlanarConfig)
     map: MapConfig = field(default_factory=MapConfig)
     primitives: ExtractConfig = field(default_factory=ExtractConfig)
 
@@ -158,12 +169,18 @@ class _Extraction:
         self.scan_choice: TopicChoice | None = None
         self.cmd_choice: TopicChoice | None = None
         self.pose_choice: TopicChoice | None = None
+        self.odom_choice: TopicChoice | None = None
+        self.source = SourceChoice("kiss-icp", "auto", "")
+        self.wheel_odometry: Trajectory | None = None
+        """The wheel odometry's base trajectory, where the bag has one and the lidar makes the trajectory."""
         self.clocks: dict[str, ClockChoice] = {}
         self.extrinsic: FloatArray | None = None
         self.extrinsic_source = ""
-        self.transforms: list[tuple[str, str, FloatArray]] = []
+        self.mounting = Mounting([], [])
         self.counts: Counter[str] = Counter()
         self.odometry_stats: OdometryStats | None = None
+        self.agreement: dict[str, Any] | None = None
+        self.matcher = ""
 
     # --- topics and the extrinsic -------------------------------------------------------------
     def choose_topics(self) -> None:
@@ -173,17 +190,20 @@ class _Extraction:
         self.scan_choice = choose_scan_topic(bag, opts.scan_topic)
         self.cmd_choice = choose_command_topic(bag, opts.cmd_topic)
         self.pose_choice = choose_pose_topic(bag, opts.pose_topic) if opts.pose_topic else None
-        if self.scan_choice is None and self.pose_choice is None:
+        self.odom_choice = None if opts.pose_topic else choose_odometry_topic(bag)
+        if self.scan_choice is None and self.pose_choice is None and self.odom_choice is None:
             listing = ", ".join(f"{t.name} ({t.msgtype})" for t in bag.topics.values())
             raise BagError(
                 f"{bag.path}: no lidar topic (sensor_msgs/PointCloud2, velodyne_msgs/VelodyneScan or "
                 f"sensor_msgs/LaserScan) to run odometry on; the bag has {listing}; to use an existing "
                 "localization name it with --pose-topic"
             )
+        self._choose_source()
         for role, choice in (("scans", self.scan_choice), ("commands", self.cmd_choice)):
             if choice is not None and choice.others and not choice.by_motion:
                 self.notes.append(choice.note(role))
         self.clocks = choose_clocks(bag, self.timed_topics(), opts.clock)
+        self.notes.append(f"trajectory: {self.source.source}, {self.source.reason}")
         for name, clock in self.clocks.items():
             if opts.clock == "auto" and clock.clock == "receive" and name in bag.topics and _has_header(bag, name):
                 self.notes.append(
@@ -206,11 +226,21 @@ class _Extraction:
                 raise InputError("--extrinsic needs six finite numbers: x y z roll pitch yaw")
             self.extrinsic = se3_from_xyz_rpy(values[:3], values[3:])
             self.extrinsic_source = "--extrinsic"
-        elif (tf := tf_static_topic(bag)) is not None:
-            for i, (_, _, msg) in enumerate(self.bag.messages([tf.name])):
-                self.transforms.extend(transforms_of(msg))
-                if i + 1 >= tf.count:
-                    break
+        else:
+            self.mounting = read_mounting(bag)
+
+    def _choose_source(self) -> None:
+        """The trajectory's source; the wheel odometry taken as it is becomes the given localization."""
+        scans, odom = self.scan_choice, self.odom_choice
+        self.source = choose_source(
+            self.options.localization,
+            scans.topic.name if scans else None,
+            scans is not None and scans.topic.msgtype == LASER_SCAN,
+            odom.topic.name if odom else None,
+            self.options.pose_topic,
+        )
+        if self.source.source == "wheel-odometry":
+            self.pose_choice = odom
 
     def command_candidates(self) -> list[TopicInfo]:
         """The command topics to read: the chosen one, or all where the motion is to decide."""
@@ -221,7 +251,8 @@ class _Extraction:
         return [self.cmd_choice.topic, *(self.bag.topics[name] for name in self.cmd_choice.others)]
 
     def timed_topics(self) -> list[TopicInfo]:
-        chosen = [c.topic for c in (self.scan_choice, self.pose_choice) if c is not None]
+        chosen = [c.topic for c in (self.scan_choice, self.pose_choice, self.odom_choice) if c is not None]
+        chosen = list({t.name: t for t in chosen}.values())
         return [*chosen, *self.command_candidates()]
 
     def clock_of(self, topic: str) -> str:
@@ -267,14 +298,15 @@ class _Extraction:
     def resolve_extrinsic(self, sensor_frame: str) -> FloatArray:
         """base_T_sensor, fixed at the first scan (whose frame names the sensor)."""
         if self.extrinsic is None:
-            found = static_extrinsic(self.transforms, self.options.base_frame, sensor_frame) if sensor_frame else None
+            found = self.mounting.extrinsic(self.options.base_frame, sensor_frame) if sensor_frame else None
             if found is not None:
-                self.extrinsic, self.extrinsic_source = found, "/tf_static"
+                self.extrinsic, self.extrinsic_source = found
             else:
                 self.extrinsic, self.extrinsic_source = np.eye(4), "assumed identity"
                 self.notes.append(
-                    f"no {self.options.base_frame} -> {sensor_frame or '(unnamed frame)'} transform in /tf_static: "
-                    "the sensor is taken to sit at base_link; give --extrinsic x y z roll pitch yaw if it does not"
+                    f"no {self.options.base_frame} -> {sensor_frame or '(unnamed frame)'} transform in /tf_static or "
+                    f"/tf: the sensor is taken to sit at {self.options.base_frame}, facing forward; give --extrinsic "
+                    "x y z roll pitch yaw if it does not"
                 )
         return self.extrinsic
 
@@ -297,6 +329,8 @@ class _Extraction:
                 raise BagError(f"{self.pose_choice.topic.name}: {len(pose_t)} pose(s); a trajectory needs two")
             given = planar(pose_t, pose_m)
             alongside = []
+        else:
+            self._read_wheel_odometry()
         passed = self._scan_pass(small, alongside, given)
         base_t_sensor = self.extrinsic if self.extrinsic is not None else np.eye(4)
         if given is None:
@@ -314,6 +348,7 @@ class _Extraction:
 
         start = time.perf_counter()
         commands = self.decide_commands(small, trajectory)
+        self._cross_check(trajectory, commands)
         primitives, mp_stats = None, None
         if commands is not None:
             self._check_overlap(commands, trajectory)
@@ -337,6 +372,32 @@ class _Extraction:
             SideData(commands, speeds, truth),
         )
 
+    def _read_wheel_odometry(self) -> None:
+        """The wheel odometry's trajectory, for the lidar's prior (fused) and to compare the lidar with."""
+        if self.odom_choice is None:
+            return
+        topic = self.odom_choice.topic
+        t, poses = read_poses(self.bag, topic, self.clock_of(topic.name))
+        if len(t) >= 2:
+            self.wheel_odometry = planar(t, poses)
+
+    def _cross_check(self, trajectory: Trajectory, commands: Commands | None) -> None:
+        """What the wheel odometry says of the lidar's trajectory, and the motion of an assumed mounting."""
+        if self.wheel_odometry is not None and self.source.source in ("kiss-icp", "fused"):
+            found = agreement(trajectory, self.wheel_odometry)
+            if found is not None:
+                self.agreement = found.to_dict()
+                self.notes.append(found.note(self.source.source))
+        if self.extrinsic_source == "assumed identity" and self.source.source in ("kiss-icp", "fused"):
+            self.notes.extend(mounting_notes(trajectory, commands, "assumed mounting (the lidar at the base, facing forward)"))
+
+    def _make_odometry(self, planar_scans: bool, base_t_sensor: FloatArray) -> LidarOdometry | PlanarOdometry:
+        """The lidar odometry of the chosen source, once the first scan has named the sensor."""
+        prior = self.wheel_odometry if self.source.source == "fused" else None
+        if planar_scans:
+            return PlanarOdometry(self.options.planar, base_t_sensor, prior)
+        return LidarOdometry(self.options.odometry, prior, base_t_sensor)
+
     def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
         """Stream the scans (and the small topics alongside): odometry unless a trajectory is given, and the map."""
         if self.scan_choice is None:
@@ -345,7 +406,7 @@ class _Extraction:
         topic_name, total = self.scan_choice.topic.name, self.scan_choice.topic.count
         decode = scan_decoder(self.scan_choice.topic.msgtype)
         planar = self.scan_choice.topic.msgtype == LASER_SCAN
-        odometry = LidarOdometry(opts.odometry) if given is None else None
+        odometry: LidarOdometry | PlanarOdometry | None = None
         mapper: OccupancyMapper | None = None
         times: list[float] = []
         poses: list[FloatArray] = []
@@ -370,6 +431,7 @@ class _Extraction:
                     # A planar lidar sees no floor: its points are all obstacles, none is left out as floor.
                     ground = Ground(base_t_sensor, 0.0) if planar else estimate_ground(scan.points, base_t_sensor)
                     mapper = OccupancyMapper(ground, opts.map, planar=planar)
+                    odometry = self._make_odometry(planar, base_t_sensor) if given is None else None
                 if odometry is not None:
                     registered = odometry.register(scan, None if planar else mapper.ground)
                     tick = self.timer.add("odometry", tick)
@@ -392,8 +454,10 @@ class _Extraction:
                 tick = self.timer.add("map", tick)
                 advance(1, rate=f"{index / max(sum(self.timer.seconds.values()), 1e-9):.1f} scans/s")
         self.counts["scans"] = index
-        if odometry is not None:
-            self._odometry_notes(odometry.stats, index, topic_name)
+        if given is None:
+            self._odometry_notes(odometry.stats if odometry else OdometryStats(), index, topic_name, planar)
+            if isinstance(odometry, PlanarOdometry):
+                self.matcher = odometry.matcher_name
         if self.counts["points_dropped"]:
             self.notes.append(f"{self.counts['points_dropped']} NaN or infinite points dropped")
         if self.counts["late_scans"]:
@@ -401,12 +465,13 @@ class _Extraction:
                 f"{topic_name}: {self.counts['late_scans']} scans skipped: stamped at or before the scan received "
                 "before them (they arrived late, out of order, or repeat a stamp)"
             )
-        if odometry is None:
+        if given is not None:
             return _ScanPass(None, None, mapper)
         return _ScanPass(np.asarray(times), np.stack(poses), mapper)
 
-    def _odometry_notes(self, stats: OdometryStats, read: int, topic: str) -> None:
+    def _odometry_notes(self, stats: OdometryStats, read: int, topic: str, planar_scans: bool) -> None:
         self.odometry_stats = stats
+        least = MIN_BEAMS if planar_scans else MIN_POINTS
         if stats.scans < 2:
             late = self.counts["late_scans"]
             why = (
@@ -417,7 +482,7 @@ class _Extraction:
             )
             raise BagError(
                 f"{topic}: {read} scan(s), {stats.scans} usable; lidar odometry needs at least two "
-                f"(scans with fewer than {MIN_POINTS} points in range are skipped){why}"
+                f"(scans with fewer than {least} points in range are skipped){why}"
             )
         for reason, what in (
             ("equal_times", "all their points share one time"),
@@ -428,7 +493,7 @@ class _Extraction:
             if n:
                 self.notes.append(f"{n} of {stats.scans} scans registered without deskewing: {what}")
         if stats.too_few_points:
-            self.notes.append(f"{stats.too_few_points} scans skipped: fewer than {MIN_POINTS} points in range")
+            self.notes.append(f"{stats.too_few_points} scans skipped: fewer than {least} points in range")
 
     def _check_overlap(self, commands: Commands, trajectory: Trajectory) -> None:
         if len(commands) == 0:
@@ -461,7 +526,8 @@ class _Extraction:
             "topics": self._topics_doc(),
             "clock": opts.clock,
             "clocks": {name: clock.to_dict() for name, clock in self.clocks.items()},
-            "localization": "given" if self.pose_choice else "kiss-icp",
+            "localization": self.source.source,
+            "localization_choice": self._localization_doc(),
             "smooth_seconds": 0.0 if self.pose_choice else opts.smooth,
             "extrinsic": {"source": self.extrinsic_source or "assumed identity", "xyz": xyz, "quaternion_xyzw": quat},
             "trajectory": _trajectory_doc(trajectory),
@@ -480,6 +546,15 @@ class _Extraction:
         summary["notes"] = self.notes
         summary["mplog_version"] = __version__
         return summary
+
+    def _localization_doc(self) -> dict[str, Any]:
+        """Which source and why, the wheel odometry's topic, the planar matcher, and how lidar and odometry agree."""
+        doc: dict[str, Any] = self.source.to_dict()
+        doc["odometry_topic"] = self.odom_choice.topic.name if self.odom_choice else None
+        if self.matcher:
+            doc["planar_matcher"] = self.matcher
+        doc["against_wheel_odometry"] = self.agreement
+        return doc
 
     def _topics_doc(self) -> dict[str, Any]:
         return {

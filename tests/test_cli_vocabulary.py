@@ -9,7 +9,8 @@ import pytest
 from typer.main import get_command
 from typer.testing import CliRunner
 
-from mplog.cli import app, main
+from mplog.cli import app, main, options
+from mplog.defaults import EXTRACT_LOCALIZATIONS
 from mplog.localization import LOCALIZATIONS
 
 RETIRED = {
@@ -23,7 +24,6 @@ SHARED = (
     "--goal-yaw",
     "--time-limit",
     "--resolution",
-    "--localization",
     "--consistency-xy",
     "--consistency-yaw",
     "--fault",
@@ -98,8 +98,23 @@ def test_goals_are_x_y_everywhere() -> None:
     assert {p.nargs for _, p in OPTIONS["--goal"]} == {2}  # type: ignore[attr-defined]
 
 
+LOG_COMMANDS = {"mplog extract", "mplog report", "mplog fleet extract"}
+"""Commands that take a trajectory from a log: their --localization adds fused and auto to a navigator's sources."""
+
+
 def test_the_localization_vocabulary_is_the_library_s() -> None:
-    assert {p.metavar for _, p in OPTIONS["--localization"]} == {"|".join(LOCALIZATIONS)}  # type: ignore[attr-defined]
+    for where, param in OPTIONS["--localization"]:
+        values = EXTRACT_LOCALIZATIONS if where in LOG_COMMANDS else LOCALIZATIONS
+        assert param.metavar == "|".join(values), where  # type: ignore[attr-defined]
+    assert set(EXTRACT_LOCALIZATIONS) & set(LOCALIZATIONS) == {"kiss-icp", "wheel-odometry"}
+
+
+@pytest.mark.parametrize("logs", [True, False])
+def test_localization_reads_the_same_in_every_command_of_its_kind(logs: bool) -> None:
+    kind = [p for where, p in OPTIONS["--localization"] if (where in LOG_COMMANDS) == logs]
+    assert len(kind) >= 2 if not logs else len(kind) == len(LOG_COMMANDS)
+    shared = options.LOG_LOCALIZATION if logs else options.LOCALIZATION
+    assert {(p.help, p.default) for p in kind} == {(shared.help, shared.default)}  # type: ignore[attr-defined]
 
 
 def test_flags_show_no_value_and_refuse_one(monkeypatch, capsys) -> None:

@@ -55,6 +55,7 @@ def extract(
     clock: str = options.CLOCK,
     extrinsic: options.Extrinsic | None = options.EXTRINSIC,
     base_frame: str = options.BASE_FRAME,
+    localization: str = options.LOG_LOCALIZATION,
 ) -> None:
     """Recover the trajectory (KISS-ICP), the occupancy map and the motion primitives of a bag."""
     from mplog.errors import InputError
@@ -72,7 +73,7 @@ def extract(
     if not map_max_height > map_min_height:
         raise InputError("--map-max-height must be above --map-min-height")
     settings = ExtractOptions(
-        **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame),
+        **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame, localization),
         smooth=smooth,
         odometry=OdometryConfig(voxel_size=voxel_size, deskew=not no_deskew, threads=threads),
         map=MapConfig(resolution=resolution, min_height=map_min_height, max_height=map_max_height),

@@ -40,6 +40,7 @@ def fleet_extract(
     bootstrap: Annotated[int, typer.Option("--bootstrap", help="Bootstrap refits behind each uncertainty.")] = 200,
     robot: str = options.ROBOT,
     seed: int = options.SEED,
+    localization: str = options.LOG_LOCALIZATION,
 ) -> None:
     """Extract and estimate every new or changed log, one Dask task per log; logs already done are skipped."""
     from mplog.errors import InputError
@@ -51,8 +52,9 @@ def fleet_extract(
     if bootstrap < 10:
         raise InputError(f"--bootstrap {bootstrap}: give at least 10 refits")
     Robot.load(robot)
+    options.input_options(None, cmd_topic, pose_topic, "auto", None, "base_link", localization)  # checks the values
     fleet = collect_logs(logs, robot_name)
-    settings = FleetSettings(robot, cmd_topic, pose_topic, bootstrap, seed)
+    settings = FleetSettings(robot, cmd_topic, pose_topic, bootstrap, seed, localization)
     result = run_extract(fleet, output, settings, workers, scheduler)
     typer.echo(result.describe())
 

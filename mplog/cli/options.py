@@ -13,7 +13,14 @@ from typing import TYPE_CHECKING, Any
 
 import typer
 
-from mplog.defaults import DEFAULT_STOP_TOLERANCE, DEFAULT_XY, DEFAULT_XY_TOLERANCE, DEFAULT_YAW, LOCALIZATIONS
+from mplog.defaults import (
+    DEFAULT_STOP_TOLERANCE,
+    DEFAULT_XY,
+    DEFAULT_XY_TOLERANCE,
+    DEFAULT_YAW,
+    EXTRACT_LOCALIZATIONS,
+    LOCALIZATIONS,
+)
 from mplog.errors import InputError
 
 if TYPE_CHECKING:
@@ -49,9 +56,17 @@ CLOCK = typer.Option(
     help="Message times: auto (header stamps where they are sound, else receive times, per topic), header, receive.",
 )
 EXTRINSIC = typer.Option(
-    None, "--extrinsic", help="base_link -> sensor as x y z roll pitch yaw (m, rad); overrides /tf_static."
+    None, "--extrinsic", help="base_link -> sensor as x y z roll pitch yaw (m, rad); overrides /tf_static and /tf."
 )
-BASE_FRAME = typer.Option("base_link", "--base-frame", help="The robot's base frame in /tf_static.")
+BASE_FRAME = typer.Option("base_link", "--base-frame", help="The robot's base frame in /tf_static and /tf.")
+LOG_LOCALIZATION = typer.Option(
+    "auto",
+    "--localization",
+    metavar="|".join(EXTRACT_LOCALIZATIONS),
+    help="Where the trajectory comes from: kiss-icp (the lidar alone), wheel-odometry (the bag's nav_msgs/Odometry), "
+    "fused (the lidar with the wheel odometry as its motion prior), auto (fused for a 2D lidar with odometry, else "
+    "the lidar alone, else the odometry).",
+)
 Extrinsic = tuple[float, float, float, float, float, float]
 
 
@@ -62,8 +77,11 @@ def input_options(
     clock: str,
     extrinsic: Extrinsic | None,
     base_frame: str,
+    localization: str = "auto",
 ) -> dict[str, Any]:
     """The input options as keyword arguments of ``mplog.extraction.ExtractOptions``."""
+    if localization not in EXTRACT_LOCALIZATIONS:
+        raise InputError(f"--localization must be one of {', '.join(EXTRACT_LOCALIZATIONS)}, got '{localization}'")
     return {
         "scan_topic": scan_topic,
         "cmd_topic": cmd_topic,
@@ -71,6 +89,7 @@ def input_options(
         "clock": clock,
         "extrinsic": extrinsic,
         "base_frame": base_frame,
+        "localization": localization,
     }
 
 

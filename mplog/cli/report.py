@@ -41,6 +41,7 @@ def report(
     clock: str = options.CLOCK,
     extrinsic: options.Extrinsic | None = options.EXTRINSIC,
     base_frame: str = options.BASE_FRAME,
+    localization: str = options.LOG_LOCALIZATION,
 ) -> None:
     """How the robot really responds to its commands (speed caps, wheel radii, track, speed gain), and what is wrong."""
     import shlex
@@ -66,7 +67,7 @@ def report(
         robot=Robot.load(robot),
         show_truth=truth,
         extract_options=ExtractOptions(
-            **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame)
+            **options.input_options(scan_topic, cmd_topic, pose_topic, clock, extrinsic, base_frame, localization)
         ),
         config=DegradationConfig(bootstrap=bootstrap),
         seed=seed,

@@ -38,6 +38,7 @@ class FleetSettings:
     pose_topic: str | None = None
     bootstrap: int = 200
     seed: int = 0
+    localization: str = "auto"
 
     def key(self) -> str:
         text = json.dumps({**asdict(self), "mplog": __version__}, sort_keys=True)

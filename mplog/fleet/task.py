@@ -69,7 +69,10 @@ def _run(bag: Path, stage: Path, settings: FleetSettings) -> None:
 
     robot = Robot.load(settings.robot_description)
     options = ExtractOptions(
-        cmd_topic=settings.cmd_topic, pose_topic=settings.pose_topic, odometry=OdometryConfig(threads=1)
+        cmd_topic=settings.cmd_topic,
+        pose_topic=settings.pose_topic,
+        localization=settings.localization,
+        odometry=OdometryConfig(threads=1),
     )
     notes: list[str] = []
     log = load_log(bag, stage, options, on_note=notes.append, robot=robot, seed=settings.seed)

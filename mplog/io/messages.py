@@ -24,6 +24,9 @@ POINTCLOUD2 = "sensor_msgs/msg/PointCloud2"
 VELODYNE_SCAN = "velodyne_msgs/msg/VelodyneScan"
 LASER_SCAN = "sensor_msgs/msg/LaserScan"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+TF_MESSAGE_ROS1 = "tf/msg/tfMessage"
+"""ROS 1's first tf type, laid out as ``tf2_msgs/TFMessage`` is; a ROS 1 ``/tf`` may carry both."""
+TF_TYPES = (TF_MESSAGE, TF_MESSAGE_ROS1)
 
 COMMAND_TYPES = (TWIST, TWIST_STAMPED, ODOMETRY)
 """Types ``--cmd-topic`` accepts; only the first two are picked without being asked for."""
@@ -80,7 +83,7 @@ def pose_of(msg: Any, msgtype: str) -> FloatArray:
 
 
 def transforms_of(msg: Any) -> list[tuple[str, str, FloatArray]]:
-    """``(parent frame, child frame, parent_T_child)`` for every transform in a ``tf2_msgs/TFMessage``."""
+    """``(parent frame, child frame, parent_T_child)`` for every transform in a message of ``TF_TYPES``."""
     out = []
     for ts in msg.transforms:
         tr, q = ts.transform.translation, ts.transform.rotation

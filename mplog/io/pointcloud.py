@@ -15,7 +15,7 @@ Non-finite points (NaN or infinite coordinates or times) are dropped and counted
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -33,6 +33,17 @@ _DTYPES = {1: "i1", 2: "u1", 3: "i2", 4: "u2", 5: "i4", 6: "u4", 7: "f4", 8: "f8
 
 
 @dataclass(frozen=True)
+class Beams:
+    """A planar scan's beam layout (``sensor_msgs/LaserScan``): what a range-image scan matcher needs."""
+
+    angle_min: float
+    angle_increment: float
+    """Radians; negative for a lidar that sweeps clockwise."""
+    count: int
+    range_max: float
+
+
+@dataclass(frozen=True)
 class Scan:
     stamp: float
     """The scan's reference time (its header stamp, or receive time), seconds."""
@@ -45,6 +56,8 @@ class Scan:
     frame_id: str
     dropped: int = 0
     """Points dropped because a coordinate or the time was NaN or infinite."""
+    beams: Beams | None = None
+    """The beam layout of a planar scan (None for a point cloud)."""
 
     @property
     def end(self) -> float:
@@ -196,7 +209,9 @@ def decode_laserscan(msg: Any, stamp: float) -> Scan:
     xyz = np.stack([r * np.cos(a), r * np.sin(a), np.zeros_like(r)], axis=-1)
     increment = float(msg.time_increment)
     times = np.flatnonzero(valid) * increment if increment > 0 and np.isfinite(increment) else None
-    return _scan(xyz, times, False, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)
+    scan = _scan(xyz, times, False, stamp_seconds(msg.header.stamp), stamp, msg.header.frame_id)
+    beams = Beams(float(msg.angle_min), float(msg.angle_increment), int(ranges.size), float(msg.range_max))
+    return replace(scan, beams=beams)
 
 
 def scan_decoder(msgtype: str) -> Callable[[Any, float], Scan]:

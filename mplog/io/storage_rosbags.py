@@ -3,6 +3,10 @@
 rosbags refuses a rosbag2 folder whose ``metadata.yaml`` leaves ``serialization_format`` empty (older
 rosbag2 writers did), although every message of such a bag is CDR: its storage files are then opened
 directly, which rosbags reads as CDR, and a note says so.
+
+A ROS 1 topic may hold connections of more than one type. Where they are ROS 1's two tf types (``tf/tfMessage``
+and ``tf2_msgs/TFMessage``, one layout), the topic reads as ``tf2_msgs/TFMessage``; other mixtures stay
+unreadable.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from pathlib import Path
 from rosbags.highlevel import AnyReader
 from ruamel.yaml import YAML
 
+from mplog.io.messages import TF_MESSAGE, TF_TYPES
 from mplog.io.storage import Channel, complete_typestore, default_typestore
 
 
@@ -49,12 +54,17 @@ class RosbagsStorage:
         complete_typestore(self.typestore, {c.msgtype for c in self._reader.connections})
         encoding = "cdr" if self._reader.is2 else "ros1"
         self.channels = {
-            name: Channel(name, info.msgtype or "(mixed types)", int(info.msgcount), encoding)
+            name: Channel(name, info.msgtype or self._mixed_type(name), int(info.msgcount), encoding)
             for name, info in self._reader.topics.items()
         }
         count = sum(c.count for c in self.channels.values())
         self.start_ns = int(self._reader.start_time) if count else 0
         self.end_ns = int(self._reader.end_time) if count else 0
+
+    def _mixed_type(self, topic: str) -> str:
+        """The type a topic of several connection types reads as: tf2's where they are all tf types."""
+        types = {c.msgtype for c in self._reader.connections if c.topic == topic}
+        return TF_MESSAGE if types <= set(TF_TYPES) and TF_MESSAGE in self.typestore.fielddefs else "(mixed types)"
 
     def raw_messages(self, topics: Collection[str]) -> Iterator[tuple[str, int, bytes]]:
         wanted = set(topics)

@@ -1,13 +1,17 @@
-"""Which topics of a bag hold the scans, the commands, the static transforms and the ground truth.
+"""Which topics of a bag hold the scans, the commands, the wheel odometry, the transforms and the ground truth.
 
 Topics are found by type; where several could serve, the usual names win (``/velodyne_points``,
 ``/cmd_vel``...), then the busiest topic, then the first name in order, and the choice says what else
 was there and which option picks another. A topic the user names must exist and have a usable type.
+
+A lidar is taken as a ROS user would take it: its scans in the sensor's own frame. A point cloud already
+in a fixed frame (``odom``, ``map``: a Neato's ``/projected_stable_scan``) has the robot's motion taken out,
+so lidar odometry on it would see a robot standing still; such a cloud is never the lidar.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass, replace
 
 from mplog.errors import BagError
@@ -19,7 +23,8 @@ from mplog.io.messages import (
     POSE_TYPES,
     SCAN_TYPES,
     SCAN_TYPES_3D,
-    TF_MESSAGE,
+    POINTCLOUD2,
+    TF_TYPES,
     TWIST,
     TWIST_STAMPED,
 )
@@ -31,7 +36,16 @@ CONTROLLER_INPUT = "_velocity_controller/cmd_vel"
 """The ending of a ros_control diff-drive controller's input (``/jackal_velocity_controller/cmd_vel``)."""
 COMMAND_NAMES = (*MUX_OUTPUTS, "/cmd_vel")
 GROUND_TRUTH_NAMES = ("/ground_truth", "/ground_truth/odom", "/base_pose_ground_truth", "/gt")
+ODOMETRY_NAMES = ("/odom", "/wheel_odom", "/odometry/wheel", "/mobile_base/odom", "/wheel/odometry")
+"""Wheel odometry's usual topics (``/odom`` of a TurtleBot, a Neato, a Kobuki), before any other Odometry."""
+CONTROLLER_ODOMETRY = "_velocity_controller/odom"
+"""The ending of a ros_control diff-drive controller's odometry (``/husky_velocity_controller/odom``)."""
+FUSED_ODOMETRY_NAMES = ("/odometry/filtered", "/odom/filtered", "/odom_combined")
+"""robot_localization's and robot_pose_ekf's outputs: wheel odometry fused with an IMU, taken only after the rest."""
 TF_STATIC = "/tf_static"
+TF = "/tf"
+FIXED_FRAMES = ("odom", "map", "world", "earth", "odom_combined")
+"""Frames that do not move with the robot (REP-105): a cloud stamped in one has had the motion taken out."""
 
 
 @dataclass(frozen=True)
@@ -79,26 +93,92 @@ def _named(bag: Bag, name: str, types: Sequence[str], option: str, role: str) ->
 
 
 def _choose(
-    bag: Bag, requested: str | None, types: Sequence[str], names: Sequence[str], option: str, role: str
+    bag: Bag,
+    requested: str | None,
+    types: Sequence[str],
+    names: Sequence[str],
+    option: str,
+    role: str,
+    exclude: Collection[str] = (),
 ) -> TopicChoice | None:
     if requested:
         return TopicChoice(_named(bag, requested, types, option, role))
-    candidates = sorted((t for t in bag.topics_of_type(types) if t.count > 0), key=lambda t: _rank(t, names, types))
+    usable = (t for t in bag.topics_of_type(types) if t.count > 0 and t.name not in exclude)
+    candidates = sorted(usable, key=lambda t: _rank(t, names, types))
     if not candidates:
         return None
     return TopicChoice(candidates[0], tuple(t.name for t in candidates[1:]), option)
 
 
+def is_fixed_frame(frame_id: str) -> bool:
+    """Whether a frame stays put while the robot moves (``odom``, ``map``, a namespaced ``robot1/odom``)."""
+    name = frame_id.strip("/").rsplit("/", 1)[-1]
+    return name in FIXED_FRAMES
+
+
+def first_frame(bag: Bag, topic: str) -> str | None:
+    """The header frame of a topic's first message (None where it cannot be read)."""
+    if not bag.topics[topic].readable:
+        return None
+    for _, _, msg in bag.messages([topic]):
+        header = getattr(msg, "header", None)
+        return None if header is None else str(header.frame_id)
+    return None
+
+
+def _fixed_frame_clouds(bag: Bag) -> dict[str, str]:
+    """PointCloud2 topics whose points are in a fixed frame, with that frame."""
+    out = {}
+    for topic in bag.topics_of_type((POINTCLOUD2,)):
+        frame = first_frame(bag, topic.name) if topic.count else None
+        if frame is not None and is_fixed_frame(frame):
+            out[topic.name] = frame
+    return out
+
+
 def choose_scan_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
     """The lidar topic (PointCloud2 preferred over raw Velodyne packets, and a 3D lidar's topic whatever its
-    name over a planar LaserScan), or None if the bag has none."""
+    name over a planar LaserScan), or None if the bag has none. Clouds in a fixed frame are left out (and
+    refused when named): the choice's reason says they were."""
+    fixed = _fixed_frame_clouds(bag)
     if requested:
+        if requested in fixed:
+            raise BagError(
+                f"--scan-topic {requested}: its points are in the fixed frame {fixed[requested]!r}, with the robot's "
+                "motion already taken out, so lidar odometry cannot run on it; name the lidar's own topic"
+            )
         return _choose(bag, requested, SCAN_TYPES, SCAN_NAMES, "--scan-topic", "scans")
-    choice = _choose(bag, None, SCAN_TYPES_3D, SCAN_NAMES, "--scan-topic", "scans")
+    choice = _choose(bag, None, SCAN_TYPES_3D, SCAN_NAMES, "--scan-topic", "scans", exclude=fixed)
     planar = _choose(bag, None, (LASER_SCAN,), SCAN_NAMES, "--scan-topic", "scans")
     if choice is None or planar is None:
-        return choice or planar
-    return replace(choice, others=(*choice.others, planar.topic.name, *planar.others))
+        choice = choice or planar
+    else:
+        choice = replace(choice, others=(*choice.others, planar.topic.name, *planar.others))
+    if choice is not None and fixed:
+        left_out = ", ".join(f"{name} (in {frame})" for name, frame in sorted(fixed.items()))
+        reason = f"in the sensor's frame; left out: {left_out}, already in a fixed frame"
+        choice = replace(choice, reason=f"{choice.reason}; {reason}" if choice.reason else reason)
+    return choice
+
+
+def choose_odometry_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
+    """The wheel odometry (nav_msgs/Odometry): the usual names, then a base controller's, then the busiest, a
+    filtered (IMU-fused) one last; never a ground-truth topic. None where the bag has none."""
+    if requested:
+        return _choose(bag, requested, (ODOMETRY,), (), "--odom-topic", "wheel odometry")
+    candidates = [t for t in bag.topics_of_type((ODOMETRY,)) if t.count > 1 and t.name not in GROUND_TRUTH_NAMES]
+    if not candidates:
+        return None
+
+    def rank(topic: TopicInfo) -> tuple[int, int, str]:
+        if topic.name in ODOMETRY_NAMES:
+            return ODOMETRY_NAMES.index(topic.name), -topic.count, topic.name
+        if topic.name.endswith(CONTROLLER_ODOMETRY):
+            return len(ODOMETRY_NAMES), -topic.count, topic.name
+        return len(ODOMETRY_NAMES) + 1 + (topic.name in FUSED_ODOMETRY_NAMES), -topic.count, topic.name
+
+    ranked = sorted(candidates, key=rank)
+    return TopicChoice(ranked[0], tuple(t.name for t in ranked[1:]), "--odom-topic")
 
 
 def choose_command_topic(bag: Bag, requested: str | None = None) -> TopicChoice | None:
@@ -141,7 +221,8 @@ def choose_ground_truth_topic(bag: Bag, requested: str | None = None) -> TopicCh
     return choice
 
 
-def tf_static_topic(bag: Bag) -> TopicInfo | None:
-    """``/tf_static`` if the bag has it with the right type."""
-    topic = bag.topics.get(TF_STATIC)
-    return topic if topic is not None and topic.msgtype == TF_MESSAGE and topic.count > 0 else None
+def tf_topics(bag: Bag) -> list[TopicInfo]:
+    """``/tf_static`` and ``/tf`` where the bag has them with a tf type (a ROS 1 robot publishes its mounting on
+    ``/tf``), the static one first."""
+    found = [bag.topics.get(name) for name in (TF_STATIC, TF)]
+    return [t for t in found if t is not None and t.msgtype in TF_TYPES and t.count > 0 and t.readable]

@@ -93,6 +93,8 @@ class GroundMap:
         offsets = pts @ base_pose[:3, :3].T
         z = offsets[:, 2] + base_pose[2, 3]
         keys = self._key(offsets[:, :2] + base_pose[:2, 3])
+        if keys.size == 0:  # nothing below the sensor in reach (a cloud of walls only, or an empty scan)
+            return keys, z, offsets[:, :2]
         order = np.argsort(keys)
         keys, z, offsets = keys[order], z[order], offsets[order]
         starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])

@@ -18,9 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mplog.errors import BagError
-from mplog.geometry import FloatArray
+from mplog.geometry import FloatArray, se2_relative, se2_to_se3
 from mplog.io.pointcloud import Scan
 from mplog.odometry.ground import Ground, GroundMap
+from mplog.timeseries import Trajectory
 
 MAX_SCAN_SPAN = 1.0
 """Seconds; per-point times spanning longer than this are not a single sweep and are not trusted."""
@@ -133,12 +134,24 @@ def _rigid_scan_time(scan: Scan, reason: str) -> float:
 
 
 class LidarOdometry:
-    """Registers scans one at a time; keeps nothing but KISS-ICP's local map."""
+    """Registers scans one at a time; keeps nothing but KISS-ICP's local map.
 
-    def __init__(self, config: OdometryConfig | None = None) -> None:
+    With ``prior`` (the wheel odometry's base trajectory, and ``base_t_sensor``), KISS-ICP's prediction of each
+    scan (and the motion it deskews with) is the odometry's motion since the last scan instead of the last
+    motion repeated."""
+
+    def __init__(
+        self,
+        config: OdometryConfig | None = None,
+        prior: Trajectory | None = None,
+        base_t_sensor: FloatArray | None = None,
+    ) -> None:
         from kiss_icp.kiss_icp import KissICP
 
         self.config = config or OdometryConfig()
+        self.prior = prior
+        self._b = np.eye(4) if base_t_sensor is None else np.asarray(base_t_sensor, dtype=float)
+        self._last_t: float | None = None
         self._kiss = KissICP(kiss_config(self.config))
         self.stats = OdometryStats()
         self._no_times = np.zeros(0)
@@ -153,6 +166,7 @@ class LidarOdometry:
         base is put on the ground (see ``OdometryConfig``).
         """
         points, times, reason = scan.points, *normalised_times(scan, self.config.deskew)
+        self._predict(scan.end if times is not None else _rigid_scan_time(scan, reason))
         in_base = None
         if ground is not None and len(scan):
             in_base = ground.in_base(points)
@@ -187,7 +201,16 @@ class LidarOdometry:
         if times is not None:
             self.stats.deskewed += 1
         t = scan.end if times is not None else _rigid_scan_time(scan, reason)
+        self._last_t = t
         return RegisteredScan(t, pose, times is not None)
+
+    def _predict(self, t: float) -> None:
+        """Set KISS-ICP's prediction to the wheel odometry's motion since the last scan, where it covers it."""
+        prior, last = self.prior, self._last_t
+        if prior is None or last is None or not (prior.t[0] <= last and t <= prior.t[-1]):
+            return
+        a, b = prior.interpolate(np.array([last, t]))
+        self._kiss.last_delta = np.linalg.inv(self._b) @ se2_to_se3(se2_relative(a, b)) @ self._b
 
     def _follow(self, ground: Ground, in_base: FloatArray, pose: FloatArray, previous: FloatArray) -> FloatArray:
         """The registered sensor pose with the base put on the ground; KISS-ICP continues from it.

@@ -33,6 +33,13 @@ from mplog.timeseries import Trajectory
 
 SOURCE_FORMAT_VERSION = 1
 
+LOCALIZATION_WORDS = {
+    "kiss-icp": "KISS-ICP lidar odometry",
+    "fused": "lidar odometry with the wheel odometry as its prior",
+    "wheel-odometry": "the bag's wheel odometry",
+}
+"""How a report names an extraction's trajectory source (``summary.json``'s ``localization``)."""
+
 
 def load_log(
     path: str | Path,
@@ -88,7 +95,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         primitives = tuple(load_primitives(folder / "primitives.json")[0])
     library = Library.load(folder / "library.json") if (folder / "library.json").is_file() else None
     grid = load_map(folder / "map.yaml") if (folder / "map.yaml").is_file() else None
-    localization = "KISS-ICP lidar odometry" if summary.get("localization") == "kiss-icp" else "the bag's pose topic"
+    localization = LOCALIZATION_WORDS.get(str(summary.get("localization")), "the bag's pose topic")
     return LogData(
         name=name or log_stem(Path(str(summary.get("bag", folder.name)))),
         source=source or str(folder),
