@@ -389,7 +389,9 @@ class _Extraction:
                 self.agreement = found.to_dict()
                 self.notes.append(found.note(self.source.source))
         if self.extrinsic_source == "assumed identity" and self.source.source in ("kiss-icp", "fused"):
-            self.notes.extend(mounting_notes(trajectory, commands, "assumed mounting (the lidar at the base, facing forward)"))
+            self.notes.extend(
+                mounting_notes(trajectory, commands, "assumed mounting (the lidar at the base, facing forward)")
+            )
 
     def _make_odometry(self, planar_scans: bool, base_t_sensor: FloatArray) -> LidarOdometry | PlanarOdometry:
         """The lidar odometry of the chosen source, once the first scan has named the sensor."""

@@ -23,6 +23,7 @@ from mplog.bench import (
     navigate,
     plan,
     planar,
+    real,
     report,
     sim,
     synth,
@@ -138,6 +139,14 @@ BENCHES: tuple[Bench, ...] = (
         "KISS-ICP on the VLP-16 against a planar lidar on the same drive, against the ground truth",
         "none (it compares)",
         planar.headline,
+    ),
+    Bench(
+        "real",
+        "`mplog extract` on real robots' recordings: the lidar alone and fused against the wheel odometry, and every "
+        "planar scan matcher",
+        f"lidar alone: path within {100 * real.PATH_TARGET:g}%, turning within {100 * real.TURN_TARGET:g}%; fused ATE "
+        f"<= {100 * real.FUSED_ATE_TARGET:g} cm; <= {real.SECONDS_TARGET:g} s a minute",
+        real.headline,
     ),
     Bench(
         "report",

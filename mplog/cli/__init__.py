@@ -25,6 +25,7 @@ from mplog.cli import (
     bench_mppi,  # noqa: F401
     bench_navigate,  # noqa: F401
     bench_planar,  # noqa: F401
+    bench_real,  # noqa: F401
     bench_report,  # noqa: F401
     bench_verdict,  # noqa: F401
     calibrate,  # noqa: F401

@@ -7,7 +7,9 @@ enough for the robot to turn 10 degrees while taking it. What holds on such scan
 
 - a motion prior: the wheel odometry's motion between two scans where the bag has it (``fused``), else the
   last step repeated (lidar only);
-- deskewing with that motion: each beam is moved to the sweep's end by the motion over its share of the sweep;
+- deskewing with the wheel odometry's motion: each beam is moved to the sweep's end by the motion over its
+  share of the sweep (without odometry nothing is deskewed: at 5 Hz the last step carries the matcher's own
+  error into the next scan, and ``mplog bench real`` measured it worse than leaving the sweep as it is);
 - the kinematic constraint of a wheeled base: between two scans it drives along an arc; the matched step is
   projected onto the arc of the same heading change (its sideways part dropped, what a unicycle cannot do),
   before the scan enters the matcher's map.
@@ -44,7 +46,7 @@ class PlanarConfig:
     max_range: float = 100.0
     min_range: float = 0.05
     deskew: bool = True
-    """Deskew with the prior's motion over the sweep (where the scan's beams are timed)."""
+    """Deskew with the wheel odometry's motion over the sweep (where there is one and the beams are timed)."""
     kinematic: bool = True
     """Project each step onto the arc a wheeled base can drive."""
 
@@ -120,7 +122,8 @@ class PlanarOdometry:
             self.stats.equal_times += 1
         t = scan.end if timed else scan.stamp
         points = scan.points
-        if self.config.deskew and timed:
+        deskew = self.config.deskew and timed and self.prior is not None
+        if deskew:
             points = deskew_planar(scan, self._sensor_motion(self._prior_motion(scan.start, scan.end)))
             self.stats.deskewed += 1
         points = points[keep]
@@ -139,7 +142,7 @@ class PlanarOdometry:
         self.stats.scans += 1
         self._base, self._t, self._points = base, t, points
         pose = self._b_inv @ se2_to_se3(base) @ self._b
-        return RegisteredScan(t, pose, self.config.deskew and timed)
+        return RegisteredScan(t, pose, deskew)
 
     def deskewed(self, scan: Scan) -> FloatArray:
         """The last registered scan's points in the sensor frame at its pose time, for the map."""

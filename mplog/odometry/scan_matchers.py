@@ -102,10 +102,16 @@ class KartoMatcher:
             raise ValueError("the karto matcher needs a LaserScan's beam layout")
         karto = self._karto
         step = abs(beams.angle_increment)
-        lowest = beams.angle_min if beams.angle_increment > 0 else beams.angle_min + beams.angle_increment * (beams.count - 1)
+        lowest = (
+            beams.angle_min
+            if beams.angle_increment > 0
+            else beams.angle_min + beams.angle_increment * (beams.count - 1)
+        )
         if self._layout is None or self._layout[0] != beams:
             far = min(beams.range_max, self._range[1])
-            config = karto.LaserScanConfig(lowest, lowest + step * (beams.count - 1), step, self._range[0], far, far, "lidar")
+            config = karto.LaserScanConfig(
+                lowest, lowest + step * (beams.count - 1), step, self._range[0], far, far, "lidar"
+            )
             self._layout = (beams, config)
         ranges = np.full(beams.count, np.inf)
         angle = np.arctan2(points[:, 1], points[:, 0])
