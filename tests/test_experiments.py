@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from experiment_helpers import rendered_again
 from typer.testing import CliRunner
 
 from mplog import __version__
@@ -23,8 +24,10 @@ from mplog.cli import app, main
 from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
 from mplog.experiments.runner import state_at
 from mplog.experiments.scenarios import CLEARANCE, FaultRanges, draw_faults
-from mplog.experiments.suite import DISTANCES, FAMILIES, _aborts, _end_reasons, draw_scenarios
-from mplog.experiments.table1 import PAPER
+from mplog.experiments.suite import DISTANCES, FAMILIES, draw_scenarios
+from mplog.experiments.suite_report import aborts as suite_aborts
+from mplog.experiments.suite_report import end_reasons
+from mplog.experiments.table1_paper import PAPER
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
 from mplog.sim.faults import Faults
@@ -59,7 +62,7 @@ def _table1(out, cache, *extra: str) -> str:
 
 
 @pytest.mark.slow
-def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
+def test_table1_end_to_end_and_reproducible(tmp_path, cache, library, mplog) -> None:
     stdout = _table1(tmp_path / "a", cache)
     assert stdout.startswith("Table I: 1 case; within 0.25 m: ours ") and stdout.count("\n") == 1
     assert ", move_base (DWA) " in stdout and ", Nav2 (MPPI) " in stdout
@@ -102,6 +105,7 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     for name in ("wheels_left.png", "paths_left.png"):
         assert (tmp_path / "a" / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"figures/{name}" in md
+    assert rendered_again(tmp_path / "a", tmp_path / "again", mplog) == {"table1.md": md.encode()}
     # A second run (two processes this time) gives the same table.
     _table1(tmp_path / "b", cache, "--jobs", "2")
     again = json.loads((tmp_path / "b" / "table1.json").read_text())
@@ -117,7 +121,7 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
 
 
 @pytest.mark.slow
-def test_suite_end_to_end(tmp_path, cache, library) -> None:
+def test_suite_end_to_end(tmp_path, cache, library, mplog) -> None:
     out = tmp_path / "suite"
     stdout = _run(["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(cache), *TINY, "-j", "2"])
     assert stdout.startswith("suite: 2 scenarios in lab, open; ") and stdout.count("\n") == 1
@@ -140,6 +144,8 @@ def test_suite_end_to_end(tmp_path, cache, library) -> None:
     assert "| ours: success |" in md and "| move_base (DWA): success |" in md and "| Nav2 (MPPI): success |" in md
     assert "| limit (s) | ours | move_base (DWA) | Nav2 (MPPI) |" in md
     assert (out / "suite.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    again = rendered_again(out, tmp_path / "again", mplog)
+    assert again == {name: (out / name).read_bytes() for name in ("suite.md", "suite.png")}
 
 
 @pytest.mark.parametrize("family", FAMILIES)
@@ -270,12 +276,12 @@ def test_the_suite_explains_the_baselines_aborts_by_arm_and_kind():
         row(9, "dwa", "time limit", (0.0, 0.0)),
         row(9, "mppi", "aborted: controller patience exceeded after 6 recoveries", (3.65, 0.0)),
     ]
-    aborts = _aborts(rows, 0.33)
+    aborts = suite_aborts(rows, 0.33)
     assert [(a["method"], a["runs"]) for a in aborts] == [("dwa", 1), ("dwa", 2), ("mppi", 1)]
     assert aborts[0]["end_reason"] == plan
     np.testing.assert_allclose(aborts[1]["end_clearance"], [0.25, 0.35], atol=1e-9)
     assert aborts[1]["scenarios"] == [3, 5] and aborts[1]["last_planning_failures"] == {}
-    text = "\n".join(_end_reasons({"runs": rows, "aborts": aborts}, ("ours", "dwa", "mppi")))
+    text = "\n".join(end_reasons({"runs": rows, "aborts": aborts}, ("ours", "dwa", "mppi")))
     assert "- move_base (DWA)'s 2 aborts for no valid velocity after recoveries (scenarios 3, 5)" in text
     assert "ended 0.25 to 0.35 m from the nearest obstacle" in text
     assert "(scenarios 7): it ran its recoveries and gave up; the robot ended more than 0.50 m" in text

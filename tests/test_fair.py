@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from experiment_helpers import rendered_again
 
 from mplog.cli import main
 from mplog.experiments import arms as arms_module
@@ -190,9 +191,10 @@ def test_hard_scenarios_are_seeded_method_free_and_in_turn() -> None:
     assert speed_fraction(Faults(friction=0.4), ROBOT) == pytest.approx(0.5)
 
 
-def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) -> None:
+def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch, mplog) -> None:
     """With two fake arms (one succeeds on even scenarios, one always): every run gets its file as it finishes;
-    a second invocation runs nothing; deleting one file re-runs only that run; the report's numbers follow."""
+    a second invocation runs nothing; deleting one file re-runs only that run; the report's numbers follow, and
+    ``mplog experiment report`` renders them again from the folder to the same bytes."""
     calls: list[tuple[str, tuple[float, float]]] = []
 
     def fake(name: str, succeed_on_odd: bool):
@@ -225,6 +227,9 @@ def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) 
     assert "| `ours` | 4/4 (100%;" in md and "| `ours` vs `dwa` | 2 | 0 | 2 | 0 |" in md
     for name in ("cap-one.png", "payload.png", "ablation.png"):
         assert (out / "figures" / name).read_bytes()[:4] == b"\x89PNG"
+    again_files = rendered_again(out, tmp_path / "again", mplog)
+    assert sorted(again_files) == ["figures/ablation.png", "figures/cap-one.png", "figures/payload.png", "hard.md"]
+    assert all(again_files[name] == (out / name).read_bytes() for name in again_files)
     calls.clear()
     again = run_hard(settings, out, tmp_path, "mplog experiment hard --n 4")
     assert calls == [] and again.ran == 0 and again.rows == result.rows

@@ -1,10 +1,11 @@
-"""``mplog experiment table1|suite|hard``: the paper's Table I, randomized scenarios beyond it, and the fair, hard
-benchmark of every arm."""
+"""``mplog experiment table1|suite|hard|report``: the paper's Table I, randomized scenarios beyond it, the fair,
+hard benchmark of every arm, and any of their reports rendered again from its stored folder."""
 
 from __future__ import annotations
 
 import os
 import shlex
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +13,7 @@ import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.cli.option_groups import grouped
 from mplog.defaults import DEFAULT_ARMS, HARD_FAMILIES, HARD_WORLDS, METHOD_ARMS
 
 experiment_app = typer.Typer(
@@ -71,31 +73,52 @@ def _localization(localization: str | None) -> str:
     return "onboard" if name == "kiss-icp" else name
 
 
-def _shared(
-    seed: int,
-    duration: float,
-    clusters: int,
-    azimuth_step: float,
-    localization: str,
-    stop_tolerance: float,
-    xy_tolerance: float,
-    jobs: int,
-    scheduler: str | None,
-) -> dict[str, Any]:
+@dataclass(frozen=True)
+class LibraryOptions:
+    """How the healthy log behind every experiment's library is made."""
+
+    duration: float = DURATION
+    clusters: int = CLUSTERS
+    azimuth_step: float = AZIMUTH_STEP
+
+
+@dataclass(frozen=True)
+class RulesOptions:
+    """The rules every arm runs by."""
+
+    localization: str = options.LOCALIZATION
+    stop_tolerance: float = options.STOP_TOLERANCE
+    xy_tolerance: float = options.XY_TOLERANCE
+
+
+@dataclass(frozen=True)
+class RunnerOptions:
+    """Where the runs go, and where the healthy library is kept."""
+
+    jobs: int = JOBS
+    scheduler: str | None = options.SCHEDULER
+    cache: Path | None = CACHE
+
+
+def _shared(seed: int, library: LibraryOptions, rules: RulesOptions, runner: RunnerOptions) -> dict[str, Any]:
     """The settings every experiment takes the same way: its healthy library, its rules and where it runs."""
     from mplog.experiments.healthy_log import HealthyLogSpec
 
+    spec = HealthyLogSpec(
+        duration=library.duration, seed=seed, azimuth_step=library.azimuth_step, clusters=library.clusters
+    )
     return {
-        "spec": HealthyLogSpec(duration=duration, seed=seed, azimuth_step=azimuth_step, clusters=clusters),
-        "localization": _localization(localization),
-        "stop_tolerance": stop_tolerance,
-        "xy_tolerance": xy_tolerance,
-        "jobs": jobs,
-        "scheduler": scheduler,
+        "spec": spec,
+        "localization": _localization(rules.localization),
+        "stop_tolerance": rules.stop_tolerance,
+        "xy_tolerance": rules.xy_tolerance,
+        "jobs": runner.jobs,
+        "scheduler": runner.scheduler,
     }
 
 
 @experiment_app.command("table1")
+@grouped
 def table1_command(
     ctx: typer.Context,
     output: Path = TABLE1_OUTPUT,
@@ -104,27 +127,22 @@ def table1_command(
     condition: list[str] = CONDITION,
     goal: tuple[float, float] | None = ONE_GOAL,
     time_limit: float = options.TIME_LIMIT,
-    duration: float = DURATION,
-    clusters: int = CLUSTERS,
-    azimuth_step: float = AZIMUTH_STEP,
-    localization: str = options.LOCALIZATION,
-    stop_tolerance: float = options.STOP_TOLERANCE,
-    xy_tolerance: float = options.XY_TOLERANCE,
-    jobs: int = JOBS,
-    scheduler: str | None = options.SCHEDULER,
-    cache: Path = CACHE,
+    library: LibraryOptions = LibraryOptions(),
+    rules: RulesOptions = RulesOptions(),
+    runner: RunnerOptions = RunnerOptions(),
 ) -> None:
     """The paper's Table I: every arm to (3, 2) and (3, -2) under normal, right/left constrained and overload."""
-    from mplog.experiments.table1 import CONDITIONS, GOALS, Table1Settings, run_table1
+    from mplog.experiments.table1 import Table1Settings, run_table1
+    from mplog.experiments.table1_paper import CONDITIONS, GOALS
 
     settings = Table1Settings(
         arms=_arms(arms),
         conditions=tuple(condition) if condition else tuple(CONDITIONS),
         goals=(goal,) if goal is not None else GOALS,
         time_limit=time_limit,
-        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
+        **_shared(seed, library, rules, runner),
     )
-    result = run_table1(settings, output, cache or _default_cache(), _command(ctx))
+    result = run_table1(settings, output, runner.cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
 
 
@@ -133,32 +151,22 @@ N = typer.Option(50, "--n", help="Scenarios to draw and run (each with every arm
 
 
 @experiment_app.command("suite")
+@grouped
 def suite_command(
     ctx: typer.Context,
     n: int = N,
     seed: int = options.SEED,
     arms: str = METHOD_ARMS_OPTION,
     output: Path = SUITE_OUTPUT,
-    duration: float = DURATION,
-    clusters: int = CLUSTERS,
-    azimuth_step: float = AZIMUTH_STEP,
-    localization: str = options.LOCALIZATION,
-    stop_tolerance: float = options.STOP_TOLERANCE,
-    xy_tolerance: float = options.XY_TOLERANCE,
-    jobs: int = JOBS,
-    scheduler: str | None = options.SCHEDULER,
-    cache: Path = CACHE,
+    library: LibraryOptions = LibraryOptions(),
+    rules: RulesOptions = RulesOptions(),
+    runner: RunnerOptions = RunnerOptions(),
 ) -> None:
     """Random reachable goals in lab and open under random faults of five families; every arm each time."""
     from mplog.experiments.suite import SuiteSettings, run_suite
 
-    settings = SuiteSettings(
-        n=n,
-        seed=seed,
-        arms=_arms(arms),
-        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
-    )
-    result = run_suite(settings, output, cache or _default_cache(), _command(ctx))
+    settings = SuiteSettings(n=n, seed=seed, arms=_arms(arms), **_shared(seed, library, rules, runner))
+    result = run_suite(settings, output, runner.cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
 
 
@@ -187,6 +195,7 @@ def _names(text: str) -> tuple[str, ...]:
 
 
 @experiment_app.command("hard")
+@grouped
 def hard_command(
     ctx: typer.Context,
     n: int = HARD_N,
@@ -195,15 +204,9 @@ def hard_command(
     worlds: str = WORLDS,
     families: str = FAMILIES,
     output: Path = HARD_OUTPUT,
-    localization: str = options.LOCALIZATION,
-    stop_tolerance: float = options.STOP_TOLERANCE,
-    xy_tolerance: float = options.XY_TOLERANCE,
-    duration: float = DURATION,
-    clusters: int = CLUSTERS,
-    azimuth_step: float = AZIMUTH_STEP,
-    jobs: int = JOBS,
-    scheduler: str | None = options.SCHEDULER,
-    cache: Path = CACHE,
+    rules: RulesOptions = RulesOptions(),
+    library: LibraryOptions = LibraryOptions(),
+    runner: RunnerOptions = RunnerOptions(),
 ) -> None:
     """Every arm on the same hard scenarios (tight worlds, severe faults) under one set of rules, with statistics;
     finished runs are kept, so an interrupted run resumes."""
@@ -215,7 +218,24 @@ def hard_command(
         arms=_arms(arms),
         worlds=_names(worlds),
         families=_names(families),
-        **_shared(seed, duration, clusters, azimuth_step, localization, stop_tolerance, xy_tolerance, jobs, scheduler),
+        **_shared(seed, library, rules, runner),
     )
-    result = run_hard(settings, output, cache or _default_cache(), _command(ctx))
+    result = run_hard(settings, output, runner.cache or _default_cache(), _command(ctx))
     typer.echo(result.describe())
+
+
+REPORT_FOLDER = typer.Argument(
+    ..., help="An experiment's --output folder: the one that holds its table1.json, suite.json or hard.json."
+)
+REPORT_OUTPUT = typer.Option(
+    None, "--output", "-o", help="Folder to write the report into (default: FOLDER itself, replacing its report)."
+)
+
+
+@experiment_app.command("report")
+def report_command(folder: Path = REPORT_FOLDER, output: Path | None = REPORT_OUTPUT) -> None:
+    """Render an experiment's report again from its stored record, without running anything: the same bytes a run
+    of this mplog writes (Table I's figures need the runs' trajectories and stay as they are)."""
+    from mplog.experiments.rerender import rerender
+
+    typer.echo(rerender(folder, output).describe())

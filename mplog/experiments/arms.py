@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -155,7 +155,3 @@ def run_arm(name: str, given: ArmInput) -> RunResult:
     cpu = time.process_time()
     run = ARMS[name].drive(given)
     return dataclasses.replace(run, details={**run.details, "cpu_time": time.process_time() - cpu})
-
-
-def describe_arms(names: Sequence[str]) -> list[str]:
-    return [f"`{n}`: {ARMS[n].description}" for n in names]

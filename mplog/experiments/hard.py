@@ -29,7 +29,7 @@ import numpy as np
 from mplog import __version__
 from mplog.defaults import DEFAULT_ARMS, HARD_FAMILIES, HARD_WORLDS
 from mplog.errors import InputError
-from mplog.experiments.arms import ARMS, ArmInput, describe_arms, parse_arms
+from mplog.experiments.arms import ARMS, ArmInput, parse_arms
 from mplog.experiments.clearance import closest_approach
 from mplog.experiments.fairness import RULES, STATED_RULES, check_same_rules, rules_of
 from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
@@ -301,13 +301,10 @@ def _write(
     command: str,
     started: float,
 ) -> list[Path]:
-    from mplog.experiments.hard_report import ablation_figure, family_figure, markdown, statistics
+    """Figures, then the JSON, then the Markdown from the JSON as written (``hard_report``), so a fresh run's
+    report is the one ``mplog experiment report`` renders again from its folder."""
+    from mplog.experiments.hard_report import markdown, statistics, write_figures
 
-    families = [FAMILIES[f] for f in settings.families]
-    stats = statistics(rows, settings.arms, families, settings.worlds)
-    figures = output / "figures"
-    written = [family_figure(figures / f"{_slug(f)}.png", f, rows, settings.arms, settings.worlds) for f in families]
-    written.append(ablation_figure(figures / "ablation.png", stats, settings.arms, families))
     body = {
         "command": command,
         "seed": settings.seed,
@@ -324,15 +321,12 @@ def _write(
             "warmups": {"count": WARMUPS, "route": WARMUP_ROUTE},
         },
         "library": healthy.to_dict(),
-        "stats": stats,
+        "stats": statistics(rows, settings.arms, [FAMILIES[f] for f in settings.families], settings.worlds),
         "scenarios": [s.to_dict() for s in scenarios],
         "runs": rows,
-        "wall_time": time.perf_counter() - started,
     }
+    figures = write_figures(output, body)
+    body["wall_time"] = time.perf_counter() - started
     json_file = write_document(output / "hard.json", "hard", HARD_FORMAT_VERSION, body)
-    md = write_text(output / "hard.md", markdown(body, describe_arms(settings.arms)))
-    return [md, json_file, *written]
-
-
-def _slug(family: str) -> str:
-    return next(k for k, v in FAMILIES.items() if v == family)
+    md = write_text(output / "hard.md", markdown(read_document(json_file, "hard", HARD_FORMAT_VERSION)))
+    return [md, json_file, *figures]

@@ -1,5 +1,8 @@
 """The hard benchmark's report: statistics per arm, family and world, paired tests, figures and Markdown.
 
+The figures and the Markdown are written from the ``mplog.hard`` document alone (``write_report``), so a stored run
+renders again (``mplog experiment report``) without running anything.
+
 Time to goal and path length are of the successful runs only (a failed run's time is its limit or its abort,
 which says nothing about how fast the arm drives); collisions, contact time and closest approach are of
 every run.
@@ -15,9 +18,10 @@ from typing import Any
 import numpy as np
 
 from mplog.experiments.figures import _pyplot, _save, arm_colour
-from mplog.experiments.report_parts import heading, outcome_mark
+from mplog.experiments.report_parts import arm_lines, heading, outcome_mark
 from mplog.experiments.scenarios import ONSET_RAMP
 from mplog.experiments.stats import mcnemar, success_rate
+from mplog.io.atomic import write_text
 from mplog.text import markdown_table
 
 
@@ -118,22 +122,34 @@ def _paired_table(tests: dict[str, dict[str, Any]]) -> list[str]:
     return markdown_table(("pair (A vs B)", "only A", "only B", "both", "neither", "exact McNemar p"), rows)
 
 
-def markdown(body: dict[str, Any], arm_lines: Sequence[str]) -> str:
+def write_report(folder: Path, doc: dict[str, Any]) -> list[Path]:
+    """``hard.md`` and ``figures/`` from a ``mplog.hard`` document."""
+    return [write_text(folder / "hard.md", markdown(doc)), *write_figures(folder, doc)]
+
+
+def write_figures(folder: Path, doc: dict[str, Any]) -> list[Path]:
+    """``figures/``: one figure per fault family, then the ablation's, from the document's runs and statistics."""
+    arms, families = list(doc["arms"]), doc["families"]
+    figures = folder / "figures"
+    written = [
+        family_figure(figures / f"{slug}.png", f, doc["runs"], arms, doc["worlds"]) for slug, f in families.items()
+    ]
+    written.append(ablation_figure(figures / "ablation.png", doc["stats"], arms, list(families.values())))
+    return written
+
+
+def markdown(body: dict[str, Any]) -> str:
+    """``hard.md`` from a ``mplog.hard`` document."""
     stats = body["stats"]
     facts = f"{body['n']} scenarios x {len(body['arms'])} arms, {body['wall_time']:.0f} s wall time for this invocation"
     lines = [
-        *heading(
-            "The hard benchmark: every arm on the same scenarios, under the same rules",
-            body["command"],
-            body["seed"],
-            facts,
-        ),
+        *heading("The hard benchmark: every arm on the same scenarios, under the same rules", body, facts),
         "",
         _rules_sentence(body["rules"]),
         "",
         "Arms:",
         "",
-        *(f"- {line}" for line in arm_lines),
+        *(f"- {line}" for line in arm_lines(body["arms"])),
         "",
         _scenarios_sentence(body),
         "",

@@ -1,18 +1,21 @@
 """The pieces Table I's, the suite's and the hard benchmark's Markdown have in common, written once so the
-three reports say them alike."""
+three reports say them alike. Every piece reads the experiment's document (as its JSON holds it), so a report
+renders the same from a fresh run and from its stored folder."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping
 from typing import Any
 
-from mplog import __version__
-from mplog.experiments.arms import describe_arms
 
-
-def heading(title: str, command: str, seed: int, facts: str) -> list[str]:
-    """The title and what made the report: the command, the seed, mplog's version, then ``facts``."""
-    return [f"# {title}", "", f"Command: `{command}`  ", f"Seed {seed}, mplog {__version__}, {facts}."]
+def heading(title: str, doc: Mapping[str, Any], facts: str) -> list[str]:
+    """The title and what made the report: the command, the seed, the mplog that ran it, then ``facts``."""
+    return [
+        f"# {title}",
+        "",
+        f"Command: `{doc['command']}`  ",
+        f"Seed {doc['seed']}, mplog {doc['mplog_version']}, {facts}.",
+    ]
 
 
 def library_time(library: dict[str, Any]) -> str:
@@ -22,8 +25,13 @@ def library_time(library: dict[str, Any]) -> str:
     return f"of which {library['build_seconds']:.0f} s learning the library"
 
 
-def arms_sentence(arms: Sequence[str]) -> str:
-    return "Arms: " + "; ".join(describe_arms(arms)) + "."
+def arm_lines(described: Mapping[str, str]) -> list[str]:
+    """Each arm the document ran with what it is (its ``arms``: name -> description)."""
+    return [f"`{name}`: {description}" for name, description in described.items()]
+
+
+def arms_sentence(described: Mapping[str, str]) -> str:
+    return "Arms: " + "; ".join(arm_lines(described)) + "."
 
 
 def outcome_mark(success: bool, reached: bool, touched: str) -> str:
