@@ -39,6 +39,8 @@ SIM_DOC = {
         {"time_step": 0.005, "real_time_factor": 90.0, "cpu_real_time_factor": 99.0, "max_position_diff": 0.05},
     ],
 }
+for _run, _end in zip(SIM_DOC["runs"], (0.0, 0.01, 0.04), strict=True):
+    _run |= {"final_position_diff": _end, "max_yaw_diff": _end / 10}
 
 
 def _write(folder: Path, name: str, body: dict, kind: str | None = None, version: int = 1) -> Path:
@@ -89,6 +91,24 @@ def test_a_bench_without_its_file_says_it_was_not_recorded(tmp_path: Path) -> No
     assert rows["| `mplog bench plan`"].endswith("| not recorded | - |")
     assert sum(line.endswith("| not recorded | - |") for line in rows.values()) == len(page.BENCHES) - 1
     assert "## Refreshing this page" in text
+    # The recorded bench has its section of figures, the others none.
+    assert text.count("### `mplog bench ") == 1 and "### `mplog bench sim`" in text
+    assert "| 2 | 51.2 | 40.0 | 1.23 | 1.00 | 0.0010 |" in text
+
+
+def test_every_bench_has_its_section_and_the_plan_tables_read_back_from_its_record() -> None:
+    """Every bench renders its figures from its document, and ``mplog bench plan``'s tables read back from the
+    committed record are the ones the bench printed (its --markdown)."""
+    from mplog.bench import plan
+    from mplog.bench.details import DETAILS
+
+    assert set(DETAILS) == {b.name for b in page.BENCHES}
+    docs = page.read_reports(REPO / "reports" / "bench")
+    text = page.render(REPO / "reports" / "bench")
+    for name in docs:
+        assert f"### `mplog bench {name}`" in text
+    lines = plan.report_lines(plan.from_document(docs["plan"]))
+    assert lines[2].startswith("| map | library | MPs | median ms |") and "\n".join(lines) in text
 
 
 def test_the_plan_headline_reads_the_workloads_back() -> None:

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from mplog.bench.peers import compare_with_ompl
 from mplog.bench.plan import (
     PlanBenchmark,
     QueryResult,
@@ -31,7 +32,6 @@ from mplog.cli import app
 from mplog.io.jsonfile import dumps_line, read_document
 from mplog.planning.astar import MotionPlanner, PlannerSettings
 from mplog.planning.costmap import Costmap
-from mplog.planning.peers import compare_with_ompl
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.world import World
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from mplog.bench.teleop_primitives import synthetic_teleop_primitives
 from mplog.cli import app
 from mplog.primitives.library import Library
 from mplog.primitives.primitive import save_primitives
+from mplog.sim.teleop_primitives import synthetic_teleop_primitives
 
 runner = CliRunner()
 

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from mplog.bench.teleop_primitives import synthetic_teleop_primitives
 from mplog.errors import ConfigError, InputError
 from mplog.io.jsonfile import dumps_document
 from mplog.primitives.cluster import (
@@ -16,6 +15,7 @@ from mplog.primitives.features import FeatureScales, feature_matrix
 from mplog.primitives.kinematic import control_sampled_primitives, designed_library, integrate_twists
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
+from mplog.sim.teleop_primitives import synthetic_teleop_primitives
 
 
 @pytest.fixture(scope="module")

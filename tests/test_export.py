@@ -4,13 +4,13 @@ import math
 import numpy as np
 import pytest
 
-from mplog.bench.teleop_primitives import synthetic_teleop_primitives
 from mplog.errors import ConfigError, InputError
 from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.export import export_library, nav2_headings
 from mplog.primitives.kinematic import designed_library
 from mplog.primitives.library import Library
 from mplog.robot import Robot
+from mplog.sim.teleop_primitives import synthetic_teleop_primitives
 
 RES = 0.05
 TWO_PI = 2.0 * math.pi

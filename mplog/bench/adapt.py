@@ -22,12 +22,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
+from mplog.bench.record import Measured
 from mplog.errors import ConfigError, PlanningError
 from mplog.primitives.library import Library
 from mplog.robot import Robot
@@ -240,6 +241,44 @@ def summarize(outcomes: Sequence[Outcome], reference: str = REFERENCE) -> list[A
             interval = (ci.low, ci.high)
             rows.append(ArmSummary(family, arm, k, n, interval, wins, losses, float(p), sum(o.collided for o in mine)))
     return rows
+
+
+def adapt_bench(
+    library: Library,
+    library_name: str,
+    n: int,
+    seed: int,
+    arms: Sequence[str],
+    families: Sequence[str],
+    jobs: int = 1,
+    save: Callable[[dict[str, Any]], object] | None = None,
+) -> Measured:
+    """``mplog bench adapt``: every arm on the same seeded doorway scenarios (``compare_arms``); ``save`` gets the
+    document so far after every finished job, so a long run keeps what it has; a line per family and arm."""
+    from mplog.progress import task
+
+    scenarios = draw_scenarios(n, seed, families)
+    shown = [0]
+
+    def done(outcomes: list[Outcome]) -> None:
+        advance(len(outcomes) - shown[0])
+        shown[0] = len(outcomes)
+        if save is not None:
+            body = {"n": n, "seed": seed, "arms": list(arms), "runs": [asdict(o) for o in outcomes]}
+            save({**body, "summary": [asdict(r) for r in summarize(outcomes)]})
+
+    with task("bench adapt (runs)", total=len(scenarios) * len(arms)) as advance:
+        outcomes = compare_arms(library, scenarios, arms, jobs, on_done=done)
+    lines = [
+        f"library: {library_name}; {n} doorway scenarios per family, seed {seed}; ground truth",
+        "family         arm        success  Wilson 95%     vs no-adapt: wins losses  McNemar p  collisions",
+    ]
+    lines += [
+        f"{r.family:13s}  {r.arm:9s}  {r.successes:3d}/{r.runs:<3d}  {r.interval[0]:.2f}-{r.interval[1]:.2f}"
+        f"      {r.wins:4d} {r.losses:6d}  {r.p_value:9.3f}  {r.collisions:10d}"
+        for r in summarize(outcomes)
+    ]
+    return Measured("adapt", 1, lines, None)
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -1,7 +1,7 @@
-"""The same log in every storage a ROS user meets, rewritten from a bag mplog wrote (for the reading
-tests and ``mplog bench fuzz``).
+"""The same log in every storage a ROS user meets, rewritten from a bag mplog wrote: the sources ``mplog bench fuzz``
+damages (so the bench needs them at run time), which the reading tests read as well.
 
-From a ROS 1 bag: bz2 and lz4 chunks, no index (an interrupted recording), a pre-2.0 format header,
+From a ROS 1 bag: bz2 and lz4 chunks, no index (an interrupted recording),
 and MCAP of the ROS 1 profile (what converting a ROS 1 bag to MCAP gives). From a rosbag2 MCAP file:
 zstd and lz4 chunks, and no summary (a recording that was cut before its end). From a rosbag2 sqlite3
 file: a bag folder whose metadata leaves ``serialization_format`` empty, as older rosbag2 writers did.
@@ -54,13 +54,6 @@ def ros1_unindexed(source: Path, target: Path) -> Path:
     del data[index_pos:]
     _ros1_set_header_u64(data, b"index_pos", 0)
     target.write_bytes(bytes(data))
-    return target
-
-
-def ros1_old_format(source: Path, target: Path) -> Path:
-    """A file that starts as a ROS 1 bag of format 1.2 (pre-2010) does."""
-    data = source.read_bytes()
-    target.write_bytes(b"#ROSRECORD V1.2\n" + data[len(b"#ROSBAG V2.0\n") :])
     return target
 
 
@@ -183,7 +176,6 @@ VARIANTS: dict[str, tuple[str, Callable[[Path, Path], Path], str]] = {
     "ros1 bz2": ("ros1", lambda s, t: ros1_compressed(s, t, "bz2"), "bz2.bag"),
     "ros1 lz4": ("ros1", lambda s, t: ros1_compressed(s, t, "lz4"), "lz4.bag"),
     "ros1 no index": ("ros1", ros1_unindexed, "unindexed.bag"),
-    "ros1 format 1.2": ("ros1", ros1_old_format, "old.bag"),
     "mcap ros1 profile": ("ros1", mcap_ros1_profile, "ros1profile.mcap"),
     "mcap zstd": ("mcap", lambda s, t: mcap_recompressed(s, t, "zstd"), "zstd.mcap"),
     "mcap lz4": ("mcap", lambda s, t: mcap_recompressed(s, t, "lz4"), "lz4.mcap"),

@@ -3,7 +3,7 @@
 Every measurement runs in a fresh Python process (``python -m mplog.bench.cluster N METHOD ...``),
 so its peak resident memory (``ru_maxrss``) belongs to that run alone. The time is that of
 ``build_library`` (features, clustering, the library's clusters); generating the MPs is not timed.
-The MPs come from ``mplog.bench.teleop_primitives``, the same seed for every N, so the exact and the
+The MPs come from ``mplog.sim.teleop_primitives``, the same seed for every N, so the exact and the
 two-stage run at one N cluster the same MPs.
 """
 
@@ -14,9 +14,11 @@ import resource
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from mplog.bench.record import Measured
 from mplog.errors import MplogError
 
 TARGET_SECONDS = 60.0
@@ -52,8 +54,8 @@ def run_here(n: int, method: str, seed: int = 0, preclusters: int | None = None)
     """One measurement in this process (use ``measure`` for a clean peak memory)."""
     import sklearn.cluster  # noqa: F401  (imported before the clock starts)
 
-    from mplog.bench.teleop_primitives import synthetic_teleop_primitives
     from mplog.primitives.cluster import PRECLUSTERS, ClusterSettings, build_library
+    from mplog.sim.teleop_primitives import synthetic_teleop_primitives
 
     primitives = synthetic_teleop_primitives(duration=1.3 * n + 10, seed=seed)[:n]
     if len(primitives) < n:
@@ -89,10 +91,76 @@ def measure(n: int, method: str, seed: int = 0, preclusters: int | None = None) 
     return ClusterBench(**json.loads(done.stdout.strip().splitlines()[-1]))
 
 
-if __name__ == "__main__":
-    n_arg, method_arg, seed_arg, pre_arg = sys.argv[1:5]
-    result = run_here(int(n_arg), method_arg, int(seed_arg), int(pre_arg) or None)
-    print(json.dumps(asdict(result)))
+SIZES = (500, 1000, 2000, 5000, 10000, 30000, 100000)
+"""The numbers of MPs clustered when none are given."""
+
+
+def cluster_bench(sizes: Sequence[int], exact_up_to: int, two_stage_from: int, seed: int) -> Measured:
+    """``mplog bench cluster``: exact clustering for every size up to ``exact_up_to``, two-stage from
+    ``two_stage_from``, each measured in a fresh process (``measure``); two-stage against exact where both ran."""
+    from mplog.progress import task
+
+    sizes = sorted(set(sizes or SIZES))
+    runs = [(k, "exact") for k in sizes if k <= exact_up_to] + [(k, "two-stage") for k in sizes if k >= two_stage_from]
+    results = []
+    with task("bench cluster", total=len(runs)) as advance:
+        for k, method in runs:
+            results.append(measure(k, method, seed))
+            advance()
+    lines: list[object] = [
+        _table(results),
+        "pre MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
+        "MPs to their exemplar; * affinity propagation did not converge",
+    ]
+    by = {(r.n, r.method): r for r in results}
+    for k in sizes:
+        if (k, "exact") in by and (k, "two-stage") in by:
+            e, t = by[(k, "exact")], by[(k, "two-stage")]
+            change = t.mean_distance / e.mean_distance - 1.0
+            verdict = "met" if abs(change) <= TARGET_LOSS else "MISSED"
+            lines.append(
+                f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
+                f"{100 * TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
+                f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
+            )
+    largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
+    fast = largest.seconds < TARGET_SECONDS
+    small = largest.peak_mb < TARGET_PEAK_MB
+    lines.append(
+        f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
+        f"(target < {TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
+        f"(target < {TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
+    )
+    return Measured("cluster", 1, lines, {"seed": seed, "results": [asdict(r) for r in results]})
+
+
+def _table(results: Sequence[ClusterBench]) -> Any:
+    """The runs as a rich table."""
+    from rich import box
+    from rich.table import Table
+
+    table = Table(
+        title="build_library on generated teleop MPs, one process per run",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 0, 0, 1),
+        pad_edge=False,
+    )
+    for name in ("N", "method", "groups", "time s", "peak MB", "pre MB", "clusters", "AP it", "mean d", "max d"):
+        table.add_column(name, justify="right")
+    for r in results:
+        table.add_row(
+            str(r.n),
+            r.method,
+            str(r.preclusters or "-"),
+            f"{r.seconds:.2f}",
+            f"{r.peak_mb:.0f}",
+            f"{r.baseline_mb:.0f}",
+            str(r.clusters),
+            f"{r.iterations}" + ("" if r.converged else "*"),
+            f"{r.mean_distance:.3f}",
+            f"{r.max_distance:.2f}",
+        )
+    return table
 
 
 def headline(doc: dict[str, Any]) -> str:
@@ -107,3 +175,9 @@ def headline(doc: dict[str, Any]) -> str:
         change = by[(n, "two-stage")]["mean_distance"] / by[(n, "exact")]["mean_distance"] - 1.0
         text += f"; two-stage {100 * change:+.1f}% mean distance against exact at {n:,}"
     return text
+
+
+if __name__ == "__main__":
+    n_arg, method_arg, seed_arg, pre_arg = sys.argv[1:5]
+    result = run_here(int(n_arg), method_arg, int(seed_arg), int(pre_arg) or None)
+    print(json.dumps(asdict(result)))

@@ -7,7 +7,7 @@ plans between random free poses of a world with a library and replays every plan
 (healthy) simulated robot; each step's motion error is what CCDMP must accept. A plan's steps from its
 first collision on are left out (open loop drifts into obstacles on long plans, and a robot against a wall
 says nothing about its primitives). The thresholds are a high
-percentile of that distribution times a margin (``mplog bench consistency`` prints it).
+percentile of that distribution times a margin (``mplog bench consistency``, ``consistency_bench``, prints it).
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from mplog.adapt.verify import verify_plan
+from mplog.bench.record import Measured
 from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
@@ -100,6 +101,49 @@ def measure_errors(
     return StepErrors(
         np.array(xy), np.array(yaw), np.array(first, dtype=bool), np.array(cluster), plans, np.array(distances)
     )
+
+
+def consistency_bench(library: Library, library_name: str, worlds: str, pairs: int, seed: int) -> Measured:
+    """``mplog bench consistency``: ``measure_errors`` in each of the comma-separated ``worlds``, the error
+    percentiles of all, first and chained steps, and the thresholds they give (``PERCENTILE``, rounded up)."""
+    from mplog.adapt.consistency import PERCENTILE
+    from mplog.progress import task
+
+    names = [w.strip() for w in worlds.split(",") if w.strip()]
+    measured = []
+    with task("bench consistency (plans)", total=pairs * len(names)) as advance:
+        for name in names:
+            measured.append(measure_errors(library, World.load(name), pairs=pairs, seed=seed, on_progress=advance))
+    errors = StepErrors(
+        np.concatenate([m.xy for m in measured]),
+        np.concatenate([m.yaw for m in measured]),
+        np.concatenate([m.first for m in measured]),
+        np.concatenate([m.cluster for m in measured]),
+        sum(m.plans for m in measured),
+        np.concatenate([m.distances_to_goal for m in measured]),
+    )
+    lines = [
+        f"{errors.plans} plans, {len(errors.xy)} steps replayed open loop on the healthy robot ({worlds})",
+        "steps     percentile  xy m    yaw rad",
+    ]
+    table = []
+    for which in ("all", "first", "chained"):
+        for q in (50.0, 90.0, 95.0, 99.0, 100.0):
+            xy, yaw = errors.percentile(q, which)
+            table.append({"steps": which, "percentile": q, "xy": xy, "yaw": yaw})
+            lines.append(f"{which:8s}  {q:10g}  {xy:6.3f}  {yaw:7.3f}")
+    xy, yaw = errors.percentile(PERCENTILE)
+    xy_t, yaw_t = np.ceil(xy * 100) / 100, np.ceil(yaw * 100) / 100
+    failing = float(np.mean((errors.xy > xy_t) | (errors.yaw > yaw_t)))
+    lines.append(
+        f"consistency: {PERCENTILE:g}th percentile {xy:.3f} m, {yaw:.3f} rad -> thresholds {xy_t:.2f} m, "
+        f"{yaw_t:.2f} rad (rounded up); {failing:.1%} of these healthy steps fail them; plans came to rest a median "
+        f"{np.median(errors.distances_to_goal):.2f} m from their goals"
+    )
+    body = {"library": library_name, "worlds": names, "pairs": pairs, "seed": seed, "plans": errors.plans}
+    body |= {"steps": len(errors.xy), "percentiles": table, "threshold_percentile": PERCENTILE}
+    body |= {"thresholds": {"xy": xy_t, "yaw": yaw_t}, "failing": failing}
+    return Measured("consistency", 1, lines, body)
 
 
 def headline(doc: dict[str, Any]) -> str:

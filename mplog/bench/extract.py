@@ -3,19 +3,20 @@
 In one run, the whole of ``mplog extract`` (read, decode, odometry, map, primitives, outputs) is
 timed on a bag, and then bare KISS-ICP: ``register_frame`` alone, with the same settings, over the
 same decoded scans (all their points, normalised times), the decoding left out of its clock. The
-ratio of the two is the pipeline's overhead; the issue's target is at most 1.15.
+ratio of the two is the pipeline's overhead; the target is at most ``OVERHEAD_TARGET``.
 """
 
 from __future__ import annotations
 
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
 from mplog.extraction import ExtractOptions, extract, write_outputs
 from mplog.io.bag import open_bag
 from mplog.io.messages import message_time
@@ -87,6 +88,31 @@ def benchmark_extract(bag_path: str | Path, options: ExtractOptions | None = Non
         register_in_extract=float(result.summary["scans"].get("register_seconds", float("nan"))),
         bare_register=bare,
     )
+
+
+def extract_bench(bag: Path | None, duration: float, seed: int, world: str) -> Measured:
+    """``mplog bench extract``: ``benchmark_extract`` on ``bag``, or on a synthesized ``world`` log of ``duration``
+    seconds (deleted afterwards); its ratio against the target and extract's split."""
+    from mplog.robot import Robot
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    source = str(bag) if bag is not None else f"synthesized {world} log of {duration:g} s, seed {seed}"
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-extract-bag-") as folder:
+        if bag is None:
+            settings = SynthSettings(world=World.load(world), robot=Robot.load("jackal"), duration=duration, seed=seed)
+            with task("bench: synthesize (simulated s)", total=duration, unit="s") as advance:
+                bag = synthesize(settings, Path(folder) / "bench.mcap", on_progress=advance).output
+        b = benchmark_extract(bag)
+    verdict = "met" if b.ratio <= OVERHEAD_TARGET else "MISSED"
+    split = ", ".join(f"{k} {v:.2f} s" for k, v in b.stages.items())
+    line = (
+        f"extract: {b.scans} scans in {b.extract_seconds:.2f} s = {b.scans_per_second:.1f} scans/s; bare KISS-ICP "
+        f"register_frame over the same scans {b.bare_register:.2f} s ({b.scans / b.bare_register:.1f} scans/s); "
+        f"ratio {b.ratio:.3f} (target <= {OVERHEAD_TARGET:g}: {verdict}); extract's split: {split} "
+        f"(register_frame inside extract {b.register_in_extract:.2f} s, floor returns left out)"
+    )
+    return Measured("extract", 1, [line], {"bag": source, **asdict(b), "ratio": b.ratio})
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -1,4 +1,5 @@
-"""``mplog bench fleet``: what the Dask engine costs and gains over extracting a fleet's logs one after another.
+"""``mplog bench fleet`` (``fleet_bench``): what the Dask engine costs and gains over extracting a fleet's logs one
+after another.
 
 The same logs three ways, each into a fresh fleet folder: a plain loop calling the task function
 (``mplog.fleet.task.process_log``) in this process, then ``mplog fleet extract`` on a LocalCluster of each
@@ -9,14 +10,17 @@ is the 1-worker wall time over the loop's.
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from mplog.fleet.inputs import FleetLog
+from mplog.bench.record import Measured
+from mplog.errors import InputError
+from mplog.fleet.inputs import FleetLog, collect_logs
 from mplog.fleet.store import FleetSettings, content_hash, log_folder
 
 SPEEDUP_TARGET = 1.8
@@ -79,6 +83,73 @@ def summarize(timings: Sequence[FleetTiming]) -> dict[str, Any]:
         "speedup_over_1_worker": {h: one / w for h, w in walls.items() if one and w and h.startswith("dask")},
         "overhead_of_1_worker_over_loop": (one / loop - 1.0) if one and loop else None,
     }
+
+
+@dataclass(frozen=True)
+class SynthesizedFleet:
+    """The fleet the bench synthesizes where it is given none: lab logs of the Jackal."""
+
+    robots: int = 4
+    days: int = 5
+    """Logs per robot."""
+    duration: float = 6.0
+    """Seconds per log."""
+    azimuth_step: float = 2.0
+    """Degrees between the simulated VLP-16's firings."""
+
+    def write(self, folder: Path, seed: int) -> list[FleetLog]:
+        """Synthesize the fleet into ``folder``; its logs, as its manifest lists them."""
+        from mplog.robot import Robot
+        from mplog.sim.fleet import synthesize_fleet
+        from mplog.sim.lidar import Vlp16
+        from mplog.sim.synth import SynthSettings
+        from mplog.world import World
+
+        base = SynthSettings(
+            world=World.load("lab"),
+            robot=Robot.load("jackal"),
+            duration=self.duration,
+            seed=seed,
+            lidar=Vlp16(azimuth_step_deg=self.azimuth_step),
+        )
+        synthesize_fleet(base, self.robots, self.days, folder)
+        return collect_logs([folder / "manifest.csv"])
+
+
+def fleet_bench(
+    logs: Sequence[Path] | None,
+    synthesized: SynthesizedFleet,
+    workers: int,
+    repeats: int,
+    settings: FleetSettings,
+    echo: Callable[[str], None],
+) -> Measured:
+    """``mplog bench fleet``: the same logs (``logs``, or a ``synthesized`` fleet) through a plain loop and through
+    ``mplog fleet extract`` on 1 and ``workers`` workers, ``repeats`` times; ``echo`` gets a line per way as it
+    ends, the result the summary."""
+    counts = sorted({1, workers})
+    if repeats < 1 or workers < 1:
+        raise InputError("--repeats and --workers must be at least 1")
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-fleet-") as folder:
+        fleet = collect_logs(list(logs)) if logs else synthesized.write(Path(folder), settings.seed)
+        timings = []
+        for _ in range(repeats):
+            timings.append(time_loop(fleet, settings))
+            echo(f"loop: {timings[-1].wall:.1f} s wall, {timings[-1].task_cpu:.1f} s task CPU")
+            for count in counts:
+                timings.append(time_dask(fleet, settings, count))
+                t = timings[-1]
+                echo(f"{t.how}: {t.wall:.1f} s wall, {t.task_cpu:.1f} s task CPU, {t.failed} failed")
+    summary = summarize(timings)
+    speedups = ", ".join(f"{h} {s:.2f}x" for h, s in summary["speedup_over_1_worker"].items())
+    overhead = summary["overhead_of_1_worker_over_loop"]
+    load = os.getloadavg()[0]
+    line = (
+        f"{len(fleet)} logs: speed-up over 1 worker: {speedups}; engine overhead over the loop "
+        f"{100 * overhead:+.0f}% (1 worker); load {load:.1f} (wall times depend on it)"
+    )
+    body = {"logs": len(fleet), "workers": workers, "repeats": repeats, "load": load}
+    return Measured("fleet", 1, [line], {**body, "timings": [t.to_dict() for t in timings], "summary": summary})
 
 
 def headline(doc: dict[str, Any]) -> str:

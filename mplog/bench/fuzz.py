@@ -1,4 +1,4 @@
-"""Damaged bags of every storage, fed to ``mplog info`` and ``mplog extract`` (``mplog bench fuzz``).
+"""Damaged bags of every storage, fed to ``mplog info`` and ``mplog extract`` (``mplog bench fuzz``: ``fuzz_bench``).
 
 Each case is a copy of a small bag with one seeded mutation: a truncation at a random offset, flipped
 bytes, a zeroed range, two chunks swapped (ROS 1 and MCAP chunk records, sqlite3 pages), or index
@@ -16,6 +16,7 @@ import shutil
 import struct
 import subprocess
 import sys
+import tempfile
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
+from mplog.errors import InputError
 from mplog.io.storage_ros1_scan import MAGIC as ROS1_MAGIC
 from mplog.io.storage_ros1_scan import OP_CHUNK, OP_CHUNK_INFO, OP_INDEX, read_records
 
@@ -240,7 +243,7 @@ def tally(outcomes: list[Outcome]) -> dict[str, dict[str, int]]:
 
 
 def synthesized_sources(folder: Path, seed: int = 0) -> list[Source]:
-    """A 3-second lab log in each storage mplog writes, and each variant of ``bag_variants`` that reads."""
+    """A 3-second lab log in each storage mplog writes, and each variant of ``bag_variants``."""
     from mplog.bench.bag_variants import VARIANTS
     from mplog.robot import Robot
     from mplog.sim.lidar import Vlp16
@@ -255,8 +258,6 @@ def synthesized_sources(folder: Path, seed: int = 0) -> list[Source]:
         made[storage] = synthesize(settings, folder / name).output
     sources = [Source(f"synth-{storage}", storage, path) for storage, path in made.items()]
     for name, (kind, make, file_name) in VARIANTS.items():
-        if name == "ros1 format 1.2":
-            continue
         path = make(made[kind], folder / f"variant-{file_name}")
         storage = "mcap" if path.suffix == ".mcap" else kind
         sources.append(Source(name.replace(" ", "-"), storage, path))
@@ -271,6 +272,60 @@ def real_sources(realdata: Path) -> list[Source]:
         Source("real-nebula", "sqlite3", realdata / "nebula_vlp16"),
     ]
     return [s for s in found if s.path.exists()]
+
+
+def fuzz_bench(
+    cases: int, timeout: float, realdata: Path | None, extract: bool, seed: int, echo: Callable[[str], None]
+) -> Measured:
+    """``mplog bench fuzz``: ``cases`` damaged copies of every source through ``info`` (and ``extract``), each in a
+    fresh process; ``echo`` gets a line for every case that ends otherwise than in success or one error line."""
+    if cases < 1 or timeout <= 0:
+        raise InputError("--cases must be at least 1 and --timeout positive")
+    with tempfile.TemporaryDirectory(prefix="mplog-fuzz-") as tmp:
+        folder = Path(tmp)
+        sources = synthesized_sources(folder / "sources", seed)
+        if realdata is not None:
+            sources += real_sources(realdata)
+        (folder / "cases").mkdir()
+        made = make_cases(sources, cases, seed, folder / "cases")
+        outcomes = []
+        for i, case in enumerate(made):
+            for command in ("info", "extract") if extract else ("info",):
+                outcome = run_case(case, command, timeout, folder / "out" / str(i))
+                outcomes.append(outcome)
+                if outcome.status not in ("ok", "error"):
+                    echo(
+                        f"{outcome.status}: {command} {case.source.name} {case.mutation} ({case.detail}): "
+                        f"{outcome.message}"
+                    )
+    counts = tally(outcomes)
+    lines = [
+        f"{key}: " + ", ".join(f"{status} {n}" for status, n in row.items()) for key, row in sorted(counts.items())
+    ]
+    bad = sum(n for row in counts.values() for status, n in row.items() if status not in ("ok", "error"))
+    lines.append(
+        f"{len(outcomes)} runs over {len(made)} cases: {bad} ended otherwise than in success or one error line"
+    )
+    doc = {
+        "cases_per_source": cases,
+        "extract": extract,
+        "counts": counts,
+        "outcomes": list(OUTCOMES),
+        "cases": [
+            {
+                "source": o.case.source.name,
+                "storage": o.case.source.storage,
+                "mutation": o.case.mutation,
+                "detail": o.case.detail,
+                "command": o.command,
+                "status": o.status,
+                "message": o.message,
+                "seconds": round(o.seconds, 3),
+            }
+            for o in outcomes
+        ],
+    }
+    return Measured("fuzz", 1, lines, doc)
 
 
 def headline(doc: dict[str, Any]) -> str:

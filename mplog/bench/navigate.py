@@ -1,7 +1,7 @@
-"""``mplog bench navigate``'s workload: adaptive navigation runs timed against the simulated clock.
+"""``mplog bench navigate`` (``navigate_bench``): adaptive navigation runs timed against the simulated clock.
 
 Each run navigates one goal under one fault set with ground-truth localization and reports its wall time
-against the simulated time (the issue's target: at least 10 times faster than real time) and its slowest
+against the simulated time (the target: at least 10 times faster than real time) and its slowest
 and median replanning step (rebuilding the planner when the enabled clusters changed, and the search)
 against the duration of one primitive (the target: every replanning step
 faster than one primitive).
@@ -10,11 +10,14 @@ faster than one primitive).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from mplog.adapt.navigate import NavigatorSettings, run_adaptive
+from mplog.bench.record import Measured
 from mplog.bench.timed_runs import TimedRun, time_runs, totals
 from mplog.primitives.library import Library
+from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.world import World
 
@@ -40,8 +43,8 @@ def benchmark_navigate(
     settings: NavigatorSettings | None = None,
     on_run: Callable[[TimedRun], None] | None = None,
 ) -> list[TimedRun]:
-    """Navigate every goal under every condition, each from a fresh copy of ``library`` (copied inside the
-    timing: about 2 ms for the designed library, against tenths of a second of wall time a run)."""
+    """Navigate every goal under every condition, each from a fresh copy of ``library`` (the copy is inside the
+    timing, as in a run of ``mplog navigate``)."""
     return time_runs(
         lambda task: run_adaptive(task, Library.from_dict(library.to_dict()), settings),
         world,
@@ -51,6 +54,54 @@ def benchmark_navigate(
         time_limit,
         on_run,
     )
+
+
+def library_or_designed(path: Path | None, robot: Robot) -> Library:
+    """The library file at ``path``, or the robot's designed library (``mplog library from-kinematics``)."""
+    from mplog.primitives.kinematic import designed_library
+
+    return Library.load(path) if path is not None else designed_library(robot)
+
+
+def navigate_bench(
+    library: Library, library_name: str, world: World, time_limit: float = 20.0, adapt: bool = True
+) -> Measured:
+    """``mplog bench navigate``: ``benchmark_navigate``, a line per run, and the real-time factor and slowest
+    replanning step against their targets."""
+    from mplog.progress import task
+
+    with task("bench navigate (runs)", total=len(FAULT_SETS) * len(GOALS)) as advance:
+        timings = benchmark_navigate(
+            library,
+            world,
+            time_limit=time_limit,
+            settings=NavigatorSettings(adapt=adapt),
+            on_run=lambda _: advance(1),
+        )
+    lines = [
+        f"library: {library_name} ({len(library.enabled_exemplars())} enabled clusters); ground truth; "
+        f"{'adapting' if adapt else 'no adaptation (replanning only)'}",
+        "condition     goal      result   dist m  sim s  wall s  x real time  replans  replan max ms  median ms",
+    ]
+    for t in timings:
+        r, (replan_max, replan_median) = t.run, replan_times(t)
+        lines.append(
+            f"{t.condition:12s}  ({t.goal[0]:g}, {t.goal[1]:g})  {'reached' if r.success else 'missed':7s}  "
+            f"{r.distance_to_goal:6.2f}  {r.run_time:5.1f}  {t.wall:6.2f}  {t.real_time_factor:11.1f}  "
+            f"{r.details['adaptation']['plans']:7d}  {replan_max * 1e3:13.1f}  {replan_median * 1e3:9.1f}"
+        )
+    sim, wall = (totals(timings)[k] for k in ("simulated", "wall"))
+    worst_replan = max(replan_times(t)[0] for t in timings)
+    duration = primitive_duration(library)
+    rtf = sim / wall if wall > 0 else float("inf")
+    replan_verdict = "met" if worst_replan < duration else "MISSED"
+    lines.append(
+        f"navigate: {sim:.1f} s simulated in {wall:.1f} s wall = {rtf:.1f}x real time (target "
+        f"{NAVIGATE_TARGET_RTF:g}x: {'met' if rtf >= NAVIGATE_TARGET_RTF else 'MISSED'}); slowest replanning step "
+        f"{worst_replan * 1e3:.1f} ms against a {duration:g} s primitive ({replan_verdict})"
+    )
+    body = {"library": library_name, "adapt": adapt, **document(timings, duration)}
+    return Measured("navigate", 1, lines, body)
 
 
 def primitive_duration(library: Library) -> float:

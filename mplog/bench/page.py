@@ -1,7 +1,9 @@
 """``mplog bench page``: the manual's benchmarks page, rendered from the committed benchmark outputs
 (``reports/bench/<name>.json``, each written by ``mplog bench <name> --output``), so that no figure on it is
 typed by hand. What each benchmark measures and its target live here and in the bench modules' constants; the
-measured cell comes from the bench module's own ``headline`` of its document.
+measured cell comes from the bench module's own ``headline`` of its document, and each recorded benchmark's
+section below the table from ``details`` (the tables its command prints), which the other pages of the manual
+link to instead of repeating numbers.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from mplog.bench import (
     synth,
     verdict,
 )
+from mplog.bench.details import DETAILS
 from mplog.errors import InputError
 from mplog.io.jsonfile import read_document
 
@@ -250,13 +253,50 @@ def read_reports(folder: Path) -> dict[str, dict[str, Any]]:
     return docs
 
 
+DETAILS_INTRO = """\
+## What each benchmark measured
+
+Each recorded benchmark's own figures, from the same files: the tables its command prints. The other pages of
+this manual link here rather than repeat them.
+"""
+
+
+def anchor(name: str) -> str:
+    """The page's anchor of a benchmark's section (``benchmarks.md#<anchor>``)."""
+    return f"mplog-bench-{name}"
+
+
+def details(bench: Bench, doc: dict[str, Any]) -> list[str]:
+    """A recorded benchmark's section: its command line, then its figures."""
+    return [f"### `mplog bench {bench.name}`", "", f"`{_command(doc['recorded'])}`", "", *DETAILS[bench.name](doc), ""]
+
+
 def render(folder: Path) -> str:
     """The whole benchmarks page from the documents in ``folder``."""
     docs = read_reports(folder)
     lines = list(HEADER)
+    sections: list[str] = []
     for bench in BENCHES:
         try:
             lines.append(row(bench, docs.get(bench.name)))
+            if bench.name in docs:
+                sections += details(bench, docs[bench.name])
         except (KeyError, TypeError, ValueError, StopIteration) as exc:
             raise InputError(f"{folder / bench.name}.json: lacks what its row needs ({exc!r})") from None
-    return INTRO + "\n" + "\n".join(lines) + "\n\n" + REFRESH
+    text = INTRO + "\n" + "\n".join(lines) + "\n\n"
+    if sections:
+        text += DETAILS_INTRO + "\n" + "\n".join(sections) + "\n"
+    return text + REFRESH
+
+
+def write_page(reports: Path, output: Path) -> str:
+    """``mplog bench page``: write the page from the documents in ``reports`` to ``output``; its one-line summary."""
+    from mplog.io.atomic import write_text
+
+    text = render(reports)
+    recorded = read_reports(reports)
+    missing = [b.name for b in BENCHES if b.name not in recorded]
+    write_text(output, text)
+    return f"wrote {output}: {len(BENCHES)} benchmarks, {len(recorded)} recorded" + (
+        f", not recorded: {', '.join(missing)}" if missing else ""
+    )

@@ -22,13 +22,13 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 
-from mplog.bench.teleop_primitives import synthetic_teleop_primitives
+from mplog.bench.record import Measured
 from mplog.errors import PlanningError
 from mplog.geometry import FloatArray
 from mplog.planning.astar import MotionPlanner, PlannerSettings
@@ -36,6 +36,7 @@ from mplog.planning.costmap import Costmap
 from mplog.primitives.kinematic import control_sampled_primitives
 from mplog.primitives.primitive import MotionPrimitive
 from mplog.robot import Robot
+from mplog.sim.teleop_primitives import synthetic_teleop_primitives
 from mplog.world import World
 
 TARGETS_MS = {"short": 10.0, "cross": 50.0, "large": 200.0}
@@ -107,24 +108,24 @@ def warehouse_world(seed: int = 0) -> World:
 
 
 LEARNED_LOG_SECONDS = 2600.0
-"""Generated teleoperation the learned libraries are clustered from (at least; 13 s per primitive above 200)."""
+"""Seconds of generated teleoperation the learned libraries are clustered from (at least: ``learned_library`` takes
+13 s of log per primitive above 200)."""
 
 
 def learned_library(size: int, seed: int = 0) -> list[tuple[int, MotionPrimitive]]:
     """What mplog learns from a log for ``--clusters size``: the enabled exemplars (cluster id, primitive) of
     ``build_library`` with ``ClusterSettings(clusters=size, method="two-stage")``, the product's defaults
     otherwise, over the moving windows of ``LEARNED_LOG_SECONDS`` of generated teleoperation of ``seed``
-    (``mplog.bench.teleop_primitives``; they drift in heading as extracted primitives do).
+    (``mplog.sim.teleop_primitives``; they drift in heading as extracted primitives do).
 
     One log for 10, 40 and 200: about 2,400 windows (the few that barely move, under 5 cm and 0.2 rad, are
     left out: a planner gains nothing from them), so 12 or more per cluster at 200. Affinity propagation
     searches its preference for about ``size`` clusters and may end a few off (it gives 10, 40 and 200 for
-    seed 0); the library has as many primitives as it found, and the bench reports that count. Two-stage
-    because exact affinity propagation over these windows takes 30 s of CPU for 10 clusters (and 28 s for 200
-    over half of them); ``method="auto"`` would choose two-stage too above 2,000 windows. Measured, seed 0, on
-    a shared 2-core machine, the log's generation included: 1.7 to 2.2 s of CPU for 10, 2.4 to 2.9 s for 40,
-    3.2 to 4.7 s for 200 (wall a quarter less: scikit-learn's k-means uses both cores). Deterministic for a
-    given seed (the clustering's own seed is the default, 0).
+    seed 0); the library has as many primitives as it found, and the bench reports that count. Two-stage,
+    because exact affinity propagation over this many windows is the slow case ``mplog bench cluster`` times;
+    ``method="auto"`` would choose two-stage too above 2,000 windows. Learning the libraries is part of the
+    bench's own run, never of a query's time. Deterministic for a given seed (the clustering's own seed is the
+    default, 0).
     """
     from mplog.primitives.cluster import ClusterSettings, build_library  # scikit-learn: not in planning_peak_mb's
 
@@ -313,7 +314,8 @@ def plan_and_report_peak(source: BinaryIO) -> None:
 
 
 LARGE_OPTIMUM_EXPANSIONS = 5_000_000
-"""Plain A* on a 100 m map takes 0.1 to 1.5 million expansions (measured on 8 warehouse queries)."""
+"""Expansions plain A* may take on a large map before it gives up: the bound of ``large_optimum_costs``, far above a
+weighted plan's ``max_expansions`` (plain A* on the large maps takes many times the weighted search's expansions)."""
 
 
 def large_optimum_costs(
@@ -427,9 +429,9 @@ def benchmark_plan(
     maps); ``checked`` of them also with weight 1 (``checked_large`` on the large maps, in a child process:
     ``large_optimum_costs``); ``memory_pairs`` of each large map are planned again in a fresh process to measure
     the planner's memory there (``planning_peak_mb``); ``peers`` runs the first ``peer_pairs`` queries of each
-    map through OMPL as well (``mplog.planning.peers``); ``sweep`` adds ``sweep_settings``' table (a few
+    map through OMPL as well (``mplog.bench.peers``); ``sweep`` adds ``sweep_settings``' table (a few
     minutes)."""
-    from mplog.planning.peers import compare_with_ompl
+    from mplog.bench.peers import compare_with_ompl
 
     settings = settings or PlannerSettings()
     optimum_settings = PlannerSettings(**{**settings.to_dict(), "heuristic_weight": 1.0, "escalate_after": 0})
@@ -530,11 +532,67 @@ def report_lines(result: PlanBenchmark) -> list[str]:
     return lines
 
 
+def plan_bench(
+    robot: Robot,
+    library: Path | None,
+    *,
+    pairs: int,
+    large_pairs: int,
+    checked: int,
+    checked_large: int,
+    memory_pairs: int,
+    peers: bool,
+    peer_pairs: int,
+    max_expansions: int,
+    sweep: bool,
+    markdown: Path | None = None,
+) -> Measured:
+    """``mplog bench plan``: ``benchmark_plan`` with a learned ``library`` file or the generated ones; its tables
+    (also written to ``markdown``), then the settings sweep's lines where it ran."""
+    from mplog.io.atomic import write_text
+    from mplog.planning.pipeline import load_motions
+    from mplog.progress import task
+
+    loaded = load_motions(library)[0] if library is not None else None
+    name = f"{library.name} ({len(loaded)} enabled primitives)" if library is not None and loaded is not None else ""
+    settings = PlannerSettings(max_expansions=max_expansions, time_limit=3600.0)
+    with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
+        result = benchmark_plan(
+            robot, pairs, large_pairs, settings, sweep=sweep, advance=advance, library=loaded, library_name=name,
+            checked=checked, checked_large=checked_large, memory_pairs=memory_pairs, peers=peers, peer_pairs=peer_pairs,
+        )  # fmt: skip
+    lines = report_lines(result)
+    if markdown is not None:
+        write_text(markdown, "\n".join(lines) + "\n")
+    return Measured("plan", DOCUMENT_VERSION, [*lines, *_sweep_lines(result.discretisation)], asdict(result))
+
+
+def _sweep_lines(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The settings sweep (``--sweep``), a line per setting."""
+    if not rows:
+        return []
+    lines = [f"settings sweep over {rows[0]['pairs']} start/goal pairs in lab and open"]
+    lines += [
+        f"weight {row['heuristic_weight']:.2f}, cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>2} bins: "
+        f"median {row['median_cpu_ms']:6.1f} ms (max {row['max_cpu_ms']:6.1f}), "
+        f"{row['median_expansions']:6.0f} expansions, cost +{100 * row['mean_cost_excess']:.2f}% on average "
+        f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
+        for row in rows
+    ]
+    return lines
+
+
 def _workload(doc: dict[str, Any]) -> Workload:
     """A workload read back from its JSON (where nan was written as null)."""
     nan = float("nan")
     results = [QueryResult(**{k: nan if v is None else v for k, v in r.items()}) for r in doc["results"]]  # type: ignore[arg-type]
     return Workload(**{**doc, "results": results})
+
+
+def from_document(doc: dict[str, Any]) -> PlanBenchmark:
+    """The benchmark read back from its ``mplog.bench_plan`` document (for ``report_lines``)."""
+    fields = {f: doc[f] for f in PlanBenchmark.__dataclass_fields__ if f in doc}
+    return PlanBenchmark(**{**fields, "workloads": [_workload(w) for w in doc["workloads"]]})
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -4,18 +4,20 @@
 level), and writes its returns as a ``sensor_msgs/LaserScan`` on ``/scan`` (one beam per firing column,
 clockwise as the head spins, timed by ``time_increment``): a 360-degree planar lidar at the VLP-16's
 mount, 0.4 m up, that sees walls, boxes and posts taller than that. Every other topic is copied byte for
-byte. ``compare_planar`` extracts both logs the same way (KISS-ICP on one thread) and measures each
+byte. ``planar_bench`` extracts both logs the same way (KISS-ICP on one thread) and measures each
 against the simulator's ground truth: the trajectory's ATE and the motion primitives' path error.
 """
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
 from mplog.geometry import se2_relative
 from mplog.io.bag import open_bag
 from mplog.io.bag_writer import BagWriter
@@ -132,6 +134,35 @@ def measure(bag_path: Path, lidar: str) -> LidarResult:
         mp_error_p95=float(np.percentile(mp, 95)) if mp else float("nan"),
         register_ms=1000.0 * float(s["register_seconds"]) / max(int(s["registered"]), 1),
     )
+
+
+def planar_bench(world: str, duration: float, azimuth_step: float, seed: int) -> Measured:
+    """``mplog bench planar``: one synthesized drive in ``world`` (a built-in name or a world file), extracted from
+    its VLP-16 and from its planar lidar (``planar_from_vlp16``), both against the ground truth."""
+    from mplog.robot import Robot
+    from mplog.sim.lidar import Vlp16
+    from mplog.sim.synth import SynthSettings, synthesize
+    from mplog.world import World
+
+    settings = SynthSettings(
+        world=World.load(world),
+        robot=Robot.load("jackal"),
+        duration=duration,
+        seed=seed,
+        lidar=Vlp16(azimuth_step_deg=azimuth_step),
+    )
+    with tempfile.TemporaryDirectory(prefix="mplog-bench-planar-") as folder:
+        vlp = synthesize(settings, Path(folder) / "vlp16.mcap").output
+        planar = planar_from_vlp16(vlp, Path(folder) / "planar.mcap", azimuth_step)
+        results = [measure(vlp, "VLP-16 (3D)"), measure(planar, "planar (LaserScan)")]
+    lines = [
+        f"{r.lidar}: {r.scans} scans, ATE {100 * r.ate_rmse:.1f} cm, yaw {r.yaw_rmse_deg:.2f} deg; "
+        f"{r.primitives} primitives, path error median {100 * r.mp_error_median:.1f} cm, "
+        f"95th percentile {100 * r.mp_error_p95:.1f} cm; {r.register_ms:.1f} ms a scan (CPU-bound, load distorts)"
+        for r in results
+    ]
+    doc = {"world": world, "duration": duration, "azimuth_step": azimuth_step, "seed": seed}
+    return Measured("planar", 1, lines, {**doc, "results": [r.to_dict() for r in results]})
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -1,7 +1,8 @@
-"""What a reader of a benchmark's figures needs besides the figures: the machine, its load when the benchmark
-started and ended (the machine may be shared, and wall times depend on it), when, which mplog and the exact
-command line. ``mplog bench`` marks the start before any benchmark runs; every ``--output`` goes through
-``write_bench``, which adds these under ``recorded``.
+"""What a benchmark gives back (``Measured``: the lines it prints and the document it writes), and what a reader of
+its figures needs besides the figures: the machine, its load when the benchmark started and ended (the machine may
+be shared, and wall times depend on it), when, which mplog and the exact command line. ``mplog bench`` marks the
+start before any benchmark runs; every ``--output`` goes through ``write_bench``, which adds these under
+``recorded``.
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import os
 import platform
 import shlex
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -23,6 +25,20 @@ class Start:
     utc: str
     load: tuple[float, float, float]
     command: str
+
+
+@dataclass(frozen=True)
+class Measured:
+    """What one ``mplog bench`` command prints and, given ``--output``, writes."""
+
+    name: str
+    """The command after ``mplog bench``; its document's kind is ``mplog.bench_<name>``."""
+    version: int
+    lines: Sequence[object]
+    """Lines of text, or rich renderables (a table), in the order they are printed."""
+    body: dict[str, Any] | None
+    """The ``--output`` document's body (``write_bench`` adds the conditions); None where the bench wrote it as it
+    ran."""
 
 
 _started: Start | None = None

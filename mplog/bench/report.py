@@ -1,6 +1,7 @@
-"""``mplog bench report``: the degradation estimates against the truth on synthesized logs with known faults.
+"""``mplog bench report`` (``report_bench``): the degradation estimates against the truth on synthesized logs with
+known faults.
 
-The issue's check, end to end: synthesize a healthy reference and one log per fault (left cap 5,
+The check, end to end: synthesize a healthy reference and one log per fault (left cap 5,
 right cap 5, both 5, left tyres 0.9, a 10 kg payload) and a second healthy log, each its own seed;
 extract each (KISS-ICP on the simulated VLP-16); estimate; judge against the reference; compare with
 the truth each bag carries. A log passes when its verdict names its fault (and only it), its caps are
@@ -11,6 +12,7 @@ over healthy seeds, which is what the verdict's thresholds stand on.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
 from mplog.report.degradation import Degradation, DegradationConfig, Estimate, estimate_degradation
 from mplog.report.inputs import LogData
 from mplog.report.logs import load_log
@@ -31,7 +34,7 @@ from mplog.world import World
 
 CAP_TOLERANCE = 0.10
 RATIO_TOLERANCE = 0.02
-"""The issue's accuracy targets: caps within 10% of the truth (rad/s), the radius ratio within 2%."""
+"""The accuracy targets: caps within 10% of the truth (rad/s), the radius ratio within 2%."""
 
 CASES: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "left cap 5": (("left_speed_cap=5",), ("speed_cap:left",)),
@@ -227,6 +230,48 @@ def validation_doc(
         ],
         "healthy": [{"seed": s, "estimates": d.to_dict()} for s, d in result.healthy],
     }
+
+
+def report_bench(
+    workdir: Path,
+    robot: Robot,
+    world: World,
+    *,
+    duration: float,
+    seed: int,
+    azimuth_step: float,
+    healthy: int,
+    keep_bags: bool,
+    reuse: bool,
+) -> Measured:
+    """``mplog bench report``: ``validate`` with a line on stderr per step and a progress bar over the logs; the
+    cases' table, the healthy spread and how many cases pass."""
+    from rich.console import Console
+
+    from mplog.progress import task
+
+    err = Console(stderr=True, highlight=False, soft_wrap=True)
+    start = time.perf_counter()
+    with task("bench report (logs)", total=1 + len(CASES) + healthy) as advance:
+
+        def on_case(text: str) -> None:
+            err.print(f"bench report: {text}")
+            if text.endswith("pass") or "FAIL" in text:
+                advance(1)
+
+        result = validate(
+            workdir, robot, world, duration=duration, seed=seed, azimuth_step=azimuth_step, healthy_extra=healthy,
+            keep_bags=keep_bags, reuse=reuse, on_case=on_case,
+        )  # fmt: skip
+    wall = time.perf_counter() - start
+    passed = sum(c.passed for c in result.cases)
+    lines = [*case_lines(result.cases), *healthy_spread_lines(result.healthy, Thresholds())]
+    lines.append(
+        f"bench report: {passed}/{len(result.cases)} cases pass (verdict names the fault, caps within "
+        f"{100 * CAP_TOLERANCE:g}%, radius ratio within {100 * RATIO_TOLERANCE:g}%); {duration:g} s logs at "
+        f"{azimuth_step:g} deg azimuth, {wall:.0f} s wall"
+    )
+    return Measured("report", 1, lines, validation_doc(result, duration, azimuth_step, seed, wall))
 
 
 def headline(doc: dict[str, Any]) -> str:

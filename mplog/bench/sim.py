@@ -1,20 +1,21 @@
 """How fast the DART simulator runs, and how much its answer depends on the time step.
 
-Behind ``mplog bench sim``: one fixed script of varied commands (runs at several speeds, arcs both
-ways, in-place turns, stops, the same played backwards so the robot stays near its start) is driven
-at each time step; the run at the chosen step gives the real-time factor, the smallest step is the
-reference the others are compared against.
+Behind ``mplog bench sim`` (``sim_bench``) and ``mplog bench friction`` (``friction_bench``): one fixed script of
+varied commands (runs at several speeds, arcs both ways, in-place turns, stops, the same played backwards so the
+robot stays near its start) is driven at each time step; the run at the chosen step gives the real-time factor, the
+smallest step is the reference the others are compared against.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
 from mplog.errors import InputError
 from mplog.geometry import wrap_angle
 from mplog.progress import task
@@ -129,6 +130,35 @@ def _common_record_interval(steps: list[float], at_least: float = 0.01) -> float
     return common * math.ceil(at_least * 1e6 / common) * 1e-6
 
 
+def sim_bench(
+    robot: Robot,
+    world: World | None,
+    faults: Faults,
+    duration: float = 60.0,
+    time_step: float = 0.002,
+    compare_steps: tuple[float, ...] = (0.001, 0.002, 0.005),
+) -> Measured:
+    """``mplog bench sim``: ``benchmark_sim``, a line per time step and the real-time factor against its target."""
+    result = benchmark_sim(robot, world, faults, duration=duration, time_step=time_step, compare_steps=compare_steps)
+    main = result.main
+    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
+    lines = [
+        f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
+        f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
+        f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
+        f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
+        for run in result.runs
+    ]
+    lines.append(
+        f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
+        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
+        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
+        f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
+        f"faults: {faults.describe()}"
+    )
+    return Measured("sim", 1, lines, {"faults": faults.to_dict(), **asdict(result)})
+
+
 def in_place_yaw_ratio(robot: Robot, faults: Faults | None = None, w: float = 1.0, seconds: float = 3.0) -> float:
     """Yaw turned on the spot over what the ideal unicycle turns for the same command, from rest."""
     sim = SkidSteerSim(robot, None, faults)
@@ -216,6 +246,37 @@ def friction_sweep(
             )
             advance()
     return rows
+
+
+def friction_bench(
+    robot: Robot, frictions: tuple[float, ...], payload_kg: float, faults: Faults, headings: tuple[float, ...]
+) -> Measured:
+    """``mplog bench friction``: how friction changes an in-place turn and a start from rest, healthy and loaded,
+    and the turn's rate over the compass headings (``friction_sweep``, ``heading_sweep``)."""
+    rows = friction_sweep(robot, frictions, payload_kg, faults)
+    loaded = f"+{payload_kg:g} kg"
+    lines = [f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}"]
+    lines += [
+        f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
+        f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
+        for r in rows
+    ]
+    lines.append(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
+    ratios = heading_sweep(robot, headings, faults)
+    mean = sum(ratios) / len(ratios)
+    lines.append(f"{'heading':>8} {'yaw ratio':>9} {'vs mean':>8}")
+    lines += [
+        f"{angle:7g}° {ratio:9.4f} {100.0 * (ratio / mean - 1.0):+7.2f}%"
+        for angle, ratio in zip(headings, ratios, strict=True)
+    ]
+    spread = (max(ratios) - min(ratios)) / mean
+    verdict = "met" if spread <= HEADING_SPREAD_TARGET else "MISSED"
+    lines.append(
+        f"heading sweep: steady turn on the spot at 1 rad/s, friction {faults.friction:g}; "
+        f"spread {100 * spread:.2f}% of the mean {mean:.4f} (target <= {100 * HEADING_SPREAD_TARGET:g}%: {verdict})"
+    )
+    body = {"payload_kg": payload_kg, "faults": faults.to_dict(), "frictions": [asdict(r) for r in rows]}
+    return Measured("friction", 1, lines, {**body, "headings": list(headings), "yaw_ratios": ratios})
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -1,4 +1,4 @@
-"""``mplog bench verdict``: how often the verdict is right, wrong or inconclusive, by log length.
+"""``mplog bench verdict`` (``verdict_bench``): how often the verdict is right, wrong or inconclusive, by log length.
 
 Seeded logs of the simulated robot under the scripted teleop (the drive ``mplog synth`` records, same
 seeds), healthy and with one fault each, at several lengths. Each log is estimated and judged twice:
@@ -7,15 +7,16 @@ healthy log's verdict is a false alarm when it names any fault; a faulty log's i
 name its fault, and a confusion when it names another one. Inconclusive verdicts are counted apart:
 they are the honest answer where the log cannot tell.
 
-The trajectory is the simulator's pose at 10 Hz with white noise of 1 cm and 0.003 rad (about what
-KISS-ICP's 2.4 cm error in the lab allows; its errors are correlated over scans, white noise is not), so
-the bags' lidar and the lidar odometry are skipped to keep the benchmark's CPU time down (measured: 1 to
-2 s of CPU per 20 s log, 2 to 4 s per 60 s log, most of it the estimate's bootstrap).
+The trajectory is the simulator's pose at 10 Hz with white noise of 1 cm and 0.003 rad (about KISS-ICP's
+error in the lab, which ``mplog bench planar`` measures; its errors are correlated over scans, white noise is
+not), so the bags' lidar and the lidar odometry are skipped to keep the benchmark's CPU time down (the bench
+prints the CPU time it took; most of it is the estimate's bootstrap).
 """
 
 from __future__ import annotations
 
 import pickle
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from mplog.bench.record import Measured
+from mplog.errors import InputError
 from mplog.io.atomic import write_bytes
 from mplog.report.degradation import Degradation, DegradationConfig, estimate_degradation
 from mplog.report.verdict import Thresholds, Verdict, judge
@@ -197,6 +200,48 @@ def rate_table(outcomes: list[Outcome]) -> list[str]:
             cells = " | ".join(str(c) for c in counts)
             rows.append(f"| {duration:g} s | {baseline} | {len(chosen)} {group} | {cells} |")
     return rows
+
+
+def verdict_bench(
+    workdir: Path, robot: Robot, world: World, durations: tuple[float, ...], count: int, bootstrap: int
+) -> Measured:
+    """``mplog bench verdict``: ``count`` healthy and faulty logs of each length judged (``measure``, estimates
+    cached in ``workdir``); the table of verdicts by kind and the CPU time it took."""
+    from mplog.progress import task
+
+    if count < 1:
+        raise InputError(f"--count {count}: give at least 1")
+    start = time.process_time()
+    with task("bench verdict (logs)", total=len(durations) * 2 * count) as advance:
+        outcomes = measure(
+            workdir,
+            robot,
+            world,
+            durations=durations,
+            count=count,
+            config=DegradationConfig(bootstrap=bootstrap),
+            on_log=lambda text: advance(1),
+        )
+    cpu = time.process_time() - start
+    table = rate_table(outcomes)
+    lines = [
+        "\n".join(table),
+        f"faults (in turn): {', '.join(FAULTS)}; references: one healthy log per length; "
+        f"{cpu:.0f} s CPU (estimates cached in {workdir})",
+    ]
+    body = {"durations": list(durations), "count": count, "bootstrap": bootstrap, "cpu_seconds": cpu, "table": table}
+    body["verdicts"] = [
+        {
+            "duration": o.duration,
+            "condition": o.condition,
+            "seed": o.seed,
+            "baseline": o.baseline,
+            "kind": o.kind,
+            "verdict": o.verdict.to_dict(),
+        }
+        for o in outcomes
+    ]
+    return Measured("verdict", 1, lines, body)
 
 
 def headline(doc: dict[str, Any]) -> str:

@@ -17,16 +17,6 @@ from typer.exceptions import Abort
 from mplog import __version__
 from mplog.cli import (
     bench,  # noqa: F401  (registers its commands)
-    bench_adapt,  # noqa: F401
-    bench_dwa,  # noqa: F401
-    bench_extract,  # noqa: F401
-    bench_fleet,  # noqa: F401
-    bench_fuzz,  # noqa: F401
-    bench_mppi,  # noqa: F401
-    bench_navigate,  # noqa: F401
-    bench_planar,  # noqa: F401
-    bench_report,  # noqa: F401
-    bench_verdict,  # noqa: F401
     calibrate,  # noqa: F401
     cluster,  # noqa: F401
     demo,  # noqa: F401

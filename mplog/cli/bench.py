@@ -1,14 +1,21 @@
-"""``mplog bench ...``: benchmarks that print measured speeds (speed targets live here, not in unit tests)."""
+"""``mplog bench ...``: benchmarks that print measured speeds (speed targets live here, not in unit tests).
+
+Every command parses its options, calls its bench in ``mplog.bench`` (one module per benchmark) and prints what
+that returns (``Measured``): its lines, then its ``--output`` document, written through ``write_bench``.
+"""
 
 from __future__ import annotations
 
-from dataclasses import asdict
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+
+if TYPE_CHECKING:
+    from mplog.bench.record import Measured
 
 bench = typer.Typer(
     help="Benchmarks: run a fixed workload and print what was measured.",
@@ -23,6 +30,34 @@ def mark_start() -> None:
     from mplog.bench.record import begin
 
     begin()
+
+
+def _show(measured: Measured, output: Path | None) -> None:
+    """Print a bench's lines (text, or rich tables), then write its document to ``output`` where one is asked."""
+    from mplog.bench.record import write_bench
+
+    for line in measured.lines:
+        if isinstance(line, str):
+            typer.echo(line)
+        else:
+            from rich.console import Console
+
+            Console().print(line)
+    if output is not None and measured.body is not None:
+        write_bench(output, measured.name, measured.version, measured.body)
+
+
+def _floats(text: str, option: str) -> tuple[float, ...]:
+    from mplog.errors import InputError
+
+    try:
+        return tuple(float(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
+
+
+def _names(text: str) -> list[str]:
+    return [name.strip() for name in text.split(",") if name.strip()]
 
 
 DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of varied commands per run.")
@@ -45,39 +80,14 @@ def bench_sim(
     output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Real-time factor of the DART simulator, and how much the trajectory depends on the time step."""
-    from mplog.bench.record import write_bench
-    from mplog.bench.sim import SIM_TARGET_RTF, benchmark_sim
+    from mplog.bench.sim import sim_bench
     from mplog.robot import Robot
     from mplog.world import World
 
     steps = _floats(compare, "--compare")
     faults = options.faults_from_options(faults_file, fault)
-    result = benchmark_sim(
-        Robot.load(robot),
-        None if world == "none" else World.load(world),
-        faults,
-        duration=duration,
-        time_step=time_step,
-        compare_steps=steps,
-    )
-    main = result.main
-    verdict = "met" if main.cpu_real_time_factor >= SIM_TARGET_RTF else "MISSED"
-    for run in result.runs:
-        typer.echo(
-            f"time step {run.time_step * 1e3:g} ms: {run.real_time_factor:.1f}x real time "
-            f"({run.cpu_real_time_factor:.1f}x by CPU time); vs "
-            f"{result.reference_step * 1e3:g} ms: max position difference {run.max_position_diff * 100:.2f} cm, "
-            f"at the end {run.final_position_diff * 100:.2f} cm, max yaw difference {run.max_yaw_diff:.4f} rad"
-        )
-    if output is not None:
-        write_bench(output, "sim", 1, {"faults": faults.to_dict(), **asdict(result)})
-    typer.echo(
-        f"DART sim: {result.duration:g} s simulated in {main.wall_seconds:.2f} s at a {time_step * 1e3:g} ms step = "
-        f"{main.real_time_factor:.1f}x real time by the wall clock, {main.cpu_real_time_factor:.1f}x by CPU time "
-        f"(target {SIM_TARGET_RTF:g}x by CPU time: {verdict}); "
-        f"path {result.path_length:.1f} m, {'collided' if result.collided else 'no collision'}, "
-        f"faults: {faults.describe()}"
-    )
+    bot, place = Robot.load(robot), None if world == "none" else World.load(world)
+    _show(sim_bench(bot, place, faults, duration=duration, time_step=time_step, compare_steps=steps), output)
 
 
 SYNTH_DURATION = typer.Option(60.0, "--duration", help="Simulated seconds of scripted teleop to synthesize.")
@@ -101,45 +111,12 @@ def bench_synth(
 
     The bag goes to a temporary folder and is deleted afterwards.
     """
-    import tempfile
-
-    from mplog.bench.record import write_bench
-    from mplog.bench.synth import SYNTH_TARGET_RTF
-    from mplog.io.bag_writer import BAG_FORMATS, bag_format_for
-    from mplog.progress import task
+    from mplog.bench.synth import synth_bench
     from mplog.robot import Robot
-    from mplog.sim.lidar import Vlp16
-    from mplog.sim.synth import SynthSettings, synthesize
     from mplog.world import World
 
-    fmt = bag_format_for(f"bench{BAG_FORMATS.get(fmt, '')}", fmt)
-    settings = SynthSettings(
-        world=World.load(world),
-        robot=Robot.load(robot),
-        duration=duration,
-        seed=seed,
-        faults=options.faults_from_options(faults_file, fault),
-        lidar=Vlp16(azimuth_step_deg=azimuth_step),
-    )
-    with (
-        tempfile.TemporaryDirectory(prefix="mplog-bench-synth-") as folder,
-        task("bench synth (simulated s)", total=settings.duration, unit="s") as advance,
-    ):
-        s = synthesize(settings, Path(folder) / f"bench{BAG_FORMATS[fmt]}", fmt, on_progress=advance)
-    split = {"DART": s.timings["sim"], "teleop": s.timings["driver"], "ray casting": s.timings["lidar"]}
-    split["messages + writing"] = s.timings["write"]
-    split["other"] = s.wall_time - sum(split.values())
-    scans = s.counts["/velodyne_points"]
-    if output is not None:
-        write_bench(output, "synth", 1, {"settings": settings.truth(), "summary": asdict(s), "split": split})
-    verdict = "met" if s.real_time_factor > SYNTH_TARGET_RTF else "MISSED"
-    parts = ", ".join(f"{name} {seconds:.2f} s" for name, seconds in split.items())
-    typer.echo(
-        f"synth: {s.duration:g} s simulated in {s.wall_time:.1f} s = {s.real_time_factor:.2f}x real time "
-        f"(target > {SYNTH_TARGET_RTF:g}x: {verdict}); DART alone {s.duration / s.timings['sim']:.0f}x real time; "
-        f"split: {parts}; per scan {1e3 * s.timings['lidar'] / scans:.1f} ms ray casting, "
-        f"{1e3 * s.timings['write'] / scans:.1f} ms writing; bag {s.size_bytes / 1e6:.0f} MB ({s.format})"
-    )
+    faults = options.faults_from_options(faults_file, fault)
+    _show(synth_bench(World.load(world), Robot.load(robot), duration, seed, azimuth_step, fmt, faults), output)
 
 
 FRICTIONS = typer.Option(
@@ -163,36 +140,12 @@ def bench_friction(
 ) -> None:
     """How friction changes an in-place turn and a start from rest, healthy and loaded (the nominal's evidence),
     and how the turn's rate depends on the heading (it should not: the floor has no preferred direction)."""
-    from mplog.bench.record import write_bench
-    from mplog.bench.sim import HEADING_SPREAD_TARGET, friction_sweep, heading_sweep
+    from mplog.bench.sim import friction_bench
     from mplog.robot import Robot
 
-    mus = _floats(frictions, "--frictions")
-    angles = _floats(headings, "--headings")
-    bot, faults = Robot.load(robot), options.faults_from_options(faults_file, fault)
-    rows = friction_sweep(bot, mus, payload_kg, faults)
-    loaded = f"+{payload_kg:g} kg"
-    typer.echo(f"{'friction':>8} {'yaw ratio':>9} {loaded:>9} {'accel m/s2':>10} {loaded:>9}")
-    for r in rows:
-        typer.echo(
-            f"{r.friction:8.2f} {r.yaw_ratio:9.3f} {r.yaw_ratio_payload:9.3f} "
-            f"{r.acceleration:10.2f} {r.acceleration_payload:9.2f}"
-        )
-    typer.echo(f"friction sweep: {len(rows)} coefficients, in-place turn at 1 rad/s for 3 s, start to 1 m/s")
-    ratios = heading_sweep(bot, angles, faults)
-    mean = sum(ratios) / len(ratios)
-    typer.echo(f"{'heading':>8} {'yaw ratio':>9} {'vs mean':>8}")
-    for angle, ratio in zip(angles, ratios, strict=True):
-        typer.echo(f"{angle:7g}° {ratio:9.4f} {100.0 * (ratio / mean - 1.0):+7.2f}%")
-    spread = (max(ratios) - min(ratios)) / mean
-    verdict = "met" if spread <= HEADING_SPREAD_TARGET else "MISSED"
-    typer.echo(
-        f"heading sweep: steady turn on the spot at 1 rad/s, friction {faults.friction:g}; "
-        f"spread {100 * spread:.2f}% of the mean {mean:.4f} (target <= {100 * HEADING_SPREAD_TARGET:g}%: {verdict})"
-    )
-    if output is not None:
-        body = {"payload_kg": payload_kg, "faults": faults.to_dict(), "frictions": [asdict(r) for r in rows]}
-        write_bench(output, "friction", 1, {**body, "headings": list(angles), "yaw_ratios": ratios})
+    mus, angles = _floats(frictions, "--frictions"), _floats(headings, "--headings")
+    faults = options.faults_from_options(faults_file, fault)
+    _show(friction_bench(Robot.load(robot), mus, payload_kg, faults, angles), output)
 
 
 CLUSTER_SIZES = typer.Option(
@@ -211,77 +164,9 @@ def bench_cluster(
     output: Path = options.BENCH_OUTPUT,
 ) -> None:
     """Time and peak memory of clustering N teleop-like MPs, exact and two-stage, one process per run."""
-    from rich import box
-    from rich.console import Console
-    from rich.table import Table
+    from mplog.bench.cluster import cluster_bench
 
-    from mplog.bench.cluster import TARGET_LOSS, TARGET_PEAK_MB, TARGET_SECONDS, measure
-    from mplog.bench.record import write_bench
-    from mplog.progress import task
-
-    sizes = sorted(set(n or [500, 1000, 2000, 5000, 10000, 30000, 100000]))
-    runs = [(k, "exact") for k in sizes if k <= exact_up_to] + [(k, "two-stage") for k in sizes if k >= two_stage_from]
-    results = []
-    with task("bench cluster", total=len(runs)) as advance:
-        for k, method in runs:
-            results.append(measure(k, method, seed))
-            advance()
-    table = Table(
-        title="build_library on generated teleop MPs, one process per run",
-        box=box.SIMPLE_HEAD,
-        padding=(0, 0, 0, 1),
-        pad_edge=False,
-    )
-    for name in ("N", "method", "groups", "time s", "peak MB", "pre MB", "clusters", "AP it", "mean d", "max d"):
-        table.add_column(name, justify="right")
-    for r in results:
-        table.add_row(
-            str(r.n),
-            r.method,
-            str(r.preclusters or "-"),
-            f"{r.seconds:.2f}",
-            f"{r.peak_mb:.0f}",
-            f"{r.baseline_mb:.0f}",
-            str(r.clusters),
-            f"{r.iterations}" + ("" if r.converged else "*"),
-            f"{r.mean_distance:.3f}",
-            f"{r.max_distance:.2f}",
-        )
-    Console().print(table)
-    typer.echo(
-        "pre MB: peak memory before clustering (Python, imports, the MPs); mean d / max d: feature distance of "
-        "MPs to their exemplar; * affinity propagation did not converge"
-    )
-    if output is not None:
-        write_bench(output, "cluster", 1, {"seed": seed, "results": [asdict(r) for r in results]})
-    by = {(r.n, r.method): r for r in results}
-    for k in sizes:
-        if (k, "exact") in by and (k, "two-stage") in by:
-            e, t = by[(k, "exact")], by[(k, "two-stage")]
-            change = t.mean_distance / e.mean_distance - 1.0
-            verdict = "met" if abs(change) <= TARGET_LOSS else "MISSED"
-            typer.echo(
-                f"N={k}: two-stage mean distance {100 * change:+.1f}% against exact (target within "
-                f"{100 * TARGET_LOSS:g}%: {verdict}); {t.clusters} vs {e.clusters} clusters; "
-                f"{t.seconds:.1f} s vs {e.seconds:.1f} s; peak {t.peak_mb:.0f} MB vs {e.peak_mb:.0f} MB"
-            )
-    largest = max(results, key=lambda r: (r.n, r.method == "two-stage"))
-    fast = largest.seconds < TARGET_SECONDS
-    small = largest.peak_mb < TARGET_PEAK_MB
-    typer.echo(
-        f"bench cluster: largest run {largest.n} MPs ({largest.method}) in {largest.seconds:.1f} s "
-        f"(target < {TARGET_SECONDS:g} s: {'met' if fast else 'MISSED'}), peak {largest.peak_mb:.0f} MB "
-        f"(target < {TARGET_PEAK_MB:g} MB: {'met' if small else 'MISSED'}), {largest.clusters} clusters"
-    )
-
-
-def _floats(text: str, option: str) -> tuple[float, ...]:
-    from mplog.errors import InputError
-
-    try:
-        return tuple(float(s) for s in text.split(",") if s.strip())
-    except ValueError:
-        raise InputError(f"{option} {text!r}: expected comma-separated numbers") from None
+    _show(cluster_bench(n or [], exact_up_to, two_stage_from, seed), output)
 
 
 PLAN_PAIRS = typer.Option(50, "--pairs", help="Seeded random start/goal pairs per map.")
@@ -324,38 +209,15 @@ def bench_plan(
     library: Path = PLAN_LIBRARY,
 ) -> None:
     """Motion-primitive A* over random start/goal pairs on lab, open, a 50 m strewn map and a warehouse."""
-    from mplog.bench.plan import DOCUMENT_VERSION, benchmark_plan, report_lines
-    from mplog.bench.record import write_bench
-    from mplog.planning.astar import PlannerSettings
-    from mplog.planning.pipeline import load_motions
-    from mplog.progress import task
+    from mplog.bench.plan import plan_bench
     from mplog.robot import Robot
 
-    loaded = load_motions(library)[0] if library is not None else None
-    name = f"{library.name} ({len(loaded)} enabled primitives)" if loaded is not None else ""
-    settings = PlannerSettings(max_expansions=max_expansions, time_limit=3600.0)
-    with task("bench plan", total=14 + (12 if sweep else 0)) as advance:
-        result = benchmark_plan(
-            Robot.load(robot), pairs, large_pairs, settings, sweep=sweep, advance=advance, library=loaded,
-            library_name=name, checked=checked, checked_large=checked_large, memory_pairs=memory_pairs,
-            peers=peers, peer_pairs=peer_pairs,
-        )  # fmt: skip
-    lines = report_lines(result)
-    for line in lines:
-        typer.echo(line)
-    if result.discretisation:
-        typer.echo(f"settings sweep over {result.discretisation[0]['pairs']} start/goal pairs in lab and open")
-        for row in result.discretisation:
-            typer.echo(
-                f"weight {row['heuristic_weight']:.2f}, cell {row['xy_cell']:.2f} m, {row['yaw_bins']:>2} bins: "
-                f"median {row['median_cpu_ms']:6.1f} ms (max {row['max_cpu_ms']:6.1f}), "
-                f"{row['median_expansions']:6.0f} expansions, cost +{100 * row['mean_cost_excess']:.2f}% on average "
-                f"(+{100 * row['max_cost_excess']:.2f}% at most) over the best"
-            )
-    if output is not None:
-        write_bench(output, "plan", DOCUMENT_VERSION, asdict(result))
-    if markdown is not None:
-        markdown.write_text("\n".join(lines) + "\n")
+    measured = plan_bench(
+        Robot.load(robot), library, pairs=pairs, large_pairs=large_pairs, checked=checked,
+        checked_large=checked_large, memory_pairs=memory_pairs, peers=peers, peer_pairs=peer_pairs,
+        max_expansions=max_expansions, sweep=sweep, markdown=markdown,
+    )  # fmt: skip
+    _show(measured, output)
 
 
 PAGE_REPORTS = typer.Option(
@@ -367,14 +229,291 @@ PAGE_OUTPUT = typer.Option(Path("docs/benchmarks.md"), "--output", "-o", help="T
 @bench.command("page")
 def bench_page(reports: Path = PAGE_REPORTS, output: Path = PAGE_OUTPUT) -> None:
     """Write the manual's benchmarks page from the recorded benchmark outputs (a row says where one is missing)."""
-    from mplog.bench.page import BENCHES, read_reports, render
-    from mplog.io.atomic import write_text
+    from mplog.bench.page import write_page
 
-    text = render(reports)
-    recorded = read_reports(reports)
-    missing = [b.name for b in BENCHES if b.name not in recorded]
-    write_text(output, text)
-    typer.echo(
-        f"wrote {output}: {len(BENCHES)} benchmarks, {len(recorded)} recorded"
-        + (f", not recorded: {', '.join(missing)}" if missing else "")
-    )
+    typer.echo(write_page(reports, output))
+
+
+LIBRARY = typer.Option(
+    None, "--library", help="Library to navigate with (mplog.library); default the designed library of the robot."
+)
+NO_ADAPT = typer.Option(False, "--no-adapt", help="Replan after every primitive but never vote (for comparison).")
+
+
+@bench.command("navigate")
+def bench_navigate(
+    library: Path = LIBRARY,
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    time_limit: float = options.TIME_LIMIT,
+    no_adapt: bool = NO_ADAPT,
+    output: Path = options.BENCH_OUTPUT,
+) -> None:
+    """Adaptive navigation to (3, 2) and (3, -2), healthy and under the paper's caps: speed and replanning time."""
+    from mplog.bench.navigate import library_or_designed, navigate_bench
+    from mplog.robot import Robot
+    from mplog.world import World
+
+    lib, name = library_or_designed(library, Robot.load(robot)), str(library or "designed")
+    _show(navigate_bench(lib, name, World.load(world), time_limit, adapt=not no_adapt), output)
+
+
+HEALTHY_LIBRARY = typer.Option(..., "--library", help="A library learned on a healthy robot (mplog.library).")
+WORLDS = typer.Option("lab,open", "--worlds", help="Comma-separated worlds to plan in.")
+PAIRS = typer.Option(30, "--pairs", help="Random start/goal pairs per world.")
+PAIRS_SEED = typer.Option(1, "--seed", help="Seed of the random start/goal pairs.")
+
+
+@bench.command("consistency")
+def bench_consistency(
+    library: Path = HEALTHY_LIBRARY,
+    worlds: str = WORLDS,
+    pairs: int = PAIRS,
+    seed: int = PAIRS_SEED,
+    output: Path = options.BENCH_OUTPUT,
+) -> None:
+    """The healthy robot's end-pose errors replaying a healthy library's plans: where the CCDMP thresholds come from."""
+    from mplog.bench.consistency import consistency_bench
+    from mplog.primitives.library import Library
+
+    _show(consistency_bench(Library.load(library), str(library), worlds, pairs, seed), output)
+
+
+ADAPT_N = typer.Option(10, "--n", help="Scenarios per fault family (each driven by every arm).")
+ADAPT_ARMS = typer.Option(
+    "adapt,no-adapt,paper,kept,predict", "--arms", help="Comma-separated arms: adapt, no-adapt, paper, kept, predict."
+)
+ADAPT_FAMILIES = typer.Option("one side 2-3,compound", "--families", help="Comma-separated fault families.")
+
+
+@bench.command("adapt")
+def bench_adapt(
+    library: Path = LIBRARY,
+    robot: str = options.ROBOT,
+    n: int = ADAPT_N,
+    seed: int = options.SEED,
+    arms: str = ADAPT_ARMS,
+    families: str = ADAPT_FAMILIES,
+    jobs: int = options.JOBS,
+    output: Path | None = options.BENCH_OUTPUT,
+) -> None:
+    """Every arm on the same seeded doorway scenarios: successes (no collision), Wilson 95%, paired with no-adapt."""
+    from mplog.bench.adapt import adapt_bench
+    from mplog.bench.navigate import library_or_designed
+    from mplog.bench.record import write_bench
+    from mplog.robot import Robot
+
+    lib, name = library_or_designed(library, Robot.load(robot)), str(library or "designed")
+    save = (lambda body: write_bench(output, "adapt", 1, body)) if output is not None else None
+    _show(adapt_bench(lib, name, n, seed, _names(arms), _names(families), jobs, save), None)
+
+
+@bench.command("dwa")
+def bench_dwa(
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    time_limit: float = options.TIME_LIMIT,
+    localization: str = options.LOCALIZATION,
+    output: Path = options.BENCH_OUTPUT,
+) -> None:
+    """The DWA baseline to (3, 2) and (3, -2), healthy and under the paper's caps: real-time factor and cycle time."""
+    from mplog.bench.baseline import dwa_bench
+    from mplog.robot import Robot
+    from mplog.world import World
+
+    where = options.localization_for(localization, "wheel-odometry")
+    _show(dwa_bench(World.load(world), Robot.load(robot), time_limit, where), output)  # type: ignore[arg-type]
+
+
+EXTRACT_BAG = typer.Option(None, "--bag", help="Bag to extract (default: synthesize the lab log, delete it after).")
+EXTRACT_DURATION = typer.Option(200.0, "--duration", help="Seconds of the synthesized lab log.")
+
+
+@bench.command("extract")
+def bench_extract(
+    bag: Path | None = EXTRACT_BAG,
+    duration: float = EXTRACT_DURATION,
+    seed: int = options.SEED,
+    world: str = options.WORLD,
+    output: Path = options.BENCH_OUTPUT,
+) -> None:
+    """Wall time of `mplog extract` against bare KISS-ICP register_frame over the same decoded scans."""
+    from mplog.bench.extract import extract_bench
+
+    _show(extract_bench(bag, duration, seed, world), output)
+
+
+FLEET_LOGS = typer.Argument(
+    None, help="A fleet (folders FLEET/ROBOT/..., bags or a manifest CSV); default: synthesize one."
+)
+FLEET_ROBOTS = typer.Option(4, "--robots", help="Robots of the synthesized fleet.")
+FLEET_DAYS = typer.Option(5, "--days", help="Days (logs per robot) of the synthesized fleet.")
+FLEET_DURATION = typer.Option(6.0, "--duration", help="Seconds per synthesized log.")
+FLEET_AZIMUTH_STEP = typer.Option(2.0, "--azimuth-step", help="Lidar azimuth step (degrees) of the synthesized logs.")
+FLEET_WORKERS = typer.Option(
+    2, "--workers", help="Worker processes of the largest local cluster timed (1 is timed too)."
+)
+FLEET_REPEATS = typer.Option(1, "--repeats", help="Times each way is run (medians are reported).")
+FLEET_BOOTSTRAP = typer.Option(50, "--bootstrap", help="Bootstrap refits behind each estimate.")
+
+
+@bench.command("fleet")
+def bench_fleet(
+    logs: list[Path] | None = FLEET_LOGS,
+    robots: int = FLEET_ROBOTS,
+    days: int = FLEET_DAYS,
+    duration: float = FLEET_DURATION,
+    azimuth_step: float = FLEET_AZIMUTH_STEP,
+    workers: int = FLEET_WORKERS,
+    repeats: int = FLEET_REPEATS,
+    bootstrap: int = FLEET_BOOTSTRAP,
+    seed: int = options.SEED,
+    output: Path | None = options.BENCH_OUTPUT,
+) -> None:
+    """Extract the same logs with a plain loop and with mplog fleet extract on 1 and --workers workers: wall time, task
+    CPU, the speed-up over 1 worker and the engine's overhead over the loop. Wall times depend on the load."""
+    from mplog.bench.fleet import SynthesizedFleet, fleet_bench
+    from mplog.fleet.store import FleetSettings
+
+    synthesized = SynthesizedFleet(robots, days, duration, azimuth_step)
+    settings = FleetSettings(bootstrap=bootstrap, seed=seed)
+    _show(fleet_bench(logs, synthesized, workers, repeats, settings, echo=typer.echo), output)
+
+
+FUZZ_CASES = typer.Option(10, "--cases", help="Damaged copies of each source bag.")
+FUZZ_TIMEOUT = typer.Option(120.0, "--timeout", help="Seconds a case may run before it counts as a hang.")
+FUZZ_REALDATA = typer.Option(
+    None, "--realdata", help="A folder of real recordings to damage too (read, never written)."
+)
+FUZZ_EXTRACT = typer.Option(True, "--extract/--no-extract", help="Also run mplog extract on each case.")
+
+
+@bench.command("fuzz")
+def bench_fuzz(
+    cases: int = FUZZ_CASES,
+    timeout: float = FUZZ_TIMEOUT,
+    realdata: Path | None = FUZZ_REALDATA,
+    extract: bool = FUZZ_EXTRACT,
+    output: Path | None = options.BENCH_OUTPUT,
+    seed: int = options.SEED,
+) -> None:
+    """Counts of success, one-line error, traceback, hang and changed input, per storage and command."""
+    from mplog.bench.fuzz import fuzz_bench
+
+    _show(fuzz_bench(cases, timeout, realdata, extract, seed, echo=typer.echo), output)
+
+
+BATCH_SIZE = typer.Option(2000, "--batch-size", help="Sampled trajectories per MPPI cycle (Nav2's 2000).")
+STOP_TOLERANCE = typer.Option(
+    0.25, "--stop-tolerance", help="The goal checker's xy_goal_tolerance (m); success is judged within 0.25 m."
+)
+
+
+@bench.command("mppi")
+def bench_mppi(
+    world: str = options.WORLD,
+    robot: str = options.ROBOT,
+    time_limit: float = options.TIME_LIMIT,
+    localization: str = options.LOCALIZATION,
+    batch_size: int = BATCH_SIZE,
+    stop_tolerance: float = STOP_TOLERANCE,
+    output: Path = options.BENCH_OUTPUT,
+) -> None:
+    """Nav2 with MPPI to (3, 2) and (3, -2), healthy and under the paper's caps: cycle time and real-time factor."""
+    from mplog.bench.baseline import mppi_bench
+    from mplog.robot import Robot
+    from mplog.world import World
+
+    where = options.localization_for(localization, "wheel-odometry")
+    measured = mppi_bench(World.load(world), Robot.load(robot), time_limit, where, batch_size, stop_tolerance)  # type: ignore[arg-type]
+    _show(measured, output)
+
+
+PLANAR_DURATION = typer.Option(60.0, "--duration", help="Seconds of the synthesized lab log.")
+PLANAR_AZIMUTH_STEP = typer.Option(
+    0.4, "--azimuth-step", help="Lidar azimuth step in degrees (the planar lidar's too)."
+)
+
+
+@bench.command("planar")
+def bench_planar(
+    duration: float = PLANAR_DURATION,
+    azimuth_step: float = PLANAR_AZIMUTH_STEP,
+    world: str = options.WORLD,
+    seed: int = options.SEED,
+    output: Path | None = options.BENCH_OUTPUT,
+) -> None:
+    """ATE and motion-primitive path error of KISS-ICP on the VLP-16 and on a planar lidar (its +1 degree
+    laser as a LaserScan) over the same drive, both against the simulator's ground truth."""
+    from mplog.bench.planar import planar_bench
+
+    _show(planar_bench(world, duration, azimuth_step, seed), output)
+
+
+REPORT_WORKDIR = typer.Option(
+    Path("bench-report"), "--workdir", help="Folder for the synthesized bags and their extractions."
+)
+REPORT_DURATION = typer.Option(200.0, "--duration", help="Simulated seconds of teleop per log.")
+REPORT_AZIMUTH_STEP = typer.Option(
+    0.4, "--azimuth-step", help="Lidar azimuth step in degrees (coarser is faster to synthesize)."
+)
+REPORT_HEALTHY = typer.Option(
+    0, "--healthy", help="More healthy logs, for the spread of the estimates over healthy seeds."
+)
+REPORT_KEEP_BAGS = typer.Option(False, "--keep-bags", help="Keep the bags (about 3 MB a second of log).")
+REPORT_REUSE = typer.Option(
+    False, "--reuse", help="Reuse the extractions a previous run with the same settings left in --workdir."
+)
+REPORT_OUTPUT = typer.Option(None, "--output", help="Also write the results as versioned JSON (mplog.bench_report).")
+
+
+@bench.command("report")
+def bench_report(
+    workdir: Path = REPORT_WORKDIR,
+    duration: float = REPORT_DURATION,
+    azimuth_step: float = REPORT_AZIMUTH_STEP,
+    healthy: int = REPORT_HEALTHY,
+    keep_bags: bool = REPORT_KEEP_BAGS,
+    reuse: bool = REPORT_REUSE,
+    robot: str = options.ROBOT,
+    world: str = options.WORLD,
+    seed: int = options.SEED,
+    output: Path | None = REPORT_OUTPUT,
+) -> None:
+    """Synthesize a healthy reference and one log per fault, report on each, and print estimate against truth."""
+    from mplog.bench.report import report_bench
+    from mplog.robot import Robot
+    from mplog.world import World
+
+    measured = report_bench(
+        workdir, Robot.load(robot), World.load(world), duration=duration, seed=seed, azimuth_step=azimuth_step,
+        healthy=healthy, keep_bags=keep_bags, reuse=reuse,
+    )  # fmt: skip
+    _show(measured, output)
+
+
+VERDICT_WORKDIR = typer.Option(
+    Path("bench-verdict"), "--workdir", help="Folder that caches each log's estimates (a rerun judges them again)."
+)
+VERDICT_DURATIONS = typer.Option("20,60,200", "--durations", help="Comma-separated log lengths (s).")
+VERDICT_COUNT = typer.Option(20, "--count", help="Healthy logs, and faulty logs, per length.")
+VERDICT_BOOTSTRAP = typer.Option(200, "--bootstrap", help="Bootstrap refits behind each interval.")
+
+
+@bench.command("verdict")
+def bench_verdict(
+    workdir: Path = VERDICT_WORKDIR,
+    durations: str = VERDICT_DURATIONS,
+    count: int = VERDICT_COUNT,
+    bootstrap: int = VERDICT_BOOTSTRAP,
+    robot: str = options.ROBOT,
+    world: str = options.WORLD,
+    output: Path | None = options.BENCH_OUTPUT,
+) -> None:
+    """Judge seeded healthy and faulty logs of each length; print how often the verdict is right, wrong or unsure."""
+    from mplog.bench.verdict import verdict_bench
+    from mplog.robot import Robot
+    from mplog.world import World
+
+    lengths = _floats(durations, "--durations")
+    _show(verdict_bench(workdir, Robot.load(robot), World.load(world), lengths, count, bootstrap), output)

@@ -126,6 +126,7 @@ BENCH_OUTPUT = typer.Option(
     help="Also write the figures as versioned JSON (mplog.bench_<command>), with the machine, its load at the start "
     "and end, the date, mplog's version and commit, and the command line.",
 )
+JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
 TIME_LIMIT = typer.Option(20.0, "--time-limit", help="Simulated seconds each run is given before it is stopped.")
 MCAP = typer.Option(
     None,

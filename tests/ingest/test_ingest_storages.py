@@ -27,7 +27,7 @@ def sources(synth_bags):
     return {"ros1": synth_bags["bag1"], "mcap": synth_bags["mcap"], "sqlite3": synth_bags["db3"]}
 
 
-@pytest.mark.parametrize("name", [n for n in VARIANTS if n != "ros1 format 1.2"])
+@pytest.mark.parametrize("name", list(VARIANTS))
 def test_every_variant_reads_the_same_messages(tmp_path, sources, name):
     kind, make, file_name = VARIANTS[name]
     variant = make(sources[kind], tmp_path / file_name)
@@ -51,10 +51,16 @@ def test_scans_read_alike_from_ros1_profile_mcap(tmp_path, sources):
         assert b.storage == "mcap"
 
 
+def _ros1_old_format(source, target):
+    """A file that starts as a ROS 1 bag of format 1.2 (pre-2010) does."""
+    data = source.read_bytes()
+    target.write_bytes(b"#ROSRECORD V1.2\n" + data[len(b"#ROSBAG V2.0\n") :])
+    return target
+
+
 def test_old_ros1_format_names_the_version_and_the_converter(tmp_path, sources):
-    kind, make, file_name = VARIANTS["ros1 format 1.2"]
     with pytest.raises(BagError, match=r"format 1\.2 .*`rosbag filter old\.bag new\.bag True`"):
-        open_bag(make(sources[kind], tmp_path / file_name))
+        open_bag(_ros1_old_format(sources["ros1"], tmp_path / "old.bag"))
 
 
 # --- real recordings, damaged in tmp copies -------------------------------------------------------

@@ -1,13 +1,15 @@
-"""Teleop-like motion primitives, generated: a stand-in for MPs extracted from real logs.
+"""Teleop-like motion primitives from a kinematic model, without DART: a seeded stand-in for MPs extracted from logs.
 
 A seeded operator drives in segments of 1 to 4 s: straight ahead, arcs, turns in place, short
 reverses and stops, with first-order ramps between set points and joystick jitter. The robot
 answers like a skid steer: it follows the commands with a lag, turns only ``yaw_efficiency`` of the
-commanded yaw rate (wheel scrub; 0.76 by default, where the simulated Jackal makes 0.67) with noise on both speeds,
-and its poses carry localisation noise. The log is cut into back-to-back windows of K samples and
+commanded yaw rate (wheel scrub; ``mplog bench friction`` measures the simulated Jackal's) with noise on both
+speeds, and its poses carry localisation noise. The log is cut into back-to-back windows of K samples and
 windows where the robot was told to stand still are dropped, as extraction does.
 
-This is for tests and benchmarks only; real numbers come from extracted (or DART-synthesised) logs.
+It is cheap enough to give the hundreds of thousands of MPs ``mplog bench cluster`` clusters and the learned
+libraries of ``mplog bench plan``, which synthesized logs (``mplog.sim.synth``) could not give in a benchmark's
+time; the tests use it for the same reason. Real numbers come from extracted (or synthesized) logs.
 """
 
 from __future__ import annotations
