@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from mplog.cli import options
 from mplog.cli.app import app
+from mplog.cli.option_groups import grouped
+
+if TYPE_CHECKING:
+    from mplog.sim.habits import LogHabits
 
 DURATION = typer.Option(
     None,
@@ -64,6 +69,34 @@ OUTPUT = typer.Option(
 )
 
 
+@dataclass(frozen=True)
+class HabitOptions:
+    """The sensor and log habits of real robots, each off by default (``mplog.sim.habits.LogHabits``)."""
+
+    lidar_dropout: bool = LIDAR_DROPOUT
+    drop_scans: float = DROP_SCANS
+    stamp_jitter: float = STAMP_JITTER
+    lidar_clock_offset: float = LIDAR_CLOCK_OFFSET
+    joystick: bool = JOYSTICK
+    twist_mux: bool = TWIST_MUX
+    frozen_stamps: str | None = FROZEN_STAMPS
+    imu: bool = IMU
+
+    def habits(self) -> LogHabits:
+        from mplog.sim.habits import LogHabits
+
+        return LogHabits(
+            lidar_dropout=self.lidar_dropout,
+            scan_drop=self.drop_scans,
+            stamp_jitter=self.stamp_jitter,
+            lidar_clock_offset=self.lidar_clock_offset,
+            joystick=self.joystick,
+            twist_mux=self.twist_mux,
+            frozen_stamps=self.frozen_stamps,
+            imu=self.imu,
+        )
+
+
 synth_app = typer.Typer(
     help="Synthesize a log (a bag) of the simulated robot, or a whole fleet of them (mplog synth fleet).",
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -72,6 +105,7 @@ app.add_typer(synth_app, name="synth")
 
 
 @synth_app.callback(invoke_without_command=True)
+@grouped
 def synth(
     ctx: typer.Context,
     world: str = options.WORLD,
@@ -84,14 +118,7 @@ def synth(
     azimuth_step: float = AZIMUTH_STEP,
     fmt: str = FORMAT,
     stamped: bool = STAMPED,
-    lidar_dropout: bool = LIDAR_DROPOUT,
-    drop_scans: float = DROP_SCANS,
-    stamp_jitter: float = STAMP_JITTER,
-    lidar_clock_offset: float = LIDAR_CLOCK_OFFSET,
-    joystick: bool = JOYSTICK,
-    twist_mux: bool = TWIST_MUX,
-    frozen_stamps: str = FROZEN_STAMPS,
-    imu: bool = IMU,
+    habits: HabitOptions = HabitOptions(),
     output: Path = OUTPUT,
 ) -> None:
     """Drive the simulated robot (scripted teleop or a command script) and write the bag its sensors would give."""
@@ -101,7 +128,6 @@ def synth(
     from mplog.io.commands_csv import read_commands_csv
     from mplog.progress import task
     from mplog.robot import Robot
-    from mplog.sim.habits import LogHabits
     from mplog.sim.lidar import Vlp16
     from mplog.sim.synth import SynthSettings, synthesize
     from mplog.world import World
@@ -121,16 +147,7 @@ def synth(
         commands_source=str(commands or ""),
         lidar=Vlp16(azimuth_step_deg=azimuth_step),
         stamped=stamped,
-        habits=LogHabits(
-            lidar_dropout=lidar_dropout,
-            scan_drop=drop_scans,
-            stamp_jitter=stamp_jitter,
-            lidar_clock_offset=lidar_clock_offset,
-            joystick=joystick,
-            twist_mux=twist_mux,
-            frozen_stamps=frozen_stamps,
-            imu=imu,
-        ),
+        habits=habits.habits(),
     )
     with task("synth (simulated s)", total=settings.duration, unit="s") as advance:
         summary = synthesize(settings, output, fmt, on_progress=advance)

@@ -3,8 +3,8 @@
 The paper teleoperated a healthy Jackal for 200 s in its lab, localized it with lidar and clustered the
 motion primitives into 40. Here ``mplog synth`` drives the simulated Jackal in ``lab`` (seeded scripted
 teleop), ``mplog extract`` recovers the trajectory with KISS-ICP and cuts the motion primitives, and
-``build_library`` clusters them aiming at ``clusters`` (the paper's 40; the median preference gives only
-about 12 on these logs). The result goes into a cache folder named by a hash of everything it depends on
+``build_library`` clusters them aiming at ``clusters`` (the paper's 40; the median preference gives far fewer on
+these logs). The result goes into a cache folder named by a hash of everything it depends on
 (``HealthyLogSpec`` and the mplog version), whose ``spec.json`` is written last: a folder without it is an
 interrupted build and is made again.
 """
@@ -39,8 +39,9 @@ class HealthyLogSpec:
     """Simulated seconds of teleop (the paper's 200 s)."""
     seed: int = 0
     azimuth_step: float = 1.0
-    """Degrees between VLP-16 firings: 1 degree (360 columns) gives a fifth of the default's 1.3 GB for 200 s
-    and the library the adaptive navigator was measured with; KISS-ICP tracks it to about 1 cm."""
+    """Degrees between VLP-16 firings: 1 degree (360 columns) keeps the bag a fraction of the default's size
+    (``mplog bench synth`` prints a bag's size) while KISS-ICP still tracks it (``mplog bench planar --azimuth-step``
+    measures how well)."""
     clusters: int = 40
     robot: str = "jackal"
     odometry_threads: int = 1

@@ -16,9 +16,9 @@ turns in pairs, so every family gets as many scenarios as the others, half in ea
 - Faults, one family per scenario (``FAMILIES``): one side capped at 3 to 7 rad/s (the side drawn); both
   sides capped at one value in 3 to 7 rad/s; soft tyres on one side, both wheels of the side drawn at a
   radius scale of 0.85 to 0.95 (the paper's "missing air in the wheel of one side"); a payload of 5 to 15 kg
-  at base_link; a flat battery, the motors' torque limit scaled by 0.5 to 0.8 (measured on the healthy
-  Jackal: at 0.5 a 1 rad/s turn on the spot makes 0.40 of the healthy yaw in 3 s, and at 0.47 and below
-  none at all, while straight driving hardly changes; 0.8 is nearly healthy).
+  at base_link; a flat battery, the motors' torque limit scaled by 0.5 to 0.8 (the lower end leaves a turn on
+  the spot little of its yaw while straight driving hardly changes, and 0.8 is nearly healthy:
+  ``mplog bench friction --fault torque_scale=S`` measures both).
 
 The library for both worlds is the one learned from the healthy lab log: a motion primitive is how the
 robot moves relative to where it starts, on the same floor (the simulator's friction is the same in every

@@ -44,7 +44,7 @@ from mplog.world import World
 TABLE_FORMAT_VERSION = 1
 WORLD = "lab"
 TIME_LIMIT = 20.0
-"""Simulated seconds each run is given (the navigate issue's 20 s; the paper's runs took up to 17 s)."""
+"""Simulated seconds each run is given (the paper's runs took up to 17 s, by its Table I)."""
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,7 @@ class Table1:
 
 
 def _misses(trials: Sequence[Trial], runs: Sequence[dict[str, RunResult]]) -> list[str]:
-    """Ours' runs in degraded conditions that ended beyond the tolerance (the issue's check)."""
+    """Ours' runs in degraded conditions that ended beyond the tolerance (what the report's check names)."""
     return [
         f"{t.meta['label']} to {goal_text(t.task.goal)} ({r['ours'].distance_to_goal:.3f} m)"
         for t, r in zip(trials, runs, strict=True)

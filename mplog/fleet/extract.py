@@ -69,28 +69,7 @@ def fleet_extract(
     fleet_dir.mkdir(parents=True, exist_ok=True)
     remove_stale_staging(fleet_dir)
     index = read_index(fleet_dir)
-    todo: dict[str, FleetLog] = {}
-    for log in logs:
-        folder = log_folder(fleet_dir, content_hash(log.path), settings)
-        claimed = todo.get(folder.name)
-        if claimed is not None and claimed.robot != log.robot:
-            raise InputError(
-                f"{log.path} and {claimed.path} are the same log, claimed by {claimed.robot} and {log.robot}"
-            )
-        entry = index.get(folder.name)
-        if entry is not None and entry["robot"] != log.robot:
-            raise InputError(
-                f"{log.path}: already in {fleet_dir} as a log of {entry['robot']}, now claimed by {log.robot}"
-            )
-        index[folder.name] = {
-            "robot": log.robot,
-            "source": str(log.path),
-            "recorded_at": log.recorded_at.isoformat() if log.recorded_at is not None else None,
-        }
-        if is_done(folder):
-            run.skipped.append(str(log.path))
-        else:
-            todo[folder.name] = log
+    todo = _claim(logs, fleet_dir, settings, index, run)
     if todo:
         names = list(todo)
         with dask_client(workers, scheduler) as client, progress("fleet extract (logs)", len(names)) as advance:
@@ -120,8 +99,44 @@ def fleet_extract(
             )
     write_index(fleet_dir, {name: entry for name, entry in index.items() if is_done(fleet_dir / "logs" / name)})
     run.wall_seconds = time.perf_counter() - start
+    _write_summary(run)
+    return run
+
+
+def _claim(
+    logs: list[FleetLog], fleet_dir: Path, settings: FleetSettings, index: dict[str, Any], run: ExtractRun
+) -> dict[str, FleetLog]:
+    """Enter every log in ``index`` under its robot and return those still to process, by folder name; the ones
+    already done go to ``run.skipped``. One log claimed by two robots, now or before, is a one-line error."""
+    todo: dict[str, FleetLog] = {}
+    for log in logs:
+        folder = log_folder(fleet_dir, content_hash(log.path), settings)
+        claimed = todo.get(folder.name)
+        if claimed is not None and claimed.robot != log.robot:
+            raise InputError(
+                f"{log.path} and {claimed.path} are the same log, claimed by {claimed.robot} and {log.robot}"
+            )
+        entry = index.get(folder.name)
+        if entry is not None and entry["robot"] != log.robot:
+            raise InputError(
+                f"{log.path}: already in {fleet_dir} as a log of {entry['robot']}, now claimed by {log.robot}"
+            )
+        index[folder.name] = {
+            "robot": log.robot,
+            "source": str(log.path),
+            "recorded_at": log.recorded_at.isoformat() if log.recorded_at is not None else None,
+        }
+        if is_done(folder):
+            run.skipped.append(str(log.path))
+        else:
+            todo[folder.name] = log
+    return todo
+
+
+def _write_summary(run: ExtractRun) -> None:
+    """The run's ``SUMMARY`` document in its fleet folder."""
     write_document(
-        fleet_dir / SUMMARY,
+        run.fleet_dir / SUMMARY,
         "fleet_extract",
         1,
         {
@@ -132,4 +147,3 @@ def fleet_extract(
             "task_cpu_seconds": run.task_cpu_seconds,
         },
     )
-    return run

@@ -50,8 +50,8 @@ class RobotHistory:
 @dataclass(frozen=True)
 class FleetThresholds:
     """When a change against the robot's reference is an alert. The single-log report's (``Thresholds``),
-    except the radius ratio: between healthy simulated 15 s logs of one robot it moved by up to 2.9%, so
-    2% would flag a healthy robot."""
+    except the radius ratio: between short healthy logs of one robot it moves by more than the single log's 2%,
+    which would flag a healthy robot (``mplog bench report --duration 15 --healthy N`` prints that spread)."""
 
     top_speed: float = Thresholds().cap_change
     radius_ratio: float = 0.03

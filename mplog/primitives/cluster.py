@@ -56,7 +56,8 @@ class ClusterSettings:
     two_stage_above: int = TWO_STAGE_ABOVE
     preclusters: int = PRECLUSTERS
     damping: float = CLUSTER_DAMPING
-    """Measured: 0.7 failed to converge in 1000 iterations at 30,000 and 100,000 MPs; 0.9 converged."""
+    """High enough for the largest runs of ``mplog bench cluster`` to converge (its table marks a run that does not;
+    lower damping failed to at its largest sizes)."""
     max_iter: int = CLUSTER_MAX_ITER
     convergence_iter: int = 15
     seed: int = 0

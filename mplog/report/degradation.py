@@ -50,7 +50,7 @@ class DegradationConfig:
     does not drag the fit."""
     lags: tuple[float, float, float] = (-1.0, 1.0, 0.01)
     """Seconds: the command-to-motion lags searched (from, to, step). Wide on purpose: besides the response's
-    own delay (0.01 to 0.02 s in the simulator) a log's clocks may disagree, a pose may be stamped at a scan's
+    own short delay a log's clocks may disagree, a pose may be stamped at a scan's
     start or end, and a measured twist standing in for the commands may be filtered (the real Husky bag in
     the tests: its odometry's twist lags its pose by about 0.5 s)."""
     saturation_margin: float = 0.1
@@ -136,8 +136,8 @@ class Degradation:
     """Seconds of the log in which the robot was commanded to move."""
     distance: float
     """m commanded (forward or back, along arcs too): what the radius ratio and the speed gain rest on. Arcs
-    inform both as well as straight runs do: on the teleop logs of ``mplog bench verdict`` the ratio's interval
-    was as narrow on a 20 s log with 2 m of straight driving as on one with 6 m."""
+    inform both as well as straight runs do (``mplog bench verdict`` judges short teleop logs that are mostly
+    arcs)."""
     turn_angle: float
     """rad, the commanded yaw integrated (turns either way add): what the track scale rests on."""
     residual_rms: tuple[float, float]

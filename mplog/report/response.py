@@ -26,10 +26,9 @@ from mplog.timeseries import Commands, Trajectory
 @dataclass(frozen=True)
 class ResponseConfig:
     smoothing_window: float = 1.0
-    """Seconds spanned by the derivative filter (at 10 Hz poses: 11 samples). On the 200 s KISS-ICP logs of
-    ``mplog bench report``, going from 0.4 to 1.0 s moved the caps by at most 0.04 rad/s and the radius ratio
-    by 0.003 while their bootstrap spread fell by about a fifth; lidar odometry's errors are correlated over
-    several scans, and the commands pass through the same filter, so a wide one costs no bias."""
+    """Seconds spanned by the derivative filter (at 10 Hz poses: 11 samples). Wide, because lidar odometry's
+    errors are correlated over several scans, and the commands pass through the same filter, so a wide one
+    costs no bias; ``mplog bench report`` measures the estimates against the truth at this window."""
     fine_step: float = 0.01
     """Seconds per step of the grid the command signals are integrated on."""
     max_pose_gap: float = 0.35

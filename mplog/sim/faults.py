@@ -31,9 +31,8 @@ WHEELS = ("fl", "fr", "rl", "rr")
 """Wheel order everywhere in the simulator: front left, front right, rear left, rear right."""
 
 NOMINAL_FRICTION = 0.8
-"""Ground-wheel friction of a healthy robot (rubber on a dry indoor floor). In the sim a healthy Jackal's
-start is traction-limited below about 0.6 and limited by its rear motors' torque above, where accelerating
-has moved the load onto the rear wheels (``mplog bench friction``; docs, "Simulation")."""
+"""Ground-wheel friction of a healthy robot (rubber on a dry indoor floor). ``mplog bench friction`` measures
+what friction does to a turn on the spot and to a start from rest, healthy and loaded (docs, "Simulation")."""
 
 _CAPS = ("left_speed_cap", "right_speed_cap")
 _NO_CAP = ("none", "off")

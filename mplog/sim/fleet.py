@@ -4,7 +4,8 @@ Robots take turns at three histories: healthy throughout; the left tyres losing 
 radius a day from a start day (a slow puncture); the left motor capped from a start day on (a failing
 driver). Each robot and day has its own seed, so every log differs in its drive while the fleet repeats
 from its seed. The logs are short (20 s) and the lidar a tenth of a VLP-16's resolution (2 degrees), so a
-fleet stays small; coarser (4 or 6 degrees) makes KISS-ICP drift in the lab world, measured.
+fleet stays small; coarser makes KISS-ICP drift in the lab world (``mplog bench planar --azimuth-step`` measures
+it at a resolution).
 """
 
 from __future__ import annotations

@@ -3,8 +3,8 @@
 One scan period (0.1 s) at a time, the driver (scripted teleop, or a command file) sets the twist at
 20 Hz from the pose the simulator reports, the simulator moves the robot, the simulated VLP-16 fires its
 revolution from the poses of that period, and every message of the period goes to the bag writer in time
-order. Nothing accumulates but the simulator's own record, so a 200 s bag at full resolution (about
-1.3 GB) streams through in constant memory.
+order. Nothing accumulates but the simulator's own record, so a long bag at full resolution (``mplog bench synth``
+prints a bag's size) streams through in constant memory.
 
 Bag contents (``TOPICS``; every header stamp equals the message's bag timestamp):
 
@@ -218,41 +218,19 @@ def synthesize(
     sim = SkidSteerSim(s.robot, s.world, s.faults, start=s.start)
     extrinsic = s.robot.lidar_extrinsic
     period = s.lidar.period
-    ticks_per_scan = round(period * CMD_RATE)
     states_per_scan = round(period * STATE_RATE)
     scans = int(np.floor(s.duration / period + 1e-9))
-    collisions = 0
     path_length = 0.0
     output = Path(output)
     with BagWriter(output, fmt, custom_data) as bag:
         for topic, msgtype in s.topics().items():
             bag.add_topic(topic, msgtype, latched=topic in (TF_STATIC, TRUTH))
         _write_latched(bag, s, extrinsic)
-        states = StateWindow(sim.record)
-        held, next_joystick = (0.0, 0.0), 0.0
+        drive = _Drive(sim, driver, StateWindow(sim.record), s.habits.joystick, habits_rng, timings)
+        states = drive.states
         for k in range(scans):
             t0 = k * period
-            commands: list[tuple[float, float, float]] = []
-            if s.habits.joystick:
-                times, next_joystick = joystick_times(t0, t0 + period, next_joystick, habits_rng)
-            else:
-                times = [t0 + j / CMD_RATE for j in range(ticks_per_scan)]
-            ends = [*times[1:], t0 + period] if times else []
-            if not times or times[0] > t0 + 1e-9:  # the last command holds until the next one comes
-                chunk = sim.step(*held, (times[0] if times else t0 + period) - t0)
-                states.extend(chunk)
-                collisions += int(chunk.collision[1:].sum())
-            for t, end in zip(times, ends, strict=True):
-                tic = time.perf_counter()
-                v, w = driver.command(t, sim.pose)
-                toc = time.perf_counter()
-                chunk = sim.step(v, w, end - t)
-                timings["driver"] += toc - tic
-                timings["sim"] += time.perf_counter() - toc
-                commands.append((t, v, w))
-                held = (v, w)
-                states.extend(chunk)
-                collisions += int(chunk.collision[1:].sum())
+            commands = drive.period(t0, period)
             tic = time.perf_counter()
             points = s.lidar.scan(s.world, lambda tq: states.pose_at(tq) @ extrinsic, t0, lidar_rng)
             if s.habits.lidar_dropout:
@@ -277,9 +255,52 @@ def synthesize(
         size_bytes=output.stat().st_size,
         wall_time=time.perf_counter() - wall_start,
         timings=timings,
-        collision_samples=collisions,
+        collision_samples=drive.collisions,
         path_length=path_length,
     )
+
+
+@dataclass
+class _Drive:
+    """The driver and the simulator, one scan period at a time: the commands the driver gave (at ``CMD_RATE``, or
+    at a joystick's irregular times) and the collision samples so far; ``timings`` gets the driver's and the
+    simulator's seconds."""
+
+    sim: SkidSteerSim
+    driver: Driver
+    states: StateWindow
+    joystick: bool
+    rng: np.random.Generator
+    timings: dict[str, float]
+    held: tuple[float, float] = (0.0, 0.0)
+    next_joystick: float = 0.0
+    collisions: int = 0
+
+    def period(self, t0: float, period: float) -> list[tuple[float, float, float]]:
+        """Drive from ``t0`` for ``period`` seconds; the (t, v, w) commands given in it."""
+        commands: list[tuple[float, float, float]] = []
+        if self.joystick:
+            times, self.next_joystick = joystick_times(t0, t0 + period, self.next_joystick, self.rng)
+        else:
+            times = [t0 + j / CMD_RATE for j in range(round(period * CMD_RATE))]
+        ends = [*times[1:], t0 + period] if times else []
+        if not times or times[0] > t0 + 1e-9:  # the last command holds until the next one comes
+            self._step(*self.held, (times[0] if times else t0 + period) - t0)
+        for t, end in zip(times, ends, strict=True):
+            tic = time.perf_counter()
+            v, w = self.driver.command(t, self.sim.pose)
+            toc = time.perf_counter()
+            self._step(v, w, end - t)
+            self.timings["driver"] += toc - tic
+            self.timings["sim"] += time.perf_counter() - toc
+            commands.append((t, v, w))
+            self.held = (v, w)
+        return commands
+
+    def _step(self, v: float, w: float, seconds: float) -> None:
+        chunk = self.sim.step(v, w, seconds)
+        self.states.extend(chunk)
+        self.collisions += int(chunk.collision[1:].sum())
 
 
 def _write_latched(bag: BagWriter, s: SynthSettings, extrinsic: FloatArray) -> None:
