@@ -47,5 +47,6 @@ nav:
       - File formats: formats.md
       - Python API: api.md
       - Benchmarks: benchmarks.md
+      - Experiment results: results.md
       - Differences from the paper: paper.md
       - Development: development.md

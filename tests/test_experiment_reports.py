@@ -41,3 +41,21 @@ def test_a_folder_without_one_record_is_a_one_line_error(tmp_path: Path, mplog) 
     (tmp_path / "hard.json").unlink()
     code, _, err = mplog("experiment", "report", tmp_path)
     assert code == 2 and "not an mplog file" in err
+
+
+def test_the_committed_results_page_is_what_the_committed_records_make() -> None:
+    from mplog.experiments.results_page import render
+
+    assert render(REPO / "reports") == (REPO / "docs" / "results.md").read_text(), (
+        "docs/results.md differs from its records: run `mplog experiment page` (never edit its numbers by hand)"
+    )
+
+
+def test_the_page_command_writes_the_page_and_refuses_a_folder_without_records(tmp_path: Path, mplog) -> None:
+    out = tmp_path / "results.md"
+    code, stdout, err = mplog("experiment", "page", "--reports", REPO / "reports", "-o", out)
+    assert code == 0, err
+    assert stdout == f"wrote {out}: 5 experiments from {REPO / 'reports'}\n"
+    assert out.read_text() == (REPO / "docs" / "results.md").read_text()
+    code, _, err = mplog("experiment", "page", "--reports", tmp_path, "-o", out)
+    assert code == 2 and err.count("\n") == 1 and "no such folder" in err

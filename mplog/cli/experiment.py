@@ -1,5 +1,6 @@
-"""``mplog experiment table1|suite|hard|report``: the paper's Table I, randomized scenarios beyond it, the fair,
-hard benchmark of every arm, and any of their reports rendered again from its stored folder."""
+"""``mplog experiment table1|suite|hard|report|page``: the paper's Table I, randomized scenarios beyond it, the
+fair, hard benchmark of every arm, any of their reports rendered again from its stored folder, and the manual's
+results page from the committed ones."""
 
 from __future__ import annotations
 
@@ -42,7 +43,7 @@ CONDITION = typer.Option(
     None, "--condition", help="Only these conditions (repeatable): normal, right, left, overload; default all."
 )
 ONE_GOAL = typer.Option(None, "--goal", metavar="X Y", help="Only this goal X Y in metres; default both, 3 2 and 3 -2.")
-JOBS = typer.Option(1, "--jobs", "-j", help="Runs in parallel (processes); the results do not depend on it.")
+JOBS = options.JOBS
 METHOD_ARMS_OPTION = options.arms_option(METHOD_ARMS)
 
 
@@ -239,3 +240,19 @@ def report_command(folder: Path = REPORT_FOLDER, output: Path | None = REPORT_OU
     from mplog.experiments.rerender import rerender
 
     typer.echo(rerender(folder, output).describe())
+
+
+PAGE_REPORTS = typer.Option(
+    Path("reports"),
+    "--reports",
+    help="Folder of the experiments' outputs (table1/, table1/onboard/, suite/, hard/...).",
+)
+PAGE_OUTPUT = typer.Option(Path("docs/results.md"), "--output", "-o", help="The Markdown page to write.")
+
+
+@experiment_app.command("page")
+def page_command(reports: Path = PAGE_REPORTS, output: Path = PAGE_OUTPUT) -> None:
+    """Write the manual's results page from the committed experiment records (their reports' own tables)."""
+    from mplog.experiments.results_page import write_page
+
+    typer.echo(write_page(reports, output))

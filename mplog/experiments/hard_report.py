@@ -96,7 +96,7 @@ ARM_COLUMNS = (
 )
 
 
-def _arm_table(cells: dict[str, dict[str, Any]]) -> list[str]:
+def arm_table(cells: dict[str, dict[str, Any]]) -> list[str]:
     rows = [
         [
             f"`{arm}`",
@@ -113,7 +113,7 @@ def _arm_table(cells: dict[str, dict[str, Any]]) -> list[str]:
     return markdown_table(ARM_COLUMNS, rows)
 
 
-def _paired_table(tests: dict[str, dict[str, Any]]) -> list[str]:
+def paired_table(tests: dict[str, dict[str, Any]]) -> list[str]:
     rows = []
     for pair, t in tests.items():
         a, b = pair.split(" vs ")
@@ -158,9 +158,9 @@ def markdown(body: dict[str, Any]) -> str:
         "",
         "## All families",
         "",
-        *_arm_table(stats["by_family"]["all"]),
+        *arm_table(stats["by_family"]["all"]),
         "",
-        *_paired_table(stats["paired"]["all"]),
+        *paired_table(stats["paired"]["all"]),
         "",
         "![success per family and arm](figures/ablation.png)",
         "",
@@ -226,7 +226,7 @@ def _scenarios_sentence(body: dict[str, Any]) -> str:
 def _per_world(stats: dict[str, Any]) -> list[str]:
     lines = []
     for world, cells in stats["by_world"].items():
-        lines += [f"### `{world}`", "", *_arm_table(cells), ""]
+        lines += [f"### `{world}`", "", *arm_table(cells), ""]
     return lines
 
 
@@ -240,9 +240,9 @@ def _per_family(stats: dict[str, Any], slugs: dict[str, str]) -> list[str]:
         lines += [
             f"### {family}",
             "",
-            *_arm_table(cells),
+            *arm_table(cells),
             "",
-            *_paired_table(stats["paired"][family]),
+            *paired_table(stats["paired"][family]),
             "",
             f"![{family}](figures/{slug}.png)",
             "",

@@ -143,7 +143,7 @@ def markdown(body: dict[str, Any]) -> str:
         "",
         _scenarios_sentence(body),
         "",
-        *_family_table(body["families"], arms),
+        *family_table(body["families"], arms),
         "",
         *end_reasons(body, arms),
         "",
@@ -192,7 +192,7 @@ def _scenarios_sentence(body: dict[str, Any]) -> str:
     )
 
 
-def _family_table(families: Sequence[dict[str, Any]], arms: Sequence[str]) -> list[str]:
+def family_table(families: Sequence[dict[str, Any]], arms: Sequence[str]) -> list[str]:
     """Per fault family (and all), each arm's successes, distances to goal and collisions."""
     columns = ["Fault family", "scenarios"]
     for arm in arms:

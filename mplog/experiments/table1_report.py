@@ -121,11 +121,11 @@ def markdown(doc: dict[str, Any]) -> str:
         "",
         arms_sentence(doc["arms"]),
         "",
-        _rules_sentence(doc),
+        rules_sentence(doc),
         "",
-        *_results_table(arms, all_cases),
+        *results_table(arms, all_cases),
         "",
-        _check_sentence(doc["check"]["misses"], tol),
+        check_sentence(doc["check"]["misses"], tol),
         "",
         *_reading(arms, all_cases, tol),
         "",
@@ -151,7 +151,7 @@ def _library_sentence(lib: dict[str, Any]) -> str:
     )
 
 
-def _rules_sentence(doc: dict[str, Any]) -> str:
+def rules_sentence(doc: dict[str, Any]) -> str:
     """The same rules for every arm, and how the cells compare with the paper's."""
     tol = doc["xy_tolerance"]
     return (
@@ -179,7 +179,7 @@ RESULT_COLUMNS = (
 )
 
 
-def _results_table(arms: Sequence[str], all_cases: Sequence[Case]) -> list[str]:
+def results_table(arms: Sequence[str], all_cases: Sequence[Case]) -> list[str]:
     return markdown_table(RESULT_COLUMNS, [_result_row(_label(c), m, c[m]) for c in all_cases for m in arms])
 
 
@@ -209,7 +209,7 @@ def _paper_cells(paper: PaperEntry | None) -> tuple[str, ...]:
     return f"{length:.2f}", f"({x:.2f}, {y:.2f})", f"{run_time:.2f}", f"{distance:.2f}", str(result)
 
 
-def _check_sentence(misses: Sequence[str], tol: float) -> str:
+def check_sentence(misses: Sequence[str], tol: float) -> str:
     if not misses:
         return f"Check: in every degraded condition ours ended within {tol:g} m of both goals."
     return f"Check: ours ended beyond {tol:g} m in {', '.join(misses)}."
