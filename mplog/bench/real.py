@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from mplog.bench.record import Measured
 from mplog.errors import MplogError
 from mplog.extraction import ExtractOptions, extract
 from mplog.io.bag import BAG_SUFFIXES, open_bag, resolve_bag_path
@@ -184,3 +185,18 @@ def headline(doc: dict[str, Any]) -> str:
             f"odometry; fused ATE {fused['ate_cm']:.1f} cm"
         )
     return "; ".join(cells) or "no recording with a lidar and wheel odometry"
+
+
+def real_bench(folder: Path) -> Measured:
+    """``mplog bench real``: every recording of ``folder`` with the issue's targets met or missed."""
+    found = benchmark_real(folder)
+    lines: list[object] = []
+    for rec in found:
+        if "left_out" in rec:
+            lines.append(f"{rec['recording']}: left out ({rec['left_out']})")
+            continue
+        rec["targets"] = verdicts(rec)
+        lines.append(f"{rec['recording']} ({rec['scan_topic']}, {rec['odometry_topic']}):")
+        lines.extend(f"  {row(r)}" for r in rec["runs"])
+        lines.append("  targets: " + ", ".join(f"{k} {'met' if v else 'MISSED'}" for k, v in rec["targets"].items()))
+    return Measured("real", 1, lines, {"folder": folder.name, "recordings": found})
