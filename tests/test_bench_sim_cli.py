@@ -3,6 +3,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from hang import HANG
 from typer.testing import CliRunner
 
 from mplog.cli import app
@@ -31,7 +32,7 @@ def test_bad_fault_on_the_command_line_is_one_line_and_exit_2():
         cwd=REPO,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=HANG,
     )
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1

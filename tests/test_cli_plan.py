@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hang import HANG
 from mplog_cli import invoke
 from planning_helpers import arc
 from typer.testing import CliRunner
@@ -143,7 +144,7 @@ def test_the_installed_command_prints_no_traceback(tmp_path, library):
         cwd=tmp_path,
         capture_output=True,
         text=True,
-        timeout=60,
+        timeout=HANG,
         env={"PYTHONPATH": str(REPO), "MPLOG_NO_PROGRESS": "1", "PATH": "/usr/bin:/bin"},
     )
     assert proc.returncode == 2, proc.stderr

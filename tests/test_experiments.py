@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hang import HANG
 from typer.testing import CliRunner
 
 from mplog import __version__
@@ -224,7 +225,7 @@ def test_the_library_is_rebuilt_bit_for_bit(tmp_path) -> None:
     KISS-ICP fixes its thread count at the first registration a process makes (other tests made theirs)."""
     env = {**os.environ, "PYTHONPATH": str(REPO), "MPLOG_NO_PROGRESS": "1"}
     done = subprocess.run(
-        [sys.executable, "-c", REBUILD, str(tmp_path)], capture_output=True, text=True, env=env, timeout=120
+        [sys.executable, "-c", REBUILD, str(tmp_path)], capture_output=True, text=True, env=env, timeout=HANG
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "same"

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from hang import HANG
 
 from mplog.fleet.extract import fleet_extract
 from mplog.fleet.inputs import collect_logs
@@ -68,52 +69,94 @@ def test_local_cluster_corrupt_log_and_rerun(bags: list[Path], tmp_path: Path) -
     assert len(changed.done) == 2, "other settings make other results"
 
 
-def _start(*args: str) -> subprocess.Popen[bytes]:
+GATE = """
+# Preloaded by the test's workers (dask worker --preload): the worker started with FLEET_GATE=hold does its
+# first log's work, tells the scheduler (Event 'held'), and then waits until it is killed, before renaming
+# the log's folder into place; the other worker finishes no log before that. So when the first result
+# arrives, the held worker is inside a task with its staging folder written, on any machine at any load.
+import os
+
+from distributed import Event
+
+import mplog.fleet.task as task
+
+_real = getattr(task, "_ungated_run", task._run)  # Dask may import a preload file more than once
+task._ungated_run = _real
+
+
+def _gated(bag, stage, settings):
+    _real(bag, stage, settings)
+    if os.environ["FLEET_GATE"] == "hold":
+        Event("held").set()
+        Event("never").wait()
+    elif not Event("held").wait(timeout=HANG):
+        raise RuntimeError("the held worker never took a log")
+
+
+task._run = _gated
+"""
+
+
+def _start(*args: str, env: dict[str, str] | None = None) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         [str(Path(sys.executable).parent / "dask"), *args],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        env=env,
     )
 
 
+def _scheduler_address(scheduler_file: Path, scheduler: subprocess.Popen[bytes]) -> str:
+    """The address the scheduler writes once it listens (read whole: it may be mid-write)."""
+    import json
+
+    deadline = time.monotonic() + HANG
+    while time.monotonic() < deadline and scheduler.poll() is None:
+        try:
+            return str(json.loads(scheduler_file.read_text())["address"])
+        except (OSError, ValueError, KeyError):
+            time.sleep(0.1)
+    pytest.fail(f"the scheduler exited ({scheduler.poll()}) or hung before writing {scheduler_file}")
+
+
 def test_scheduler_by_address_survives_a_killed_worker(bags: list[Path], tmp_path: Path) -> None:
+    """Two workers on a scheduler by address; when the first log is done, the other worker, mid-task (held
+    there by the preloaded gate), is killed: Dask reruns its logs on the survivor, every log is done once,
+    and the next run removes the killed task's staging folder."""
     scheduler_file = tmp_path / "scheduler.json"
     scheduler = _start(
         "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(scheduler_file)
     )
     workers: list[subprocess.Popen[bytes]] = []
     try:
-        deadline = time.monotonic() + 60
-        while not scheduler_file.is_file() and time.monotonic() < deadline:
-            time.sleep(0.2)
-        import json
-
-        address = json.loads(scheduler_file.read_text())["address"]
-        worker_args = ("--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1")
-        workers = [_start("worker", address, *worker_args) for _ in range(2)]
+        address = _scheduler_address(scheduler_file, scheduler)
+        gate = tmp_path / "gate.py"
+        gate.write_text(f"HANG = {HANG}\n{GATE}")
+        worker_args = ("--nthreads", "1", "--no-nanny", "--no-dashboard", "--host", "127.0.0.1", "--preload", str(gate))
+        workers = [
+            _start("worker", address, *worker_args, env={**os.environ, "FLEET_GATE": role}) for role in ("go", "hold")
+        ]
+        held = workers[1]
         killed: list[int] = []
 
-        def kill_the_busy_other(client, outcome) -> None:
-            if killed:
-                return
-            pids = client.run(os.getpid)
-            busy = {pids[addr] for addr, keys in client.processing().items() if keys and addr in pids}
-            victims = [w.pid for w in workers if w.pid != outcome.worker_pid and w.pid in busy]
-            if victims:
-                os.kill(victims[0], signal.SIGKILL)
-                killed.append(victims[0])
+        def kill_the_held_worker(client, outcome) -> None:
+            assert outcome.worker_pid == workers[0].pid, "only the worker that goes on finishes a log"
+            if not killed:
+                os.kill(held.pid, signal.SIGKILL)
+                killed.append(held.pid)
 
         from distributed import Client
 
-        with Client(address, timeout="60s") as client:
-            client.wait_for_workers(2, timeout=60)
+        with Client(address, timeout=f"{HANG}s") as client:
+            client.wait_for_workers(2, timeout=HANG)
         fleet = _fleet_of(bags, tmp_path / "in")
         run = fleet_extract(
-            collect_logs([fleet]), tmp_path / "out", SETTINGS, scheduler=address, on_result=kill_the_busy_other
+            collect_logs([fleet]), tmp_path / "out", SETTINGS, scheduler=address, on_result=kill_the_held_worker
         )
-        assert killed, "a worker was busy with a log when the first one finished, and was killed"
-        assert len(run.done) == 4 and not run.failed
-        assert workers[[w.pid for w in workers].index(killed[0])].wait(timeout=10) == -signal.SIGKILL
+        assert killed == [held.pid]
+        assert len(run.done) == 4 and not run.failed and run.worker_pids == {workers[0].pid}
+        assert held.wait(timeout=HANG) == -signal.SIGKILL
+        assert not _no_staging(tmp_path / "out"), "the killed task left its staging folder"
         again = fleet_extract(collect_logs([fleet]), tmp_path / "out", SETTINGS, scheduler=address)
         assert len(again.skipped) == 4 and not again.done
         assert _no_staging(tmp_path / "out"), "the killed task's staging folder is gone"
@@ -126,9 +169,13 @@ def test_scheduler_by_address_survives_a_killed_worker(bags: list[Path], tmp_pat
                 process.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 process.kill()
+                process.wait()
 
 
 def test_unreachable_scheduler_is_one_quick_line(tmp_path: Path, bags: list[Path], mplog) -> None:
+    """One line within the engine's connect timeout (3 s), not Dask's default 30 s (importing Dask is not timed)."""
+    import distributed  # noqa: F401
+
     start = time.monotonic()
     code, _, err = mplog(
         "fleet", "extract", bags[0], "--robot-name", "r", "-o", tmp_path, "--scheduler", "tcp://127.0.0.1:9"

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from bagtools import Message, arc, command_messages, file_state, lab_scan, pointcloud, scan_messages, write_bag
+from hang import HANG
 
 from mplog.geometry import se2_relative, se3_to_se2
 from mplog.io.bag import open_bag
@@ -274,7 +275,7 @@ def test_scans_whose_points_share_one_time_do_not_crash(tmp_path):
         text=True,
         cwd=Path(__file__).resolve().parents[2],
         env={"MPLOG_NO_PROGRESS": "1", "PATH": "/usr/bin:/bin"},
-        timeout=120,
+        timeout=HANG,
     )
     assert run.returncode == 0, run.stderr
     assert "4 of 4 scans registered without deskewing: all their points share one time" in run.stderr
@@ -348,7 +349,7 @@ def test_one_registration_thread_repeats_the_trajectory_bit_for_bit(tmp_path, sy
             [sys.executable, "-m", "mplog", "extract", str(synth_bag), "--output", str(out), "--threads", "1",
              "--no-library"],
             capture_output=True, text=True, cwd=Path(__file__).resolve().parents[2],
-            env={"MPLOG_NO_PROGRESS": "1", "PATH": "/usr/bin:/bin"}, timeout=120,
+            env={"MPLOG_NO_PROGRESS": "1", "PATH": "/usr/bin:/bin"}, timeout=HANG,
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         outputs.append((out / "trajectory.tum").read_bytes())

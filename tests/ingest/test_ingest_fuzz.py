@@ -10,31 +10,31 @@ import os
 import signal
 import subprocess
 import sys
-import time
 import traceback
-from pathlib import Path
 
 import numpy as np
 import pytest
 from bagtools import file_state
+from hang import HANG
 from mplog_cli import invoke
 
 from mplog.bench.fuzz import MUTATIONS, classify, make_cases, mutate, real_sources, run_case, synthesized_sources
 
 
 class _Hang(BaseException):
-    """Raised by the alarm; a BaseException, so no reader's ``except Exception`` can swallow it."""
+    """Raised by the CPU-time alarm; a BaseException, so no reader's ``except Exception`` can swallow it."""
 
 
 def _in_process(args: list[str], timeout: float) -> tuple[int | None, str]:
-    """The command line run in this process, with a time limit: exit code (None on a hang) and stderr."""
+    """The command line run in this process, with a limit on the CPU time it spends (a loop that never ends
+    reaches it; the machine's load does not): exit code (None on a hang) and stderr."""
     err = io.StringIO()
 
     def alarm(*_: object) -> None:
         raise _Hang()
 
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, timeout)
+    previous = signal.signal(signal.SIGPROF, alarm)
+    signal.setitimer(signal.ITIMER_PROF, timeout)
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
             code = invoke(*args)
@@ -43,8 +43,8 @@ def _in_process(args: list[str], timeout: float) -> tuple[int | None, str]:
     except Exception:
         return 1, err.getvalue() + traceback.format_exc()
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGPROF, previous)
     return code, err.getvalue()
 
 
@@ -98,23 +98,50 @@ def test_outcomes_are_classified(code, stderr, status):
     assert classify(code, stderr)[0] == status
 
 
-def _wait_until_reading(pid: int, bag: Path, timeout: float = 60.0) -> None:
-    """Until process ``pid`` has ``bag`` open (extraction under way: reading the bag takes seconds more)."""
-    fds, target = Path(f"/proc/{pid}/fd"), str(bag.resolve())
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        with contextlib.suppress(OSError):
-            if any(os.readlink(fd) == target for fd in fds.iterdir()):
-                return
-        time.sleep(0.01)
-    pytest.fail(f"mplog extract never opened {bag}")
+HELD_EXTRACT = """
+import sys
+import time
+
+import mplog.extraction as extraction
+from mplog.cli import main
+
+where, bag, out = sys.argv[1:]
 
 
-@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to see when extraction starts")
+def hold():
+    print("held", flush=True)  # the test signals now: the process is where it is told, on any machine
+    time.sleep(3600)
+
+
+if where == "reading":
+    register, registered = extraction.LidarOdometry.register, []
+
+    def held_register(self, *args, **kwargs):
+        registered.append(1)
+        if len(registered) == 10:  # ten scans into the bag
+            hold()
+        return register(self, *args, **kwargs)
+
+    extraction.LidarOdometry.register = held_register
+else:
+    write = extraction.write_results_mcap
+
+    def held_write(*args, **kwargs):
+        write(*args, **kwargs)  # some outputs staged, others not yet
+        hold()
+
+    extraction.write_results_mcap = held_write
+sys.argv = ["mplog", "extract", bag, "-o", out, "--threads", "1"]
+main()
+"""
+
+
+@pytest.mark.parametrize("where", ["reading", "writing"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize("existed", [True, False])
-def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tmp_path, signum, existed):
-    bag = synth_bag  # 80 scans: several seconds of extraction
+def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tmp_path, where, signum, existed):
+    """The signal comes while ``mplog extract`` reads the bag, or while it writes its outputs (half of them
+    staged): held at that point until the test sends it, so no race decides where it lands."""
     out = tmp_path / "out"
     if existed:
         out.mkdir()
@@ -123,17 +150,23 @@ def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tm
     before = file_state(out) if existed else None
     env = {**os.environ, "MPLOG_NO_PROGRESS": "1"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "mplog", "extract", str(bag), "-o", str(out), "--threads", "1"],
+        [sys.executable, "-c", HELD_EXTRACT, where, str(synth_bag), str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=env,
     )
-    _wait_until_reading(proc.pid, bag)
-    proc.send_signal(signum)
-    proc.wait(timeout=60)
-    if proc.returncode == 0:
-        pytest.skip("the extraction finished before the signal came (a very fast machine)")
-    assert "Traceback" not in proc.stderr.read().decode()
+    try:
+        assert proc.stdout is not None and proc.stdout.readline() == b"held\n", proc.communicate()[1].decode()
+        if where == "writing":
+            assert list(out.glob(".staging.*/*")), "the outputs are being staged"
+        proc.send_signal(signum)
+        _, stderr = proc.communicate(timeout=HANG)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode in (130, 143), stderr.decode()  # ended as interrupted, not by finishing or a crash
+    assert "Traceback" not in stderr.decode()
     if existed:
         assert file_state(out) == before
     else:
