@@ -6,8 +6,14 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+# Hypothesis checks properties, not speed: no per-example deadline, which a loaded machine would miss.
+settings.register_profile("mplog", deadline=None)
+settings.load_profile("mplog")
 
 
 def _realdata_dir() -> Path | None:
