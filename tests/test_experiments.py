@@ -1,5 +1,6 @@
-"""``mplog experiment table1`` and ``suite`` end to end on a tiny configuration with their three default arms
-(ours, move_base with the DWA, Nav2 with MPPI); the suite's draws; helpers.
+"""``mplog experiment table1`` end to end on a tiny configuration with its three default arms (ours, move_base
+with the DWA, Nav2 with MPPI); those arms' runs, the same in one process or two and in any arm order; the
+commands' plumbing (table1's rows, the suite's records and report) on fake arms; the suite's draws; helpers.
 
 The healthy log is 20 s with a coarse lidar (4 degrees), clustered into about 10: enough motion primitives
 to plan with, built once for the module in a shared cache (the second command finds it there).
@@ -16,20 +17,24 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fake_runs import straight_run
 from hang import HANG
 from typer.testing import CliRunner
 
 from mplog import __version__
 from mplog.cli import app, main
+from mplog.experiments import arms as arms_module
+from mplog.experiments import suite as suite_module
+from mplog.experiments.arms import ArmInput
 from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
-from mplog.experiments.runner import state_at
+from mplog.experiments.runner import Trial, run_trials, state_at
 from mplog.experiments.scenarios import CLEARANCE, FaultRanges, draw_faults
 from mplog.experiments.suite import DISTANCES, FAMILIES, _aborts, _end_reasons, draw_scenarios
 from mplog.experiments.table1 import PAPER
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
 from mplog.sim.faults import Faults
-from mplog.sim.run_result import RunResult, WheelSpeeds
+from mplog.sim.run_result import NavigationTask, RunResult, WheelSpeeds
 from mplog.timeseries import Commands, Trajectory
 from mplog.world import World
 
@@ -60,7 +65,8 @@ def _table1(out, cache, *extra: str) -> str:
 
 
 @pytest.mark.slow
-def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
+def test_table1_end_to_end(tmp_path, cache, library) -> None:
+    """One real run of every default arm: the records, the paper's recording rule, the report and its figures."""
     stdout = _table1(tmp_path / "a", cache)
     assert stdout.startswith("Table I: 1 case; within 0.25 m: ours ") and stdout.count("\n") == 1
     assert ", move_base (DWA) " in stdout and ", Nav2 (MPPI) " in stdout
@@ -103,32 +109,98 @@ def test_table1_end_to_end_and_reproducible(tmp_path, cache, library) -> None:
     for name in ("wheels_left.png", "paths_left.png"):
         assert (tmp_path / "a" / "figures" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert f"figures/{name}" in md
-    # A second run (two processes this time) gives the same table.
-    _table1(tmp_path / "b", cache, "--jobs", "2")
-    again = json.loads((tmp_path / "b" / "table1.json").read_text())
-
-    def numbers(d):
-        return [{k: v for k, v in r.items() if k not in ("wall_time", "cpu_time")} for r in d["rows"]]
-
-    assert numbers(again) == numbers(doc)
-    # Any arms, ours among them; a run of two arms has their rows only.
-    _table1(tmp_path / "c", cache, "--arms", "dwa,ours")
-    two = json.loads((tmp_path / "c" / "table1.json").read_text())
-    assert [r["method"] for r in two["rows"]] == ["dwa", "ours"] and numbers(two) == numbers(doc)[1::-1]
 
 
-@pytest.mark.slow
-def test_suite_end_to_end(tmp_path, cache, library) -> None:
+def _fake_arms(monkeypatch) -> None:
+    """Ours, the DWA and MPPI replaced by fakes (``straight_run``) that end apart: ours at the goal, the DWA half
+    way, MPPI at the goal but after a collision (reached, not a success)."""
+
+    def ours(given: ArmInput) -> RunResult:
+        counts = {"steps": 4, "upvotes": 3, "downvotes": 1}
+        lists = {"candidates_born": [], "candidates_promoted": [], "clusters_disabled": []}
+        return straight_run(given.task, details={"adaptation": {**counts, **lists}})
+
+    def dwa(given: ArmInput) -> RunResult:
+        (sx, sy, _), (gx, gy) = given.task.start, given.task.goal
+        return straight_run(given.task, end=(0.5 * (sx + gx), 0.5 * (sy + gy)))
+
+    def mppi(given: ArmInput) -> RunResult:
+        return straight_run(given.task, collisions=2)
+
+    for name, drive in (("ours", ours), ("dwa", dwa), ("mppi", mppi)):
+        real = arms_module.ARMS[name]
+        monkeypatch.setitem(arms_module.ARMS, name, arms_module.Arm(name, real.label, real.description, drive))
+
+
+def test_table1_rows_follow_the_arms_given(tmp_path, cache, library, monkeypatch) -> None:
+    """On fake arms: a run of two arms, in another order, has their rows only, in that order, with the numbers of
+    the run of all three (each arm's run lands in its own row)."""
+    _fake_arms(monkeypatch)
+    _table1(tmp_path / "all", cache)
+    _table1(tmp_path / "two", cache, "--arms", "dwa,ours")
+    every, two = (json.loads((tmp_path / name / "table1.json").read_text())["rows"] for name in ("all", "two"))
+
+    def numbers(rows):
+        return [{k: v for k, v in r.items() if k not in ("wall_time", "cpu_time")} for r in rows]
+
+    assert [(r["method"], r["reached"], r["success"]) for r in every] == [
+        ("ours", True, True),
+        ("dwa", False, False),
+        ("mppi", True, False),
+    ]
+    assert [r["method"] for r in two] == ["dwa", "ours"] and numbers(two) == numbers(every)[1::-1]
+
+
+def test_runs_do_not_depend_on_the_jobs_or_the_arms_before_them(library) -> None:
+    """Every default arm on two short lab tasks under the left cap, in one process and in two, and in another
+    arm order: the same runs, number for number (each run starts from its own copy of the library)."""
+    world = World.load("lab")
+    trials = [
+        Trial(
+            str(i),
+            NavigationTask(world, library.robot, goal=goal, faults=Faults(left_speed_cap=5.0), time_limit=2.0),
+            {},
+        )
+        for i, goal in enumerate(((1.5, 0.5), (1.0, -0.5)))
+    ]
+    inputs = ArmInput(trials[0].task, "ground-truth", library.to_dict())
+    alone = run_trials(trials, ("ours", "dwa", "mppi"), inputs)
+    pooled = run_trials(trials, ("ours", "dwa", "mppi"), inputs, jobs=2)
+    reordered = run_trials(trials, ("mppi", "dwa", "ours"), inputs)
+    for runs in (pooled, reordered):
+        for trial_alone, trial_runs in zip(alone, runs, strict=True):
+            assert set(trial_runs) == set(trial_alone)
+            for arm, run in trial_alone.items():
+                np.testing.assert_array_equal(trial_runs[arm].trajectory.poses, run.trajectory.poses, err_msg=arm)
+                np.testing.assert_array_equal(trial_runs[arm].commands.v, run.commands.v, err_msg=arm)
+                assert trial_runs[arm].end_reason == run.end_reason, arm
+    assert [list(r) for r in reordered] == [["mppi", "dwa", "ours"]] * 2
+
+
+def test_suite_end_to_end(tmp_path, cache, library, monkeypatch) -> None:
+    """The suite's draws, records, totals and report on fake arms (the arms themselves are tested above and in
+    their own modules); ``-j`` reaches the runner."""
+    _fake_arms(monkeypatch)
+    jobs: list[int] = []
+    real_run_trials = suite_module.run_trials
+
+    def in_this_process(trials, arms, inputs, jobs_given, **kwargs):
+        jobs.append(jobs_given)  # the fakes live in this process only
+        return real_run_trials(trials, arms, inputs, 1, **kwargs)
+
+    monkeypatch.setattr(suite_module, "run_trials", in_this_process)
     out = tmp_path / "suite"
     stdout = _run(["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(cache), *TINY, "-j", "2"])
+    assert jobs == [2]
     assert stdout.startswith("suite: 2 scenarios in lab, open; ") and stdout.count("\n") == 1
-    assert "m without collision: ours " in stdout and ", move_base (DWA) " in stdout and ", Nav2 (MPPI) " in stdout
+    assert "m without collision: ours 2/2, move_base (DWA) 0/2, Nav2 (MPPI) 0/2;" in stdout
     doc = json.loads((out / "suite.json").read_text())
     assert doc["format"] == "mplog.suite" and doc["n"] == 2 and list(doc["arms"]) == ["ours", "dwa", "mppi"]
     assert [s["world"] for s in doc["scenarios"]] == ["lab", "open"]
     assert [(r["scenario"], r["method"]) for r in doc["runs"]] == [
         (i, arm) for i in (0, 1) for arm in ("ours", "dwa", "mppi")
     ]
+    assert [r["success"] for r in doc["runs"]] == [True, False, False] * 2
     total = next(f for f in doc["families"] if f["family"] == "all")
     for k, arm in enumerate(("ours", "dwa", "mppi")):
         mine = doc["runs"][k::3]

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fake_runs import straight_run
 
 from mplog.cli import main
 from mplog.experiments import arms as arms_module
@@ -30,36 +31,20 @@ from mplog.planning.costmap import Costmap
 from mplog.primitives.kinematic import designed_library
 from mplog.robot import Robot
 from mplog.sim.faults import Faults
-from mplog.sim.run_result import NavigationTask, RunResult, WheelSpeeds
-from mplog.timeseries import Commands, Trajectory
+from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.world import World
 
 ROBOT = Robot.load("jackal")
-
-
-def _run(task: NavigationTask, *, end=None, collisions: int = 0, localization: str = "ground-truth") -> RunResult:
-    """A straight run from the task's start to ``end`` (default the goal), as a navigator would report it."""
-    t = np.linspace(0.0, 4.0, 41)
-    sx, sy, syaw = task.start
-    ex, ey = end if end is not None else task.goal
-    poses = np.column_stack([np.linspace(sx, ex, t.size), np.linspace(sy, ey, t.size), np.full(t.size, syaw)])
-    return RunResult(
-        planner="fake", world=task.world.name, robot=task.robot.name, start=task.start, goal=task.goal,
-        trajectory=Trajectory(t, poses), commands=Commands(t, np.zeros(t.size), np.zeros(t.size)),
-        wheels=WheelSpeeds(t, np.zeros((t.size, 4)), np.zeros((t.size, 4))), faults=task.faults, seed=task.seed,
-        time_limit=task.time_limit, xy_tolerance=task.xy_tolerance, stop_tolerance=task.stop_tolerance,
-        localization=localization, collision_samples=collisions, end_reason="goal reached",
-    )  # fmt: skip
 
 
 LAB_TASK = NavigationTask(World.load("lab"), ROBOT, goal=(1.5, 0.0), time_limit=4.0)
 
 
 def test_success_needs_the_true_pose_within_the_tolerance_and_no_collision() -> None:
-    clean, touched = _run(LAB_TASK), _run(LAB_TASK, collisions=3)
+    clean, touched = straight_run(LAB_TASK), straight_run(LAB_TASK, collisions=3)
     assert clean.success and clean.reached and clean.contact_time == 0.0
     assert touched.reached and not touched.success and touched.contact_time == pytest.approx(0.3)
-    assert not _run(LAB_TASK, end=(1.0, 0.0)).reached  # 0.5 m short
+    assert not straight_run(LAB_TASK, end=(1.0, 0.0)).reached  # 0.5 m short
     assert "collided on the way" in touched.describe()
 
 
@@ -74,15 +59,21 @@ def test_success_needs_the_true_pose_within_the_tolerance_and_no_collision() -> 
     ],
 )
 def test_arms_under_different_rules_are_refused(rule, other) -> None:
-    same = {"a": rules_of(_run(LAB_TASK)), "b": rules_of(_run(LAB_TASK))}
+    same = {"a": rules_of(straight_run(LAB_TASK)), "b": rules_of(straight_run(LAB_TASK))}
     check_same_rules(same)
-    changed = {"a": rules_of(_run(LAB_TASK)), "b": rules_of(_run(dataclasses.replace(LAB_TASK, **other)))}
+    changed = {
+        "a": rules_of(straight_run(LAB_TASK)),
+        "b": rules_of(straight_run(dataclasses.replace(LAB_TASK, **other))),
+    }
     with pytest.raises(UnfairComparison, match=f"different {rule}"):
         check_same_rules(changed, "007")
 
 
 def test_arms_on_different_localizations_are_refused() -> None:
-    runs = {"ours": _run(LAB_TASK, localization="kiss-icp"), "dwa": _run(LAB_TASK, localization="wheel-odometry")}
+    runs = {
+        "ours": straight_run(LAB_TASK, localization="kiss-icp"),
+        "dwa": straight_run(LAB_TASK, localization="wheel-odometry"),
+    }
     with pytest.raises(UnfairComparison, match="scenario 3: arms ours and dwa ran with different localization"):
         check_same_rules({a: rules_of(r) for a, r in runs.items()}, "3")
 
@@ -163,7 +154,7 @@ def test_closest_approach_of_the_chassis() -> None:
     within the grid's cell of 4.0 - 3.5 - half the body's length."""
     task = NavigationTask(World.load("lab"), ROBOT, goal=(3.5, 0.0))
     costmap = Costmap.from_world(task.world, ROBOT.footprint_radius)
-    gap = closest_approach(_run(task), costmap, ROBOT)
+    gap = closest_approach(straight_run(task), costmap, ROBOT)
     expected = 4.0 - 3.5 - 0.5 * ROBOT.length
     assert expected - 0.06 <= gap <= expected + 1e-9
 
@@ -200,7 +191,7 @@ def test_the_hard_experiment_writes_each_run_and_resumes(tmp_path, monkeypatch) 
             calls.append((name, given.task.goal))
             index = next(i for i, h in enumerate(drawn) if h.scenario.goal == given.task.goal)
             end = given.task.goal if (index % 2 == 0 or succeed_on_odd) else given.task.start[:2]
-            return _run(given.task, end=end, localization=given.localization)
+            return straight_run(given.task, end=end, localization=given.localization)
 
         return drive
 
