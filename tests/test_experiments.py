@@ -25,14 +25,17 @@ from mplog import __version__
 from mplog.cli import app, main
 from mplog.experiments import arms as arms_module
 from mplog.experiments import suite as suite_module
+from mplog.experiments import table1 as table1_module
 from mplog.experiments.arms import ArmInput
-from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
+from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 from mplog.experiments.runner import Trial, run_trials, state_at
 from mplog.experiments.scenarios import CLEARANCE, FaultRanges, draw_faults
 from mplog.experiments.suite import DISTANCES, FAMILIES, _aborts, _end_reasons, draw_scenarios
 from mplog.experiments.table1 import PAPER
 from mplog.planning.costmap import Costmap
 from mplog.planning.grid_search import grid_astar
+from mplog.primitives.kinematic import designed_library
+from mplog.robot import Robot
 from mplog.sim.faults import Faults
 from mplog.sim.run_result import NavigationTask, RunResult, WheelSpeeds
 from mplog.timeseries import Commands, Trajectory
@@ -111,9 +114,13 @@ def test_table1_end_to_end(tmp_path, cache, library) -> None:
         assert f"figures/{name}" in md
 
 
-def _fake_arms(monkeypatch) -> None:
+def _fake_arms(monkeypatch, tmp_path) -> None:
     """Ours, the DWA and MPPI replaced by fakes (``straight_run``) that end apart: ours at the goal, the DWA half
-    way, MPPI at the goal but after a collision (reached, not a success)."""
+    way, MPPI at the goal but after a collision (reached, not a success); the healthy library is the designed one
+    (nothing is synthesized)."""
+    healthy = HealthyLog(TINY_SPEC, tmp_path, designed_library(Robot.load("jackal")), True, 0.0)
+    for module in (table1_module, suite_module):
+        monkeypatch.setattr(module, "healthy_library", lambda spec, cache: healthy)
 
     def ours(given: ArmInput) -> RunResult:
         counts = {"steps": 4, "upvotes": 3, "downvotes": 1}
@@ -132,12 +139,12 @@ def _fake_arms(monkeypatch) -> None:
         monkeypatch.setitem(arms_module.ARMS, name, arms_module.Arm(name, real.label, real.description, drive))
 
 
-def test_table1_rows_follow_the_arms_given(tmp_path, cache, library, monkeypatch) -> None:
+def test_table1_rows_follow_the_arms_given(tmp_path, monkeypatch) -> None:
     """On fake arms: a run of two arms, in another order, has their rows only, in that order, with the numbers of
     the run of all three (each arm's run lands in its own row)."""
-    _fake_arms(monkeypatch)
-    _table1(tmp_path / "all", cache)
-    _table1(tmp_path / "two", cache, "--arms", "dwa,ours")
+    _fake_arms(monkeypatch, tmp_path)
+    _table1(tmp_path / "all", tmp_path)
+    _table1(tmp_path / "two", tmp_path, "--arms", "dwa,ours")
     every, two = (json.loads((tmp_path / name / "table1.json").read_text())["rows"] for name in ("all", "two"))
 
     def numbers(rows):
@@ -151,6 +158,7 @@ def test_table1_rows_follow_the_arms_given(tmp_path, cache, library, monkeypatch
     assert [r["method"] for r in two] == ["dwa", "ours"] and numbers(two) == numbers(every)[1::-1]
 
 
+@pytest.mark.slow
 def test_runs_do_not_depend_on_the_jobs_or_the_arms_before_them(library) -> None:
     """Every default arm on two short lab tasks under the left cap, in one process and in two, and in another
     arm order: the same runs, number for number (each run starts from its own copy of the library)."""
@@ -177,10 +185,10 @@ def test_runs_do_not_depend_on_the_jobs_or_the_arms_before_them(library) -> None
     assert [list(r) for r in reordered] == [["mppi", "dwa", "ours"]] * 2
 
 
-def test_suite_end_to_end(tmp_path, cache, library, monkeypatch) -> None:
+def test_suite_end_to_end(tmp_path, monkeypatch) -> None:
     """The suite's draws, records, totals and report on fake arms (the arms themselves are tested above and in
     their own modules); ``-j`` reaches the runner."""
-    _fake_arms(monkeypatch)
+    _fake_arms(monkeypatch, tmp_path)
     jobs: list[int] = []
     real_run_trials = suite_module.run_trials
 
@@ -190,7 +198,9 @@ def test_suite_end_to_end(tmp_path, cache, library, monkeypatch) -> None:
 
     monkeypatch.setattr(suite_module, "run_trials", in_this_process)
     out = tmp_path / "suite"
-    stdout = _run(["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(cache), *TINY, "-j", "2"])
+    stdout = _run(
+        ["suite", "--n", "2", "--seed", "0", "--output", str(out), "--cache", str(tmp_path), *TINY, "-j", "2"]
+    )
     assert jobs == [2]
     assert stdout.startswith("suite: 2 scenarios in lab, open; ") and stdout.count("\n") == 1
     assert "m without collision: ours 2/2, move_base (DWA) 0/2, Nav2 (MPPI) 0/2;" in stdout
@@ -206,7 +216,7 @@ def test_suite_end_to_end(tmp_path, cache, library, monkeypatch) -> None:
         mine = doc["runs"][k::3]
         assert total[arm]["runs"] == 2 and total[arm]["successes"] == sum(r["success"] for r in mine)
     # The scenarios are the ones the library draws (the command drew them the same way).
-    drawn = draw_scenarios(2, 0, library.robot)
+    drawn = draw_scenarios(2, 0, Robot.load("jackal"))
     assert json.loads(json.dumps([s.to_dict() for s in drawn])) == doc["scenarios"]
     md = (out / "suite.md").read_text()
     assert "| **all** | 2 |" in md and "suite.png" in md
@@ -278,7 +288,7 @@ REBUILD = """
 import sys
 from pathlib import Path
 import numpy as np
-from mplog.experiments.healthy_log import HealthyLogSpec, healthy_library
+from mplog.experiments.healthy_log import HealthyLog, HealthyLogSpec, healthy_library
 spec = HealthyLogSpec(duration=20.0, azimuth_step=4.0, clusters=10)
 a, b = (healthy_library(spec, Path(sys.argv[1]) / name).library for name in ("a", "b"))
 same = [c.id for c in a] == [c.id for c in b] and all(
