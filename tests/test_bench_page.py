@@ -52,6 +52,7 @@ def _bench(name: str) -> page.Bench:
     return next(b for b in page.BENCHES if b.name == name)
 
 
+@pytest.mark.tooling
 def test_the_committed_page_is_what_the_committed_reports_make() -> None:
     generated = page.render(REPO / "reports" / "bench")
     assert generated == (REPO / "docs" / "benchmarks.md").read_text(), (

@@ -20,6 +20,8 @@ except ModuleNotFoundError:  # Python 3.10
 from mplog.robot import Robot
 from mplog.world import World
 
+pytestmark = pytest.mark.tooling
+
 REPO = Path(__file__).resolve().parents[1]
 README = REPO / "README.md"
 DOCS = REPO / "docs"

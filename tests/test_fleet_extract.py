@@ -51,6 +51,7 @@ def _no_staging(fleet_dir: Path) -> bool:
     return not list((fleet_dir / LOGS).glob(STAGING_PREFIX + "*"))
 
 
+@pytest.mark.slow
 def test_local_cluster_corrupt_log_and_rerun(bags: list[Path], tmp_path: Path) -> None:
     fleet = _fleet_of(bags[:2], tmp_path / "in")
     corrupt = fleet / "r1" / "broken.mcap"
@@ -119,6 +120,7 @@ def _scheduler_address(scheduler_file: Path, scheduler: subprocess.Popen[bytes])
     pytest.fail(f"the scheduler exited ({scheduler.poll()}) or hung before writing {scheduler_file}")
 
 
+@pytest.mark.slow
 def test_scheduler_by_address_survives_a_killed_worker(bags: list[Path], tmp_path: Path) -> None:
     """Two workers on a scheduler by address; when the first log is done, the other worker, mid-task (held
     there by the preloaded gate), is killed: Dask reruns its logs on the survivor, every log is done once,

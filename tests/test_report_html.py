@@ -53,6 +53,7 @@ def test_the_page_holds_everything_and_says_the_verdict_first(report):
     assert not re.search(r'(src|href)="(?!data:)', page), "nothing may be fetched from elsewhere"
 
 
+@pytest.mark.tooling
 def test_a_real_browser_loads_it_without_errors_and_decodes_every_image(report, tmp_path):
     browser = _browser()
     if browser is None:

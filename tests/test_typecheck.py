@@ -12,6 +12,8 @@ from pathlib import Path
 import pytest
 from mypy import api  # in the test extra: a missing mypy fails here rather than skipping the check
 
+pytestmark = pytest.mark.tooling
+
 REPO = Path(__file__).resolve().parents[1]
 
 

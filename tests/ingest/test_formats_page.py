@@ -13,6 +13,8 @@ from pathlib import Path
 import pytest
 from mplog_cli import invoke
 
+pytestmark = pytest.mark.tooling
+
 REPO = Path(__file__).resolve().parents[2]
 PAGE = REPO / "docs" / "formats.md"
 COMMON = {"format", "version", "mplog_version"}
