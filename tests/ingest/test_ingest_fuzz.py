@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import traceback
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,11 +137,20 @@ main()
 """
 
 
+@pytest.fixture(scope="module")
+def short_bag(tmp_path_factory) -> Path:
+    """A 3 s log with a coarse lidar: 30 scans, enough to be held ten scans in, and quick to extract whole."""
+    bag = tmp_path_factory.mktemp("short") / "short.mcap"
+    args = ("--world", "lab", "--seed", "3", "--duration", "3", "--azimuth-step", "6", "--format", "mcap")
+    assert invoke("synth", *args, "--output", bag) == 0
+    return bag
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("where", ["reading", "writing"])
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 @pytest.mark.parametrize("existed", [True, False])
-def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tmp_path, where, signum, existed):
+def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(short_bag, tmp_path, where, signum, existed):
     """The signal comes while ``mplog extract`` reads the bag, or while it writes its outputs (half of them
     staged): held at that point until the test sends it, so no race decides where it lands."""
     out = tmp_path / "out"
@@ -151,7 +161,7 @@ def test_an_interrupted_extract_leaves_the_output_folder_as_it_was(synth_bag, tm
     before = file_state(out) if existed else None
     env = {**os.environ, "MPLOG_NO_PROGRESS": "1"}
     proc = subprocess.Popen(
-        [sys.executable, "-c", HELD_EXTRACT, where, str(synth_bag), str(out)],
+        [sys.executable, "-c", HELD_EXTRACT, where, str(short_bag), str(out)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         env=env,
