@@ -100,6 +100,7 @@ def test_outcomes_are_classified(code, stderr, status):
 
 
 HELD_EXTRACT = """
+import signal
 import sys
 import time
 
@@ -107,6 +108,8 @@ import mplog.extraction as extraction
 from mplog.cli import main
 
 where, bag, out = sys.argv[1:]
+# Ctrl-C as a terminal delivers it, even where this test runs as a background job (which inherits it ignored).
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 def hold():
