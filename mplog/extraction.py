@@ -10,9 +10,9 @@ times (``io.clock``): sound stamps time the messages, zero, frozen or foreign on
 times with a note. ``clock="header"`` and ``clock="receive"`` force one for every topic; messages
 without a header (``geometry_msgs/Twist``) always take their receive time.
 
-Commands are taken as the robot's base controller executes them: a command not followed by another
-within ``command_timeout`` stops the robot (``Commands.with_timeout``). A scan stamped before the scan
-received before it (it arrived late, out of order) is skipped and counted.
+Commands are taken as the robot's base ran them: whether it held each command until the next or stopped
+``command_timeout`` after it is judged from the motion (``mplog.command_timing``). A scan stamped before the
+scan received before it (it arrived late, out of order) is skipped and counted.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ import numpy as np
 
 from mplog import __version__
 from mplog.errors import BagError, InputError
+from mplog.command_timing import COMMAND_TIMEOUT, CommandTiming, decide_command_timing
 from mplog.geometry import FloatArray, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
 from mplog.io.atomic import staged_outputs
@@ -80,9 +81,6 @@ OUTPUT_NAMES = (
     "results.mcap",
     *SIDE_FILES,
 )
-COMMAND_TIMEOUT = 0.5
-"""Seconds: ros_control's diff_drive_controller stops the wheels when no command came for this long
-(its ``cmd_vel_timeout`` default), as twist_mux's usual input timeouts do."""
 
 
 @dataclass(frozen=True)
@@ -164,6 +162,7 @@ class _Extraction:
         self.transforms: list[tuple[str, str, FloatArray]] = []
         self.counts: Counter[str] = Counter()
         self.odometry_stats: OdometryStats | None = None
+        self.command_timing: CommandTiming | None = None
 
     # --- topics and the extrinsic -------------------------------------------------------------
     def choose_topics(self) -> None:
@@ -228,14 +227,15 @@ class _Extraction:
         return self.clocks[topic].clock if topic in self.clocks else "receive"
 
     def decide_commands(self, small: SeriesCollector, trajectory: Trajectory) -> Commands | None:
-        """The commands that drove the robot: the chosen topic's, or of several candidates the one whose
-        commands best explain the motion (noted with the residuals), as the base controller ran them."""
+        """The commands that drove the robot, as its base ran them (held or timed out, judged from the motion):
+        the chosen topic's, or of several candidates the one whose commands best explain the motion (noted
+        with the residuals)."""
         if self.cmd_choice is None:
             return None
         topic = self.cmd_choice.topic.name
         if self.cmd_choice.by_motion:
             scores = {
-                t.name: _unexplained_motion(self._timed_out(small.commands(t.name)), trajectory)
+                t.name: _unexplained_motion(self._as_run(small.commands(t.name), trajectory).executed, trajectory)
                 for t in self.command_candidates()
             }
             ranked = sorted(scores, key=lambda name: (scores[name], name))
@@ -248,21 +248,14 @@ class _Extraction:
                 f"whose commands best explain the motion (share of the motion left unexplained: {shares})",
             )
             self.notes.append(self.cmd_choice.note("commands"))
-        commands = small.commands(topic)
-        assert commands is not None
-        timed_out = self._timed_out(commands, trajectory.t[-1] if len(trajectory) else None)
-        self.counts["command_stops_added"] = len(timed_out) - len(commands)
-        if self.counts["command_stops_added"]:
-            self.notes.append(
-                f"{topic}: {self.counts['command_stops_added']} times the commands stopped for more than "
-                f"{self.options.command_timeout:g} s without a final zero: taken as a stop "
-                f"{self.options.command_timeout:g} s after the last command, as the base controller's timeout does"
-            )
-        return timed_out
+        self.command_timing = self._as_run(small.commands(topic), trajectory)
+        if self.command_timing.silences or self.command_timing.stops_added:
+            self.notes.append(self.command_timing.note(topic))
+        return self.command_timing.executed
 
-    def _timed_out(self, commands: Commands | None, end: float | None = None) -> Commands:
+    def _as_run(self, commands: Commands | None, trajectory: Trajectory) -> CommandTiming:
         assert commands is not None
-        return commands.with_timeout(self.options.command_timeout, end)[0]
+        return decide_command_timing(commands, trajectory, self.options.command_timeout)
 
     def resolve_extrinsic(self, sensor_frame: str) -> FloatArray:
         """base_T_sensor, fixed at the first scan (whose frame names the sensor)."""
@@ -512,12 +505,14 @@ class _Extraction:
         return doc
 
     def _commands_doc(self, commands: Commands) -> dict[str, Any]:
-        stops = self.counts["command_stops_added"]
+        timing = self.command_timing
+        stops = timing.stops_added if timing is not None else 0
         return {
             "messages": len(commands) - stops,
             "start": float(commands.t[0]) if len(commands) else None,
             "timeout": self.options.command_timeout,
             "stops_added": stops,
+            "timing": timing.to_dict() if timing is not None else None,
             "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
         }
 
@@ -568,6 +563,8 @@ def _primitives_doc(primitives: list[MotionPrimitive], stats: ExtractStats, conf
         "windows": stats.windows,
         "dropped": dict(stats.dropped),
         "remainder_seconds": stats.remainder_seconds,
+        "pose_gap_limit": stats.pose_gap_limit,
+        "per_10_seconds_moving": 10.0 * len(primitives) / stats.moving_seconds if stats.moving_seconds else 0.0,
     }
 
 

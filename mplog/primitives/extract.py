@@ -4,10 +4,10 @@ Algorithm 1 samples the command and the pose while the command is not zero and c
 more than the interval has passed, but as printed it resets its clock at every sample, so it never
 says when a window really closes. The rule used here:
 
-- **Motion runs.** The commands are held until the next one arrives (zero-order hold). A run is a
-  stretch in which the command in force is not zero (``|v| > zero_v`` or ``|w| > zero_w``) and each
-  next command arrives within ``max_command_gap``; after its last command a run lasts one typical
-  command period (the median interval), since a robot's controller stops when commands stop.
+- **Motion runs.** The commands are held until the next one arrives (zero-order hold), as the base ran
+  them: where it stopped after a timeout the commands carry that stop as a zero
+  (``mplog.command_timing``). A run is a stretch in which the command in force is not zero
+  (``|v| > zero_v`` or ``|w| > zero_w``); it ends at the next zero command or where the trajectory ends.
   Runs are where the robot was commanded to move; commanded stand-still is skipped, as in the paper.
 - **Windows.** Each run is cut from its first moving command into back-to-back windows of exactly
   ``duration`` seconds; a window opens where the previous one closed, and a remainder shorter than
@@ -17,8 +17,11 @@ says when a window really closes. The rule used here:
   the pose at the end of sub-interval k, interpolated from the trajectory and expressed relative to
   the pose at the window's start.
 - **Dropped windows** (counted by reason): the window reaches outside the trajectory's time span
-  (``no_poses``), or two consecutive poses inside it are more than ``max_pose_gap`` apart
-  (``pose_gap``). Times going backwards never reach here: ``Trajectory`` and ``Commands`` refuse them.
+  (``no_poses``), or two consecutive poses inside it are further apart than a real gap
+  (``pose_gap``). Poses come at their own rate (wheel odometry at 5 Hz, lidar odometry at the scan
+  rate) and are interpolated between; a gap is real when more poses are missing than the stream's
+  jitter explains (``pose_gap_limit``). Times going backwards never reach here: ``Trajectory`` and
+  ``Commands`` refuse them.
 
 Each MP keeps the log it came from (``source``), its start time, its start pose in the map frame and,
 given the base's pitch along the trajectory, its mean pitch (the time average over the window).
@@ -46,10 +49,8 @@ class ExtractConfig:
     """m/s; a linear command at or below this is zero."""
     zero_w: float = 1e-3
     """rad/s; an angular command at or below this is zero."""
-    max_command_gap: float = 0.5
-    """Seconds; a longer silence between commands ends a run (the robot stops when commands stop)."""
-    max_pose_gap: float = 0.35
-    """Seconds; a window with a longer gap between consecutive poses is dropped."""
+    max_pose_gap: float | None = None
+    """Seconds; a window with a longer gap between consecutive poses is dropped (None: ``pose_gap_limit``)."""
 
 
 @dataclass
@@ -62,32 +63,44 @@ class ExtractStats:
     """Windows dropped, by reason (``no_poses``, ``pose_gap``)."""
     remainder_seconds: float = 0.0
     """Seconds at the ends of runs too short for a whole window."""
+    pose_gap_limit: float = 0.0
+    """Seconds between consecutive poses beyond which a window was dropped."""
 
 
-def motion_runs(commands: Commands, config: ExtractConfig) -> list[tuple[float, float]]:
-    """``(start, end)`` of every stretch where the robot was commanded to move."""
+MIN_POSE_GAP = 0.35
+"""Seconds: the shortest gap between poses that counts as real, however fast the poses come."""
+GAP_PERIODS = 5.0
+"""A gap is real when it spans more than this many of the stream's typical intervals (four poses missing in a
+row; one or two lost messages and a 5 Hz stream's jitter are not gaps)."""
+
+
+def pose_gap_limit(trajectory: Trajectory, config: ExtractConfig) -> float:
+    """Seconds between consecutive poses beyond which a window is dropped: ``max_pose_gap`` where given, else
+    ``GAP_PERIODS`` typical intervals of the poses, at least ``MIN_POSE_GAP`` and at most the MP's duration (a
+    longer gap can hold a whole window without a pose)."""
+    if config.max_pose_gap is not None:
+        return config.max_pose_gap
+    if len(trajectory) < 2:
+        return MIN_POSE_GAP
+    period = float(np.median(np.diff(trajectory.t)))
+    return float(np.clip(GAP_PERIODS * period, MIN_POSE_GAP, config.duration))
+
+
+def motion_runs(commands: Commands, config: ExtractConfig, end: float | None = None) -> list[tuple[float, float]]:
+    """``(start, end)`` of every stretch where the robot was commanded to move: the command in force is not
+    zero from its start to the next zero command, or to ``end`` (default: the last command)."""
     if len(commands) == 0:
         return []
     moving = (np.abs(commands.v) > config.zero_v) | (np.abs(commands.w) > config.zero_w)
-    # A command holds until the next one if that comes within max_command_gap; otherwise (and after the
-    # last command) for one typical command period, after which the robot's controller stops it.
-    period = float(np.median(np.diff(commands.t))) if len(commands) > 1 else config.max_command_gap
-    gaps = np.append(np.diff(commands.t), np.inf)
-    held_until = np.where(
-        gaps <= config.max_command_gap, commands.t + gaps, commands.t + min(period, config.max_command_gap)
-    )
-    n = len(commands)
-    runs: list[tuple[float, float]] = []
-    start: float | None = None
-    for i in range(n):
-        if not moving[i]:
-            continue
-        if start is None:
-            start = float(commands.t[i])
-        continues = i + 1 < n and moving[i + 1] and held_until[i] >= commands.t[i + 1]
-        if not continues:
-            runs.append((start, float(held_until[i])))
-            start = None
+    last = float(commands.t[-1]) if end is None else max(float(end), float(commands.t[-1]))
+    before = np.concatenate([[False], moving[:-1]])
+    starts = np.flatnonzero(moving & ~before)
+    stops = np.flatnonzero(~moving & before)
+    runs = []
+    for first, k in zip(starts, np.searchsorted(stops, starts), strict=True):
+        stop = float(commands.t[stops[k]]) if k < len(stops) else last
+        if stop > commands.t[first]:
+            runs.append((float(commands.t[first]), stop))
     return runs
 
 
@@ -118,7 +131,8 @@ def extract_primitives(
     if len(trajectory) < 2:
         return prims, stats
     step = config.duration / config.samples
-    for run_start, run_end in motion_runs(commands, config):
+    stats.pose_gap_limit = pose_gap_limit(trajectory, config)
+    for run_start, run_end in motion_runs(commands, config, float(trajectory.t[-1])):
         stats.runs += 1
         stats.moving_seconds += run_end - run_start
         n_windows = int(np.floor((run_end - run_start) / config.duration + 1e-9))
@@ -126,7 +140,7 @@ def extract_primitives(
         for j in range(n_windows):
             t0 = run_start + j * config.duration
             stats.windows += 1
-            reason = _window_problem(trajectory, t0, t0 + config.duration, config)
+            reason = _window_problem(trajectory, t0, t0 + config.duration, stats.pose_gap_limit)
             if reason:
                 stats.dropped[reason] += 1
                 continue
@@ -148,12 +162,12 @@ def extract_primitives(
     return prims, stats
 
 
-def _window_problem(trajectory: Trajectory, t0: float, t1: float, config: ExtractConfig) -> str:
+def _window_problem(trajectory: Trajectory, t0: float, t1: float, max_gap: float) -> str:
     """Why the window [t0, t1] cannot be an MP, or "" if it can."""
     if t0 < trajectory.t[0] or t1 > trajectory.t[-1]:
         return "no_poses"
     i0 = int(np.searchsorted(trajectory.t, t0, side="right")) - 1
     i1 = int(np.searchsorted(trajectory.t, t1, side="left"))
-    if np.any(np.diff(trajectory.t[i0 : i1 + 1]) > config.max_pose_gap):
+    if np.any(np.diff(trajectory.t[i0 : i1 + 1]) > max_gap):
         return "pose_gap"
     return ""

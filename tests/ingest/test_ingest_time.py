@@ -120,7 +120,8 @@ def test_an_irregular_command_stream_that_stops_is_noted(tmp_path):
     cmds = [Message(m.topic, m.msgtype, float(t), m.msg) for m, t in zip(cmds, times, strict=True)]
     result = extract(_moving_log(tmp_path, "stops", commands=cmds))
     assert result.summary["commands"]["stops_added"] == 1
-    assert any("without a final zero" in note for note in result.notes)
+    assert any("1 stop added where the commands fell silent" in note for note in result.notes)
+    assert result.summary["commands"]["timing"]["timing"] == "timeout"
     assert result.commands.at(np.array([times[-1] + 0.6]))[0, 0] == 0.0
 
 
