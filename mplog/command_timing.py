@@ -90,7 +90,9 @@ class CommandTiming:
         """One line for the user: what was decided and why."""
         if self.timing == "held":
             return f"{topic}: the base holds its last command until the next one: {self.reason}"
-        added = f"; {counted(self.stops_added, 'stop')} added where the commands fell silent" if self.stops_added else ""
+        added = ""
+        if self.stops_added:
+            added = f"; {counted(self.stops_added, 'stop')} added where the commands fell silent"
         return (
             f"{topic}: the base is taken to stop {self.timeout:g} s after its last command, as a base controller's "
             f"timeout does: {self.reason}{added}"

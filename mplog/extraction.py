@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
-from mplog.errors import BagError, InputError
 from mplog.command_timing import COMMAND_TIMEOUT, CommandTiming, decide_command_timing
+from mplog.errors import BagError, InputError
 from mplog.geometry import FloatArray, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
 from mplog.io.atomic import staged_outputs
@@ -48,6 +48,7 @@ from mplog.io.topics import (
     tf_static_topic,
 )
 from mplog.io.tum import write_tum
+from mplog.learned_limits import LearnedLimits, learn_limits
 from mplog.odometry.extrinsic import static_extrinsic
 from mplog.odometry.ground import Ground, estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
@@ -79,6 +80,7 @@ OUTPUT_NAMES = (
     "library.json",
     "summary.json",
     "results.mcap",
+    "robot.toml",
     *SIDE_FILES,
 )
 
@@ -125,6 +127,8 @@ class ExtractResult:
     notes: list[str]
     side: SideData
     """The commands as used, the joint states' wheel speeds and a synthesized bag's truth (for reports)."""
+    limits: LearnedLimits | None = None
+    """The top speed and turn rate the log shows (against the commands where there are any)."""
 
 
 class _Timer:
@@ -314,8 +318,11 @@ class _Extraction:
                 trajectory, commands, opts.primitives, source=str(self.bag.path), pitch=pitch_of(base)
             )
         self.timer.add("primitives", start)
+        limits = learn_limits(trajectory, None if self.commands_measured else commands)
         speeds, truth = read_joint_states_and_truth(self.bag, "header" if opts.clock == "auto" else opts.clock)
         summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
+        if limits is not None:
+            summary["limits"] = limits.to_dict()
         return ExtractResult(
             self.bag.path,
             trajectory,
@@ -328,7 +335,13 @@ class _Extraction:
             summary,
             self.notes,
             SideData(commands, speeds, truth),
+            limits,
         )
+
+    @property
+    def commands_measured(self) -> bool:
+        """Whether the "commands" are an odometry's own measured twist (named with --cmd-topic), not commands sent."""
+        return self.cmd_choice is not None and self.cmd_choice.topic.msgtype == ODOMETRY
 
     def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
         """Stream the scans (and the small topics alongside): odometry unless a trajectory is given, and the map."""
@@ -513,6 +526,7 @@ class _Extraction:
             "timeout": self.options.command_timeout,
             "stops_added": stops,
             "timing": timing.to_dict() if timing is not None else None,
+            "kind": "measured twist" if self.commands_measured else "sent",
             "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
         }
 
@@ -590,6 +604,34 @@ def _refuse_overwriting_input(bag_path: Path, output: Path) -> None:
         raise InputError(f"--output {output} would overwrite or write into the input bag {bag_path}; choose another")
 
 
+def adopt_robot(result: ExtractResult, robot: Robot) -> Robot:
+    """The robot this log's outputs are for: ``robot`` with the caps the log showed (``robot.toml``, the library's
+    robot). Says in the notes and the summary where the robot was assumed and what the log capped."""
+    adopted = result.limits.robot(robot) if result.limits is not None else robot
+    if robot.assumed:
+        result.notes.append(
+            f"ROBOT ASSUMED: {robot.assumed}; name the robot with --robot (a built-in, a .toml file "
+            "or DRIVE:KEY=VALUE,...) for its footprint, wheels and limits"
+        )
+    if result.limits is not None and adopted is not robot:
+        result.notes.append(
+            f"the log caps the robot below its description ({robot.name}: {robot.max_linear_speed:g} m/s, "
+            f"{robot.max_angular_speed:g} rad/s): "
+            + "; ".join(result.limits.sentences())
+            + f"; robot.toml and the library use {adopted.max_linear_speed:.2f} m/s and "
+            f"{adopted.max_angular_speed:.2f} rad/s"
+        )
+    result.summary["robot"] = {
+        "name": robot.name,
+        "source": robot.source,
+        "assumed": robot.assumed or None,
+        "max_linear_speed": adopted.max_linear_speed,
+        "max_angular_speed": adopted.max_angular_speed,
+        "limits_from_log": adopted is not robot,
+    }
+    return adopted
+
+
 def learn_library(
     result: ExtractResult, output: str | Path, settings: ClusterSettings | None = None, robot: Robot | None = None
 ) -> Library | None:
@@ -601,9 +643,11 @@ def learn_library(
     return build_library(result.primitives, settings, robot, [source])
 
 
-def write_outputs(result: ExtractResult, output: str | Path, library: Library | None = None) -> list[Path]:
-    """Write every output (and ``library.json`` when a library is given) into ``output``, replacing the
-    previous run's files together."""
+def write_outputs(
+    result: ExtractResult, output: str | Path, library: Library | None = None, robot: Robot | None = None
+) -> list[Path]:
+    """Write every output (and ``library.json`` when a library is given, ``robot.toml`` when a robot is, as
+    ``adopt_robot`` made it) into ``output``, replacing the previous run's files together."""
     output = Path(output)
     _refuse_overwriting_input(result.bag, output)
     start = time.perf_counter()
@@ -628,6 +672,13 @@ def write_outputs(result: ExtractResult, output: str | Path, library: Library | 
             save_primitives(stage / "primitives.json", result.primitives, _primitive_metadata(result))
         if library is not None:
             library.save(stage / "library.json")
+        if robot is not None:
+            note = f"# ASSUMED, not named: {robot.assumed}\n" if robot.assumed else ""
+            (stage / "robot.toml").write_text(
+                f"# mplog {__version__}: the robot of {result.bag.name}, from {robot.source or 'its description'}\n"
+                + note
+                + robot.to_toml()
+            )
         write_results_mcap(stage / "results.mcap", t, result.sensor_t, result.sensor_poses, result.grid)
         write_side_files(stage, result.side)
         result.summary["timings"]["write"] = round(time.perf_counter() - start, 6)

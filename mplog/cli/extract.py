@@ -58,7 +58,7 @@ def extract(
 ) -> None:
     """Recover the trajectory (KISS-ICP), the occupancy map and the motion primitives of a bag."""
     from mplog.errors import InputError
-    from mplog.extraction import ExtractOptions, extract, learn_library, write_outputs
+    from mplog.extraction import ExtractOptions, adopt_robot, extract, learn_library, write_outputs
     from mplog.odometry.lidar import OdometryConfig
     from mplog.odometry.occupancy import MapConfig
     from mplog.primitives.cluster import ClusterSettings
@@ -82,9 +82,10 @@ def extract(
     result = extract(bag, settings)
     out = output if output is not None else Path(f"{bag.name.split('.')[0]}-extract")
     learned = None
+    robot_description = adopt_robot(result, robot_description)
     if not no_library:
         learned = learn_library(result, out, ClusterSettings(clusters=clusters), robot_description)
-    write_outputs(result, out, learned)
+    write_outputs(result, out, learned, robot_description)
     from rich.console import Console
 
     err = Console(stderr=True, highlight=False, soft_wrap=True)

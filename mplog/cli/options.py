@@ -19,7 +19,13 @@ from mplog.errors import InputError
 if TYPE_CHECKING:
     from mplog.sim.faults import Faults
 
-ROBOT = typer.Option("jackal", "--robot", help="Robot: a built-in name (jackal) or a robot .toml file.")
+ROBOT = typer.Option(
+    None,
+    "--robot",
+    help="Robot: a built-in name (jackal, husky, neato, turtlebot3_burger, turtlebot3_waffle), a robot .toml file, "
+    "or DRIVE:KEY=VALUE,... (differential:wheel_radius=0.035,track_width=0.25,max_linear_speed=0.3,length=0.33,"
+    "width=0.32); default: a Jackal, noted as assumed.",
+)
 WORLD = typer.Option("lab", "--world", help="World: a built-in name (lab, open) or a world .toml file.")
 SEED = typer.Option(0, "--seed", help="Seed for every random draw; the same seed gives the same output.")
 FAULT = typer.Option(

@@ -58,7 +58,10 @@ class ClusterSettings:
     damping: float = CLUSTER_DAMPING
     """Measured: 0.7 failed to converge in 1000 iterations at 30,000 and 100,000 MPs; 0.9 converged."""
     max_iter: int = CLUSTER_MAX_ITER
-    convergence_iter: int = 15
+    convergence_iter: int = 75
+    """Iterations with unchanged exemplars that end a run: scikit-learn's 15 at its damping of 0.5, five times as
+    many at 0.9, whose messages move a fifth as far each iteration (at 15 a log of a few dozen MPs can stop at a
+    false convergence, all in one cluster)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -363,12 +366,13 @@ def build_library(
     """
     settings = settings or ClusterSettings()
     result = cluster_primitives(primitives, settings)
+    robot = robot or Robot.load("jackal")
     library = Library(
         clusters=_clusters_of(primitives, result, 0),
-        robot=robot or Robot.load("jackal"),
+        robot=robot,
         kind="learned",
         settings=settings.to_dict(),
-        provenance={"sources": list(sources)},
+        provenance={"sources": list(sources)} | ({"robot_assumed": robot.assumed} if robot.assumed else {}),
     )
     library.record("cluster", primitives=len(primitives), **result.summary)
     return library

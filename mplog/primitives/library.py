@@ -16,7 +16,7 @@ File: versioned JSON, ``{"format": "mplog.library", "version": 1, ...}``.
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -274,7 +274,10 @@ class Library:
         try:
             return cls(
                 clusters=clusters,
-                robot=Robot.from_dict(doc["robot"], source=f"{where} (robot)"),
+                robot=replace(
+                    Robot.from_dict(doc["robot"], source=f"{where} (robot)"),
+                    assumed=str((doc.get("provenance") or {}).get("robot_assumed", "")),
+                ),
                 kind=str(doc.get("kind", "learned")),
                 settings=dict(doc.get("settings") or {}),
                 provenance=dict(doc.get("provenance") or {}),
