@@ -319,6 +319,11 @@ class _Extraction:
             )
         self.timer.add("primitives", start)
         limits = learn_limits(trajectory, None if self.commands_measured else commands)
+        if commands is None or self.commands_measured:
+            self.notes.append(
+                "without commands sent, this log shows how the robot moved (the trajectory, and in summary.json the "
+                "top speeds it held), not how it responds to commands: no degradation can be judged from it"
+            )
         speeds, truth = read_joint_states_and_truth(self.bag, "header" if opts.clock == "auto" else opts.clock)
         summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
         if limits is not None:
@@ -617,7 +622,7 @@ def adopt_robot(result: ExtractResult, robot: Robot) -> Robot:
         result.notes.append(
             f"the log caps the robot below its description ({robot.name}: {robot.max_linear_speed:g} m/s, "
             f"{robot.max_angular_speed:g} rad/s): "
-            + "; ".join(result.limits.sentences())
+            + "; ".join(sentence[0].lower() + sentence[1:] for sentence in result.limits.sentences())
             + f"; robot.toml and the library use {adopted.max_linear_speed:.2f} m/s and "
             f"{adopted.max_angular_speed:.2f} rad/s"
         )

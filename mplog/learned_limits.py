@@ -77,11 +77,15 @@ class LearnedLimits:
         )
 
     def sentences(self, units: tuple[str, str] = ("m/s", "rad/s")) -> list[str]:
-        """Plain words, one per axis."""
+        """Plain words, one sentence (without its full stop) per axis."""
         out = []
-        for what, axis, unit in (("forward speed", self.linear, units[0]), ("turn rate", self.angular, units[1])):
+        for what, axis, unit, senses in (
+            ("speed", self.linear, units[0], ("forward", "reverse")),
+            ("turn rate", self.angular, units[1], ("left", "right")),
+        ):
             said = (
-                f"top {what} reached {axis.reached:.2f} {unit} (forward {axis.forward:.2f}, back {axis.backward:.2f})"
+                f"Top {what} held {axis.reached:.2f} {unit} ({senses[0]} {axis.forward:.2f}, "
+                f"{senses[1]} {axis.backward:.2f})"
             )
             if axis.commanded is None:
                 out.append(f"{said}; no commands, so no limit can be told from it")

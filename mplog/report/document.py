@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
+from mplog.learned_limits import LearnedLimits
 from mplog.report.changepoint import ChangePoint
 from mplog.report.degradation import SIDES, Degradation, DegradationConfig, Estimate, SideResponse
 from mplog.report.inputs import LogData
@@ -51,6 +52,8 @@ class ReportContent:
     command: str = ""
     change_point: ChangePoint | None = None
     """Whether and when the behaviour changed during the log (None for a log too short to split)."""
+    limits: LearnedLimits | None = None
+    """The top speed and turn rate the log shows against its commands (``mplog.learned_limits``)."""
 
 
 def report_json(content: ReportContent) -> dict[str, Any]:
@@ -65,6 +68,8 @@ def report_json(content: ReportContent) -> dict[str, Any]:
         "reference": None if c.reference is None else _log_summary(c.reference),
         "reference_estimates": None if c.reference_estimates is None else c.reference_estimates.to_dict(),
         "baseline": c.verdict.baseline,
+        "limits": None if c.limits is None else c.limits.to_dict(),
+        "robot_assumed": c.robot.assumed or None,
         "nominal": {
             "robot": c.robot.name,
             "wheel_radius": c.robot.wheel_radius,
@@ -91,6 +96,8 @@ def report_markdown(content: ReportContent) -> str:
     lines += [_inputs_paragraph(c), ""]
     lines += ["## Estimates", "", *_estimates_table(c), ""]
     lines += [_method_paragraph(c), ""]
+    if c.limits is not None:
+        lines += ["## Limits the log shows", "", *(f"- {sentence}." for sentence in c.limits.sentences()), ""]
     if c.change_point is not None:
         lines += ["## When the behaviour changed", "", *c.change_point.markdown(), ""]
     if c.encoders is not None:
@@ -162,11 +169,13 @@ def _inputs_paragraph(c: ReportContent) -> str:
             text += f" The reference's library: {ref_lib[0]} exemplars of {ref_lib[1]} MPs."
     else:
         r = c.robot
+        if r.assumed:
+            text += f" **Robot assumed:** {r.assumed}; every nominal value below is that robot's."
         text += (
             f" No healthy reference: the baseline is the nominal `{r.name}` description (wheel radius "
             f"{r.wheel_radius:g} m, track {r.track_width:g} m, top wheel speed {r.max_wheel_speed:g} rad/s, equal "
-            "radii, speed gain 1). The effective track scale is not judged without a reference: a skid steer's "
-            "wheel scrub alone puts it well above 1."
+            "radii, speed gain 1). The effective track scale is not judged without a reference"
+            + (": a skid steer's wheel scrub alone puts it well above 1." if r.drive == "skid-steer" else ".")
         )
     return text
 

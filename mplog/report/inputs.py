@@ -26,6 +26,7 @@ class LogData:
     """Where it came from (a bag, an extract folder)."""
     trajectory: Trajectory
     commands: Commands
+    """Empty where the log has none to compare the motion with (``commands_kind``)."""
     localization: str
     """How the trajectory was obtained (``kiss-icp``, ``given``, ...): said in the report."""
     smoothing: float = 0.0
@@ -40,3 +41,11 @@ class LogData:
     """The wheel encoders' view, where the bag has joint states: shown, labelled, never estimated from."""
     truth: dict[str, Any] | None = None
     """The simulator's ``mplog.truth`` document where the bag carries one: shown, never estimated from."""
+    commands_kind: str = "sent"
+    """``sent`` (commands to compare the motion with), ``measured twist`` (an odometry's own twist stood in for
+    them) or ``none``: only ``sent`` can be judged."""
+
+    @property
+    def judgeable(self) -> bool:
+        """Whether the log has commands that were sent, to compare the motion with."""
+        return self.commands_kind == "sent" and len(self.commands) > 0

@@ -14,9 +14,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from mplog import __version__
 from mplog.errors import BagError, InputError
-from mplog.extraction import ExtractOptions, extract, learn_library, write_outputs
+from mplog.extraction import ExtractOptions, adopt_robot, extract, learn_library, write_outputs
 from mplog.geometry import se3_to_se2
 from mplog.io.bag import resolve_bag_path
 from mplog.io.jsonfile import read_document, write_document
@@ -29,7 +31,7 @@ from mplog.primitives.library import Library
 from mplog.primitives.primitive import MotionPrimitive, load_primitives
 from mplog.report.inputs import LogData
 from mplog.robot import Robot
-from mplog.timeseries import Trajectory
+from mplog.timeseries import Commands, Trajectory
 
 SOURCE_FORMAT_VERSION = 1
 
@@ -42,14 +44,16 @@ def load_log(
     on_note: Callable[[str], None] | None = None,
     robot: Robot | None = None,
     seed: int = 0,
+    commands_required: bool = True,
 ) -> LogData:
     """The log at ``path`` (a bag, or an extract output folder); a bag is extracted into ``extract_dir`` as
-    ``mplog extract`` would (with its library, clustered with ``seed`` for ``robot``)."""
+    ``mplog extract`` would (with its library, clustered with ``seed`` for ``robot``). A log without commands
+    is refused unless ``commands_required`` is off (then its ``commands_kind`` says what it lacks)."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: no such bag or folder; give a bag (.mcap, .db3, .bag) or an extract output folder")
     if path.is_dir() and (path / "trajectory.tum").is_file():
-        return read_extract_folder(path, name)
+        return read_extract_folder(path, name, commands_required=commands_required)
     if path.is_dir() and not (path / "metadata.yaml").is_file():
         raise InputError(
             f"{path}: neither an extract output folder (no trajectory.tum) nor a rosbag2 folder (no metadata.yaml)"
@@ -57,31 +61,35 @@ def load_log(
     folder = Path(extract_dir)
     if not _cached(folder, path):
         result = extract(path, options or ExtractOptions())
+        if result.commands is None and commands_required:
+            raise BagError(f"{path}: no velocity command topic; a report compares commands with motion (--cmd-topic)")
+        adopted = adopt_robot(result, robot or Robot.load("jackal"))
         for note in result.notes:
             if on_note is not None:
                 on_note(note)
-        if result.commands is None:
-            raise BagError(f"{path}: no velocity command topic; a report compares commands with motion (--cmd-topic)")
-        write_outputs(result, folder, learn_library(result, folder, ClusterSettings(seed=seed), robot))
+        write_outputs(result, folder, learn_library(result, folder, ClusterSettings(seed=seed), adopted), adopted)
         write_document(
             folder / "source.json", "report_source", SOURCE_FORMAT_VERSION, {"fingerprint": _fingerprint(path)}
         )
-    return read_extract_folder(folder, name or log_stem(path), source=str(path))
+    return read_extract_folder(folder, name or log_stem(path), source=str(path), commands_required=commands_required)
 
 
-def read_extract_folder(folder: Path, name: str | None = None, source: str | None = None) -> LogData:
+def read_extract_folder(
+    folder: Path, name: str | None = None, source: str | None = None, commands_required: bool = True
+) -> LogData:
     """A log from an extract output folder (made by ``mplog extract`` or by a report on a bag)."""
     summary = read_document(folder / "summary.json", "extract_summary", 1)
     t, transforms = read_tum(folder / "trajectory.tum")
     trajectory = Trajectory(t, se3_to_se2(transforms))
     side = read_side_files(folder)
     commands, speeds, truth = side.commands, side.wheel_speeds, side.truth
-    if commands is None:
+    kind = (summary.get("commands") or {}).get("kind", "sent") if commands is not None and len(commands) else "none"
+    if commands_required and commands is None:
         raise InputError(
             f"{folder}: the extract folder holds no commands.csv (the bag had no command topic, or an older mplog "
             "made it): run `mplog extract` again, with --cmd-topic if needed"
         )
-    if len(commands) == 0:
+    if commands_required and len(commands) == 0:  # type: ignore[arg-type]
         raise InputError(f"{folder}: the log has no velocity commands; a report compares commands with motion")
     primitives: tuple[MotionPrimitive, ...] = ()
     if (folder / "primitives.json").is_file():
@@ -93,7 +101,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         name=name or log_stem(Path(str(summary.get("bag", folder.name)))),
         source=source or str(folder),
         trajectory=trajectory,
-        commands=commands,
+        commands=commands if commands is not None else Commands(np.zeros(0), np.zeros(0), np.zeros(0)),
         localization=localization,
         smoothing=float(summary.get("smooth_seconds") or 0.0),
         pitch=pitch_of(transforms),
@@ -102,6 +110,7 @@ def read_extract_folder(folder: Path, name: str | None = None, source: str | Non
         grid=grid,
         joint_states=speeds,
         truth=truth,
+        commands_kind=kind,
     )
 
 

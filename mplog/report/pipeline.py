@@ -15,6 +15,7 @@ import numpy as np
 
 from mplog.io.atomic import write_text
 from mplog.io.jsonfile import write_document
+from mplog.learned_limits import learn_limits
 from mplog.primitives.cluster import ClusterSettings, build_library
 from mplog.primitives.library import Library
 from mplog.report import figures
@@ -95,6 +96,7 @@ def make_report(
         libraries=tuple(None if lib is None else (len(lib), lib.member_count) for lib in libraries),  # type: ignore[arg-type]
         command=command,
         change_point=change_point,
+        limits=learn_limits(log.trajectory, log.commands),
     )
     markdown, html, doc = _write_documents(content, output)
     advance(1)

@@ -15,6 +15,7 @@ from mplog.extraction import ExtractOptions
 from mplog.progress import task
 from mplog.report.degradation import DegradationConfig
 from mplog.report.logs import load_log
+from mplog.report.motion_only import MotionReportResult, make_motion_report
 from mplog.report.pipeline import ReportResult, make_report
 from mplog.report.verdict import Thresholds
 from mplog.robot import Robot
@@ -36,10 +37,10 @@ def report_logs(
     seed: int = 0,
     command: str = "",
     on_note: Callable[[str], None] | None = None,
-) -> ReportResult:
+) -> ReportResult | MotionReportResult:
     """Report on ``log`` (a bag or an extract output folder) against ``reference`` (a healthy one), into ``output``."""
     output = Path(output)
-    robot = robot or Robot.load("jackal")
+    robot = robot or Robot.load(None)
     if output.exists() and not output.is_dir():
         raise InputError(f"--output {output} is a file; the report is a folder (report.md, report.json, figures)")
     for given in (log, reference):
@@ -50,8 +51,12 @@ def report_logs(
         if given is not None and Path(given).resolve() == output.resolve():
             raise InputError(f"--output {output} is the log {given} itself; the report goes into a folder of its own")
     with task("report: read the logs", total=2 if reference is not None else 1) as advance:
-        log_data = load_log(log, output / LOG_EXTRACT, extract_options, on_note=on_note, robot=robot, seed=seed)
+        log_data = load_log(
+            log, output / LOG_EXTRACT, extract_options, on_note=on_note, robot=robot, seed=seed, commands_required=False
+        )
         advance(1)
+        if not log_data.judgeable:
+            return make_motion_report(log_data, output, robot, command=command, seed=seed)
         ref_data = None
         if reference is not None:
             ref_data = load_log(
