@@ -1,12 +1,15 @@
-"""The robot in DART: a four-wheel skid steer on the floor and ramps among the world's obstacles.
+"""The robot in DART: a four-wheel skid steer, or a differential drive on casters, on the floor and ramps among
+the world's obstacles.
 
 The chassis is a box of the robot's footprint and mass (a payload fault adds a point mass to it);
 the wheels are spheres (cylinder wheels make the motion depend on the time step) on revolute joints
 driven by SERVO actuators, whose velocity limits carry the wheel speed caps and whose force limits
-carry the torque limit. DART keeps the wheels' contacts with the ground rigid but frictionless; the friction
-is a tyre model (``mplog.sim.tyre``: isotropic Coulomb friction at each contact, from DART's normal force)
-applied before every step, because DART's own friction pyramid follows the world axes and would make the
-robot turn faster square to them than at 45 degrees. Twist commands go through the robot's own controller
+carry the torque limit. A differential drive has one such wheel a side on an axle through base_link and
+rests on its casters: spheres fixed to the chassis with no friction, as a ball caster rolls any way. DART
+keeps the wheels' contacts with the ground rigid but frictionless; the friction is a tyre model
+(``mplog.sim.tyre``: isotropic Coulomb friction at each contact, from DART's normal force) applied before every
+step, because DART's own friction pyramid follows the world axes and would make the robot turn faster square
+to them than at 45 degrees. Twist commands go through the robot's own controller
 (``mplog.sim.controller``), which knows nothing of the faults. Only the chassis collides with
 obstacles, so the collision the record reports is the footprint the planners use touching something.
 """
@@ -32,9 +35,14 @@ from mplog.timeseries import Commands
 from mplog.world import World
 
 GRAVITY = 9.81
-_WHEEL_SIGNS = {"fl": (1, 1), "fr": (1, -1), "rl": (-1, 1), "rr": (-1, -1)}
+SIDE_WHEELS = ("left", "right")
+"""A differential drive's wheels; it takes the front wheels' faults (``wheel_radius_scale_fl`` is its left)."""
 _SPAWN_GAP = 0.001
 """Metres between the lowest wheel and the floor when the robot is placed; it drops onto the floor."""
+CASTER_MASS = 0.01
+"""kg of each caster."""
+BODY_CLEARANCE = 0.005
+"""Metres at least between the chassis box and the floor."""
 _SETTLE_TIME = 0.2
 """Seconds the robot stands still after a reset before the clock starts, so runs start at rest."""
 _RAMP_STEP = 0.01
@@ -69,6 +77,7 @@ class SkidSteerSim:
         self.time_step = float(time_step)
         self.record_interval = float(record_interval)
         self.start = _check_start(start)
+        _check_wheels(robot, self.faults)
         self._record_every = round(every)
         self._controller = TwistController(robot)
         self._fault_changes = self.faults.change_times(_RAMP_STEP)
@@ -106,20 +115,20 @@ class SkidSteerSim:
         skel = dart.dynamics.Skeleton("robot")
         self._base_joint, chassis = skel.createFreeJointAndBodyNodePair()
         chassis.setName("base_link")
-        _add_shape(chassis, dart.dynamics.BoxShape([r.length, r.width, r.height]), (0.0, 0.0, 0.0), 0.0, f.friction)
+        box = dart.dynamics.BoxShape([r.length, r.width, r.height])
+        _add_shape(chassis, box, _body_centre(r), 0.0, f.friction)
         self._chassis = chassis
 
         self._joints = []
         self._wheels = []
         self._wheel_shapes = []
-        hubs = []
-        for wheel in WHEELS:
-            sx, sy = _WHEEL_SIGNS[wheel]
+        names = WHEELS if r.drive == "skid-steer" else SIDE_WHEELS
+        hubs = r.wheel_hubs.tolist()
+        for wheel, hub in zip(names, hubs, strict=True):
             props = dart.dynamics.RevoluteJointProperties()
             props.mName = f"{wheel}_wheel_joint"
             props.mAxis = [0.0, 1.0, 0.0]  # +y: a positive speed rolls the robot forward
             mount = dart.math.Isometry3()
-            hub = [0.5 * sx * r.wheelbase, 0.5 * sy * r.track_width, r.wheel_radius - r.chassis_height]
             mount.set_translation(hub)
             props.mT_ParentBodyToJoint = mount
             joint, body = skel.createRevoluteJointAndBodyNodePair(chassis, props)
@@ -131,19 +140,19 @@ class SkidSteerSim:
             self._joints.append(joint)
             self._wheels.append(body)
             self._wheel_shapes.append(shape)
-            hubs.append(hub)
+        self._casters = [_add_caster(skel, chassis, k, x, y, radius, r) for k, (x, y, radius) in enumerate(r.casters)]
         self._dart.addSkeleton(skel)
         self._robot_skel = skel
         # Every shape but the wheels and the terrain (patches keep their own) takes the fault's friction from
         # DART; the wheels' comes from the tyres, which read the patches through ``World.friction_at``.
-        own_friction = {body.getName() for body in self._wheels} | {"terrain"}
+        own_friction = {body.getName() for body in (*self._wheels, *self._casters)} | {"terrain"}
         self._frictions = [
             node.getDynamicsAspect()
             for skeleton in (env, skel)
             for node in (skeleton.getShapeNode(i) for i in range(skeleton.getNumShapeNodes()))
             if node.getBodyNodePtr().getName() not in own_friction
         ]
-        radii = [r.wheel_radius * scale for scale in f.wheel_radius_scales]
+        radii = [r.wheel_radius * scale for scale in self._per_wheel(f.wheel_radius_scales)]
         patches = self.world.friction_at if self.world is not None and self.world.patches else None
         self._tyres = TyreForces(self._dart, skel, self._wheels, hubs, radii, f.friction, mu_at=patches)
         self._apply_faults(f)
@@ -151,7 +160,7 @@ class SkidSteerSim:
         if self._obstacles is not None:
             # Sphere wheels stick out of the footprint sideways; the chassis box is the footprint.
             blacklist = self._dart.getConstraintSolver().getCollisionOption().collisionFilter
-            for body in self._wheels:
+            for body in (*self._wheels, *self._casters):
                 blacklist.addBodyNodePairToBlackList(body, self._obstacles)
 
     def _apply_faults(self, f: Faults) -> None:
@@ -159,23 +168,34 @@ class SkidSteerSim:
         the wheels' radii, the chassis' payload and the friction of every shape."""
         r = self.robot
         torque = r.max_wheel_torque * f.torque_scale
-        parts = zip(
-            self._joints, self._wheels, self._wheel_shapes, f.wheel_speed_caps, f.wheel_radius_scales, strict=True
-        )
+        caps, scales = self._per_wheel(f.wheel_speed_caps), self._per_wheel(f.wheel_radius_scales)
+        parts = zip(self._joints, self._wheels, self._wheel_shapes, caps, scales, strict=True)
         for joint, body, shape, cap, scale in parts:
             joint.setForceUpperLimit(0, torque)
             joint.setForceLowerLimit(0, -torque)
             top = r.max_wheel_speed if cap is None else min(cap, r.max_wheel_speed)
             joint.setVelocityUpperLimit(0, top)
             joint.setVelocityLowerLimit(0, -top)
-            radius = r.wheel_radius * scale
+            radius = r.wheel_radius * (scale if r.drive == "skid-steer" else 1.0)
             if shape.getRadius() != radius:
                 shape.setRadius(radius)
             body.setInertia(_wheel_inertia(r.wheel_mass, radius))
         self._chassis.setInertia(_chassis_inertia(r, f))
         for aspect in self._frictions:
             aspect.setFrictionCoeff(f.friction)
-        self._tyres.set_ground([r.wheel_radius * scale for scale in f.wheel_radius_scales], f.friction)
+        rolling = [r.wheel_radius * scale for scale in scales]
+        if r.drive == "skid-steer":
+            self._tyres.set_ground(rolling, f.friction)
+        else:
+            # The casters hold the hubs at their height: a soft tyre still touches the ground and rolls smaller.
+            self._tyres.set_ground(rolling, f.friction, contact_radii=[r.wheel_radius] * len(rolling))
+
+    def _per_wheel(self, values: tuple) -> tuple:
+        """Per-wheel fault values (order fl fr rl rr) for this robot's wheels: all four for a skid steer, the front
+        pair (left, right) for a differential drive, whose rear values must be the healthy ones."""
+        if self.robot.drive == "skid-steer":
+            return values
+        return values[:2]
 
     # -- state ----------------------------------------------------------------------------------
 
@@ -186,8 +206,10 @@ class SkidSteerSim:
         x, y, yaw = self.start
         r = self.robot
         if self.world is not None:
-            hl, hw = 0.5 * r.length, 0.5 * r.width
-            grid = np.stack(np.meshgrid(np.linspace(-hl, hl, 5), np.linspace(-hw, hw, 5)), axis=-1).reshape(-1, 2)
+            hl, hw, c = 0.5 * r.length, 0.5 * r.width, r.body_offset
+            grid = np.stack(np.meshgrid(np.linspace(c - hl, c + hl, 5), np.linspace(-hw, hw, 5)), axis=-1).reshape(
+                -1, 2
+            )
             if self.world.overlaps_square(se2_transform_points(self.start, grid), 0.0).any():
                 raise InputError(f"sim start pose ({x:g}, {y:g}, {yaw:g}) puts the robot inside an obstacle")
         at_start = self.faults.at(0.0, r.max_wheel_speed)
@@ -208,7 +230,7 @@ class SkidSteerSim:
         self._dart.setTime(0.0)
         self._steps = 0
         self._next_change = 0
-        self._last_cmd = [0.0] * 4
+        self._last_cmd = [0.0] * len(self._joints)
         self._hit = False
         skel = self._robot_skel
         self._samples = [(0.0, skel.getPositions(), self._last_cmd, skel.getVelocities(), False)]
@@ -275,7 +297,7 @@ class SkidSteerSim:
 
     def _run(self, targets: FloatArray) -> SimRecord:
         first = len(self._samples) - 1
-        wheel_cmds = self._controller.wheel_commands(targets, self.time_step).tolist()
+        wheel_cmds = self._controller.wheel_commands(targets, self.time_step)[:, : len(self._joints)].tolist()
         # The loop runs once per DART step: keep it to local names and cheap calls.
         joints, step, every, dt = self._joints, self._dart.step, self._record_every, self.time_step
         tyres = self._tyres.apply
@@ -309,14 +331,35 @@ class SkidSteerSim:
 
 
 def _to_record(samples: list[tuple[float, FloatArray, list[float], FloatArray, bool]]) -> SimRecord:
-    """Skeleton states (positions: free joint rotation vector, translation, wheel angles) as a record."""
+    """Skeleton states (positions: free joint rotation vector, translation, wheel angles) as a record; a
+    differential drive's two wheels fill both columns of their side."""
     t, per_sample, cmd, velocities, hit = zip(*samples, strict=True)
     positions = np.stack(per_sample)
     pose = np.zeros((len(t), 4, 4))
     pose[:, :3, :3] = Rotation.from_rotvec(positions[:, :3]).as_matrix()
     pose[:, :3, 3] = positions[:, 3:6]
     pose[:, 3, 3] = 1.0
-    return SimRecord(np.array(t), pose, np.array(cmd), np.stack(velocities)[:, 6:10], np.array(hit))
+    commanded = np.array(cmd)
+    sides = slice(6, 6 + commanded.shape[1])
+    actual = np.stack(velocities)[:, sides]
+    if commanded.shape[1] == 2:
+        commanded, actual = commanded[:, [0, 1, 0, 1]], actual[:, [0, 1, 0, 1]]
+    return SimRecord(np.array(t), pose, commanded, actual, np.array(hit))
+
+
+def _check_wheels(robot: Robot, faults: Faults) -> None:
+    """A differential drive has one wheel a side: its faults are the front wheels' (fl left, fr right)."""
+    if robot.drive == "skid-steer":
+        return
+    rear = [f"wheel_radius_scale_{w}" for w in ("rl", "rr")]
+    given = [name for name in rear if getattr(faults, name) != 1.0] + [
+        s.name for s in faults.schedule if s.name in rear
+    ]
+    if given:
+        raise InputError(
+            f"{robot.name} is a differential drive with one wheel a side: it has no {given[0].rsplit('_', 1)[1]} "
+            "wheel; give wheel_radius_scale_fl for its left wheel, wheel_radius_scale_fr for its right"
+        )
 
 
 def _check_start(start: Sequence[float]) -> tuple[float, float, float]:
@@ -337,19 +380,44 @@ def _add_shape(body, shape, xyz: Sequence[float], yaw: float, friction: float) -
     node.createDynamicsAspect().setFrictionCoeff(friction)
 
 
+def _add_caster(skel, chassis, k: int, x: float, y: float, radius: float, robot: Robot):  # -> BodyNode
+    """A frictionless sphere fixed under the chassis at (x, y), touching the floor when the wheels do."""
+    joint, body = skel.createWeldJointAndBodyNodePair(chassis)
+    mount = dart.math.Isometry3()
+    mount.set_translation([x, y, radius - robot.chassis_height])
+    joint.setTransformFromParentBodyNode(mount)
+    joint.setName(f"caster_{k}_joint")
+    body.setName(f"caster_{k}")
+    _add_shape(body, dart.dynamics.SphereShape(radius), (0.0, 0.0, 0.0), 0.0, 0.0)
+    # A caster weighs next to nothing; DART's default body (1 kg, 1 kg m^2) would make the robot sluggish to turn.
+    body.setInertia(
+        dart.dynamics.Inertia(CASTER_MASS, [0.0, 0.0, 0.0], 0.4 * CASTER_MASS * radius * radius * np.eye(3))
+    )
+    return body
+
+
+def _body_centre(robot: Robot) -> tuple[float, float, float]:
+    """The chassis box's centre in base_link: ``body_offset`` ahead, and at base_link's height unless that would
+    put the box's bottom within BODY_CLEARANCE of the floor (a low robot's body stands on its wheels)."""
+    z = max(0.0, 0.5 * robot.height - robot.chassis_height + BODY_CLEARANCE)
+    return robot.body_offset, 0.0, z
+
+
 def _chassis_inertia(robot: Robot, faults: Faults) -> dart.dynamics.Inertia:
-    """A uniform box of the robot's mass centred at base_link, plus the payload as a point mass."""
+    """A uniform box of the robot's mass centred on the body (``_body_centre``), plus the payload as a point
+    mass."""
     m, p = robot.mass, faults.payload_kg
     lx, ly, lz = robot.length, robot.width, robot.height
     box = (m / 12.0) * np.diag([ly * ly + lz * lz, lx * lx + lz * lz, lx * lx + ly * ly])
     offset = np.asarray(faults.payload_offset)
+    body = np.array(_body_centre(robot))
     total = m + p
-    com = p * offset / total
+    com = (m * body + p * offset) / total
 
     def shifted(mass: float, d: FloatArray) -> FloatArray:
         return mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
 
-    inertia = box + shifted(m, -com) + shifted(p, offset - com)
+    inertia = box + shifted(m, body - com) + shifted(p, offset - com)
     return dart.dynamics.Inertia(total, com, inertia)
 
 

@@ -53,7 +53,7 @@ of the radius squared; anything else (the chassis touching something) is left to
 class TyreForces:
     """Computes the tangential wheel-ground forces before each DART step and sets them as joint forces.
 
-    ``wheels`` are the wheel bodies (order fl fr rl rr), ``hubs`` their centres in the chassis frame (m),
+    ``wheels`` are the wheel bodies (order fl fr rl rr, or left right), ``hubs`` their centres in the chassis frame (m),
     ``radii`` their sphere radii (m); ``skeleton`` is the robot (a free joint, then one revolute joint per
     wheel about the chassis' y axis); ``world`` the DART world whose last collision result holds the contacts.
     ``mu_at`` gives floor patches' friction at contact points; without it the ground has ``friction`` everywhere.
@@ -93,12 +93,17 @@ class TyreForces:
         self.set_ground(radii, friction)
         self.reset()
 
-    def set_ground(self, radii: Sequence[float], friction: float) -> None:
-        """The wheels' sphere radii (m) and the ground's friction coefficient where ``mu_at`` says nothing:
-        a fault (a deflating tyre, a wet floor) may change them during a run. Call after the wheels' inertia
-        and the motors' torque limits are set, since the spin masses and traction limits follow from them (both
-        take effect at the next read of the contacts)."""
+    def set_ground(
+        self, radii: Sequence[float], friction: float, contact_radii: Sequence[float] | None = None
+    ) -> None:
+        """The wheels' rolling radii (m) and the ground's friction coefficient where ``mu_at`` says nothing:
+        a fault (a deflating tyre, a wet floor) may change them during a run. ``contact_radii`` are the wheels'
+        sphere radii where they differ from the rolling ones (a soft tyre on a robot whose casters hold its hubs
+        up keeps touching the ground). Call after the wheels' inertia and the motors' torque limits are set,
+        since the spin masses and traction limits follow from them (both take effect at the next read of the
+        contacts)."""
         self._radii = np.array(radii, dtype=float)
+        self._contact_radii = self._radii if contact_radii is None else np.array(contact_radii, dtype=float)
         self._friction = float(friction)
         # Spin inertia over radius squared: the mass the ground feels along the rolling direction once the
         # motor is at its torque limit and no longer holds the wheel's speed.
@@ -110,7 +115,7 @@ class TyreForces:
 
     def reset(self) -> None:
         """Forget the contacts and the smoothed loads (the robot was put somewhere else)."""
-        self._loads = np.zeros(4)
+        self._loads = np.zeros(len(self._wheels))
         self._contacts = _NO_CONTACTS
         """One row per wheel contact, in the chassis frame (columns: ``_tyre_forces``)."""
         self._until_refresh = 0
@@ -147,7 +152,7 @@ class TyreForces:
         the robot at ``positions`` (the free joint's rotation vector and translation first)."""
         # DART's wheel contacts are frictionless, so the contact force is the normal force.
         found = np.array([c.force.tolist() + c.point.tolist() for c in self._collisions().getContacts()])
-        found, raw = _wheel_contacts(positions, found.reshape(-1, 6), self._hubs, self._radii)
+        found, raw = _wheel_contacts(positions, found.reshape(-1, 6), self._hubs, self._contact_radii)
         shares = _load_shares(raw, self._loads, self._load_blend)
         if self._mu_at is None:
             mus = np.full(len(found), self._friction)
@@ -166,8 +171,8 @@ def _wheel_contacts(
     positions: FloatArray, found: FloatArray, hubs: FloatArray, radii: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """The wheel contacts among DART's contacts ``found`` (rows: force, point, in the world) with the robot at
-    ``positions``: rows of wheel (order fl fr rl rr), normal force, contact point x, y and unit normal (from the
-    ground to the hub), and the normal force summed per wheel."""
+    ``positions``: rows of wheel (order fl fr rl rr, or left right for two wheels), normal force, contact point x,
+    y and unit normal (from the ground to the hub), and the normal force summed per wheel."""
     r0, r1, r2, r3, r4, r5, r6, r7, r8 = _rotation(positions[0], positions[1], positions[2])
     ox, oy, oz = positions[3], positions[4], positions[5]
     rows = np.empty((len(found), 7))
@@ -178,8 +183,9 @@ def _wheel_contacts(
         if normal < 1e-9:
             continue
         dx, dy, dz = px - ox, py - oy, pz - oz
-        # The wheel on whose quarter of the chassis the point lies (order fl fr rl rr), if on its tyre.
-        wheel = (0 if r0 * dx + r3 * dy + r6 * dz > 0 else 2) + (0 if r1 * dx + r4 * dy + r7 * dz > 0 else 1)
+        # The wheel on whose quarter of the chassis (half, for two wheels) the point lies, if on its tyre.
+        side = 0 if r1 * dx + r4 * dy + r7 * dz > 0 else 1
+        wheel = side if len(hubs) == 2 else (0 if r0 * dx + r3 * dy + r6 * dz > 0 else 2) + side
         hx, hy, hz = hubs[wheel, 0], hubs[wheel, 1], hubs[wheel, 2]
         ex = dx - r0 * hx - r1 * hy - r2 * hz  # the contact point from the wheel's hub
         ey = dy - r3 * hx - r4 * hy - r5 * hz
@@ -208,14 +214,14 @@ def _load_shares(raw: FloatArray, loads: FloatArray, blend: float) -> FloatArray
     the axles within one step of a traction change, which with friction computed from earlier loads rocks
     the load front to back; a tyre's vertical compliance makes that take time, the smoothing.
     """
-    fl, fr, rl, rr = raw[0], raw[1], raw[2], raw[3]
-    target = raw.copy()  # three wheels or fewer on the ground: the loads are determined
-    if fl and fr and rl and rr:
+    target = raw.copy()  # three wheels or fewer on the ground, or two on casters: as DART shares them
+    if len(raw) == 4 and raw[0] and raw[1] and raw[2] and raw[3]:
+        fl, fr, rl, rr = raw[0], raw[1], raw[2], raw[3]
         warp = 0.25 * (fl - fr - rl + rr)
         target[0], target[1] = max(fl - warp, 0.0), max(fr + warp, 0.0)
         target[2], target[3] = max(rl + warp, 0.0), max(rr - warp, 0.0)
-    shares = np.zeros(4)
-    for i in range(4):
+    shares = np.zeros(len(raw))
+    for i in range(len(raw)):
         loads[i] = loads[i] + blend * (target[i] - loads[i])
         if raw[i] > 0:
             shares[i] = loads[i] / raw[i]
