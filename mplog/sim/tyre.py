@@ -93,9 +93,7 @@ class TyreForces:
         self.set_ground(radii, friction)
         self.reset()
 
-    def set_ground(
-        self, radii: Sequence[float], friction: float, contact_radii: Sequence[float] | None = None
-    ) -> None:
+    def set_ground(self, radii: Sequence[float], friction: float, contact_radii: Sequence[float] | None = None) -> None:
         """The wheels' rolling radii (m) and the ground's friction coefficient where ``mu_at`` says nothing:
         a fault (a deflating tyre, a wet floor) may change them during a run. ``contact_radii`` are the wheels'
         sphere radii where they differ from the rolling ones (a soft tyre on a robot whose casters hold its hubs
