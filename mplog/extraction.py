@@ -539,6 +539,7 @@ class _Extraction:
 def _trajectory_doc(trajectory: Trajectory) -> dict[str, Any]:
     return {
         "poses": len(trajectory),
+        "start_pose": [round(float(v), 6) for v in trajectory.poses[0]],
         "start": float(trajectory.t[0]),
         "end": float(trajectory.t[-1]),
         "duration": trajectory.duration,

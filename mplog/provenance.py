@@ -80,7 +80,8 @@ def replay_world(plan_file: str | Path, planned_on: dict[str, Any], given: str |
         if planned_on.get("map") is not None:
             raise InputError(
                 f"{plan_file} was planned on the map {planned_on['map']['path']}, not on a simulated world; "
-                "give --world to say which world to replay it in"
+                "give --world to say which world to replay it in (--world with that map.yaml makes its occupied "
+                "cells the obstacles)"
             )
         raise InputError(f"{plan_file} does not record the world it was planned on; give --world")
     world = World.load(given)

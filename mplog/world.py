@@ -3,7 +3,10 @@ patches of their own friction (``mplog.terrain``).
 
 One description feeds the DART collision shapes, the lidar ray caster and the ground-truth
 occupancy grid, so the three can never disagree. Worlds are TOML files (``lab``, ``open`` and ``yard``
-are built in); walls of a rectangular room are generated from its ``[room]`` table.
+are built in); walls of a rectangular room are generated from its ``[room]`` table. A map_server map
+(``map.yaml``, such as ``mplog extract`` writes) is a world too: its occupied cells become boxes standing
+``MAP_OBSTACLE_HEIGHT`` high (runs of cells merged into rectangles, so a room's walls are a few boxes),
+its unknown cells open floor, and its ``note`` says so.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mplog.errors import ConfigError
 from mplog.geometry import FloatArray
-from mplog.grid import FREE, OCCUPIED, OccupancyGrid
+from mplog.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from mplog.resources import resolve_description
 from mplog.terrain import MAX_RAMP_SLOPE_DEG, MAX_SLOPE_DEG, MAX_STEP, Patch, Ramp, rectangles_overlap
 
@@ -26,6 +29,10 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+
+
+MAP_OBSTACLE_HEIGHT = 1.0
+"""Metres: how tall a map's occupied cells stand as obstacles (above a planar lidar and most robots)."""
 
 
 @dataclass(frozen=True)
@@ -57,10 +64,17 @@ class World:
     patches: tuple[Patch, ...] = ()
     description: str = ""
     source: str = field(default="", compare=False)
+    note: str = field(default="", compare=False)
+    """What a user should be told about where this world came from ("" for a described one)."""
 
     @classmethod
     def load(cls, name_or_path: str | Path) -> World:
-        """A built-in world by name (``lab``, ``open``, ``yard``) or one described by a TOML file."""
+        """A built-in world by name (``lab``, ``open``, ``yard``), one described by a TOML file, or a map_server
+        ``map.yaml`` whose occupied cells become obstacles (``from_grid``)."""
+        if Path(name_or_path).suffix.lower() in (".yaml", ".yml"):
+            from mplog.io.map_files import load_map
+
+            return cls.from_grid(load_map(name_or_path), Path(name_or_path).stem, source=str(name_or_path))
         path = resolve_description(name_or_path, "worlds")
         try:
             doc = tomllib.loads(path.read_text())
@@ -124,6 +138,28 @@ class World:
         except (KeyError, TypeError, ValueError) as exc:
             raise ConfigError(f"world {where} is incomplete or invalid: {exc}") from None
         world._validate(where)
+        return world
+
+    @classmethod
+    def from_grid(cls, grid: OccupancyGrid, name: str, source: str = "", height: float = MAP_OBSTACLE_HEIGHT) -> World:
+        """The world of an occupancy map: its occupied cells as boxes ``height`` tall, over the map's extent."""
+        boxes = occupied_boxes(grid, height)
+        cells = int(np.count_nonzero(grid.data == OCCUPIED))
+        unknown = int(np.count_nonzero(grid.data == UNKNOWN))
+        note = (
+            f"world from the map {source or name}: its {cells} occupied cells are static obstacles "
+            f"({len(boxes)} boxes, {height:g} m tall); its {unknown} unknown cells are open floor"
+        )
+        world = cls(
+            name=name,
+            boxes=tuple(boxes),
+            cylinders=(),
+            bounds=grid.extent,
+            description=f"the occupied cells of {Path(source).name or name} as obstacles",
+            source=source,
+            note=note,
+        )
+        world._validate(source or name)
         return world
 
     def to_dict(self) -> dict[str, Any]:
@@ -285,6 +321,37 @@ class World:
         best[missed] = np.inf
         surface[missed] = NOTHING
         return best, surface, o, d
+
+
+_INSET = 2e-6
+"""Metres a map's box is narrower than its cells: touching counts as overlapping, so without it the ground-truth
+grid at the map's own resolution would grow every obstacle by a cell."""
+
+
+def occupied_boxes(grid: OccupancyGrid, height: float = MAP_OBSTACLE_HEIGHT) -> list[Box]:
+    """The occupied cells of ``grid`` as few axis-aligned boxes: each row's runs of occupied cells, merged with the
+    same run in the rows above while it continues (one pass over the cells)."""
+    occupied = grid.data == OCCUPIED
+    rows = occupied.shape[0]
+    res, (x0, y0) = grid.resolution, grid.origin
+    boxes: list[Box] = []
+    started: dict[tuple[int, int], int] = {}  # open rectangles: (first col, last col + 1) -> first row
+
+    def close(run: tuple[int, int], first_row: int, end_row: int) -> None:
+        (c0, c1), r0 = run, first_row
+        center = (x0 + 0.5 * (c0 + c1) * res, y0 + 0.5 * (r0 + end_row) * res)
+        boxes.append(Box(center, ((c1 - c0) * res - _INSET, (end_row - r0) * res - _INSET, height)))
+
+    for r in range(rows + 1):
+        runs: set[tuple[int, int]] = set()
+        if r < rows:
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], occupied[r].astype(np.int8), [0]])))
+            runs = {(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)}
+        for run in [run for run in started if run not in runs]:
+            close(run, started.pop(run), r)
+        for run in runs - started.keys():
+            started[run] = r
+    return sorted(boxes, key=lambda b: (b.center[1], b.center[0]))
 
 
 NOTHING = -1

@@ -95,3 +95,54 @@ def test_ray_hits_report_surface_and_outward_normals():
     assert np.allclose(hits.normal[3], [0, 0, 1]) and np.allclose(hits.normal[4], 0)
     top = w.ray_hits(np.array([[1.0, 0.1, 1.0]]), np.array([[0, 0, -1.0]]), 10.0)
     assert top.range[0] == pytest.approx(0.7) and np.allclose(top.normal[0], [0, 0, 1])
+
+
+def _map_file(tmp_path, data: np.ndarray, resolution: float = 0.1, origin=(-1.0, -2.0)):
+    from mplog.grid import OccupancyGrid
+    from mplog.io.map_files import save_map
+
+    return save_map(tmp_path / "map.yaml", OccupancyGrid(data.astype(np.int8), resolution, origin))[1]
+
+
+def test_a_map_yaml_is_a_world_whose_occupied_cells_are_few_boxes(tmp_path):
+    from mplog.grid import FREE, UNKNOWN
+
+    data = np.full((30, 40), FREE)
+    data[0, :] = data[-1, :] = OCCUPIED  # two walls: one box each
+    data[5:25, 10:13] = OCCUPIED  # a pillar three cells wide: one box
+    data[12, 30] = OCCUPIED  # a lone cell
+    data[20:, 35:] = UNKNOWN
+    world = World.load(_map_file(tmp_path, data))
+    assert len(world.boxes) == 4 and not world.cylinders
+    assert world.bounds == pytest.approx((-1.0, 3.0, -2.0, 1.0))
+    assert "occupied cells are static obstacles" in world.note and "unknown cells are open floor" in world.note
+    pillar = max(world.boxes, key=lambda b: b.size[1])
+    assert pillar.center == pytest.approx((-1.0 + 1.15, -2.0 + 1.5)) and pillar.size[:2] == pytest.approx(
+        (0.3, 2.0), abs=1e-5
+    )
+    # One description for everything: the ground-truth grid is the map's occupied cells, not a cell more.
+    truth = world.occupancy_grid(0.1)
+    assert np.array_equal(truth.data[:30, :40] == OCCUPIED, data == OCCUPIED)
+    hits = world.ray_cast(np.array([[0.5, 0.0, 0.1]]), np.array([[-1.0, 0.0, 0.0]]), 10.0)
+    assert hits[0] == pytest.approx(0.5 - (-1.0 + 1.3), abs=1e-5), "the ray caster sees the pillar's face"
+
+
+def test_a_robot_simulates_among_a_maps_obstacles(tmp_path):
+    from mplog.grid import FREE
+    from mplog.robot import Robot
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    data = np.full((20, 40), FREE)
+    data[:, 25] = OCCUPIED  # a wall across the way, 1.5 m ahead of the start
+    sim = SkidSteerSim(Robot.load("neato"), World.load(_map_file(tmp_path, data, origin=(-1.0, -1.0))))
+    rec = sim.step(0.3, 0.0, 8.0)
+    assert rec.collided and rec.poses[-1, 0] < 1.5 - 0.16 + 0.01, "DART's collision shapes are the map's cells"
+
+
+def test_a_broken_map_is_a_clear_error(tmp_path):
+    from mplog.errors import InputError
+
+    bad = tmp_path / "map.yaml"
+    bad.write_text("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    with pytest.raises(InputError, match="does not exist"):
+        World.load(bad)

@@ -157,6 +157,8 @@ def navigate_command(
         stop_tolerance=stop_tolerance,
         seed=seed,
     )
+    if the_task.world.note:
+        typer.echo(f"note: {the_task.world.note}", err=True)
     with task(f"navigate ({planner}, simulated s)", total=time_limit, unit="s") as advance:
         if planner == "dwa":
             from mplog.baseline import run_dwa

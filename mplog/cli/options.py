@@ -26,7 +26,11 @@ ROBOT = typer.Option(
     "or DRIVE:KEY=VALUE,... (differential:wheel_radius=0.035,track_width=0.25,max_linear_speed=0.3,length=0.33,"
     "width=0.32); default: a Jackal, noted as assumed.",
 )
-WORLD = typer.Option("lab", "--world", help="World: a built-in name (lab, open) or a world .toml file.")
+WORLD = typer.Option(
+    "lab",
+    "--world",
+    help="World: a built-in name (lab, open), a world .toml file, or a map MAP.yaml (its occupied cells as obstacles).",
+)
 SEED = typer.Option(0, "--seed", help="Seed for every random draw; the same seed gives the same output.")
 FAULT = typer.Option(
     None,

@@ -17,7 +17,8 @@ PLOT = typer.Option(
 WORLD = typer.Option(
     None,
     "--world",
-    help="World to replay in; default the one the plan was planned on (refused if it differs from that one).",
+    help="World to replay in (a name, a .toml, or a MAP.yaml); default the one the plan was planned on (refused if "
+    "it differs from that one).",
 )
 ROBOT = typer.Option(
     None, "--robot", help="Robot to replay with; default the plan's own (refused if it differs from that one)."
@@ -60,6 +61,8 @@ def verify_command(
         time_limit=max(the_plan.duration, 1e-3),
         xy_tolerance=xy_tolerance,
     )
+    if the_task.world.note:
+        typer.echo(f"note: {the_task.world.note}", err=True)
     with task("verify: replaying the plan (simulated s)", total=the_plan.duration, unit="s") as advance:
         verification = verify_plan(the_plan, the_task, consistency, log=mcap, on_progress=advance)
     written = write_verification(verification, output, plot)
