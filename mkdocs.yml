@@ -26,6 +26,8 @@ plugins:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Tutorials:
+      - "A real robot, from its bag to a verified plan": tutorial-real-robot.md
   - Stages:
       - Reading bags: reading-bags.md
       - Extraction: extraction.md

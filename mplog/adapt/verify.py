@@ -32,6 +32,7 @@ from mplog.sim.record import SimRecord
 from mplog.sim.rest import come_to_rest
 from mplog.sim.run_result import NavigationTask, RunResult
 from mplog.timeseries import Commands
+from mplog.world import World
 
 PLANNER = "open-loop"
 
@@ -174,12 +175,14 @@ def _write_log(
         log.states(record)
 
 
-def write_verification(verification: Verification, output: str | Path, plot: str | Path | None = None) -> list[Path]:
-    """The result JSON (``mplog.run``), and on request the figure."""
+def write_verification(
+    verification: Verification, output: str | Path, plot: str | Path | None = None, world: World | None = None
+) -> list[Path]:
+    """The result JSON (``mplog.run``), and on request the figure (on ``world``, default the run's by name)."""
     written = [verification.run.save(output)]
     if plot is not None:
         from mplog.adapt.plot import plot_run
 
         planned = verification.plan.poses()
-        written.append(plot_run(plot, verification.run, planned=planned, title=verification.describe()))
+        written.append(plot_run(plot, verification.run, planned=planned, world=world, title=verification.describe()))
     return written

@@ -65,7 +65,7 @@ def verify_command(
         typer.echo(f"note: {the_task.world.note}", err=True)
     with task("verify: replaying the plan (simulated s)", total=the_plan.duration, unit="s") as advance:
         verification = verify_plan(the_plan, the_task, consistency, log=mcap, on_progress=advance)
-    written = write_verification(verification, output, plot)
+    written = write_verification(verification, output, plot, the_task.world)
     if mcap is not None:
         written.append(mcap)
     typer.echo(f"{verification.describe()} -> " + ", ".join(str(w) for w in written))
