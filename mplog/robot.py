@@ -146,11 +146,12 @@ class Robot:
         """A robot from the sections of a robot TOML (or from ``to_dict``'s output)."""
         try:
             lidar = doc.get("lidar", {})
+            numbers: dict[str, Any] = {
+                k: float(v) for section in ("kinematics", "body", "limits") for k, v in doc[section].items()
+            }
             return cls(
                 name=str(doc["name"]),
-                **{k: float(v) for k, v in doc["kinematics"].items()},
-                **{k: float(v) for k, v in doc["body"].items()},
-                **{k: float(v) for k, v in doc["limits"].items()},
+                **numbers,
                 lidar_xyz=_three(lidar.get("xyz", (0.0, 0.0, 0.4))),
                 lidar_rpy=_three(lidar.get("rpy", (0.0, 0.0, 0.0))),
                 drive=str(doc.get("drive", "skid-steer")),
