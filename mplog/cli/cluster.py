@@ -122,6 +122,8 @@ def cluster(
         seed=seed,
     )
     library = build_library(prims, settings, Robot.load(robot), sources)
+    if library.robot.assumed:
+        typer.echo(f"note: ROBOT ASSUMED: {library.robot.assumed}; the library keeps that note", err=True)
     library.save(output)
     made = library.provenance["history"][-1]
     how = "exact affinity propagation" if made["method"] == "exact" else f"two-stage ({made['preclusters']} groups)"
