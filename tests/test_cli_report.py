@@ -101,22 +101,20 @@ def test_an_output_that_is_a_file_is_refused(bag, tmp_path, mplog):
     assert target.read_text() == "keep me"
 
 
-def test_a_real_husky_bag_against_its_own_odometry(realdata, tmp_path, mplog):
-    """A real ROS 1 bag with no commands and no lidar: its wheel odometry's twist stands in for the commands and
-    its pose for the trajectory. Forward speed and the two sides must agree (gain and radius ratio 1), and the
-    yaw within 10%; this bag's twist lags its pose by about half a second (measured), which the lag finds."""
+def test_a_real_husky_bag_with_only_its_odometry_is_not_judged(realdata, tmp_path, mplog):
+    """A real ROS 1 bag with no commands and no lidar, its wheel odometry's twist named as the commands: the twist
+    explains the motion because it is the motion, so the report judges nothing, and says what the motion shows."""
     odom = "/husky_velocity_controller/odom"
     bag = realdata / "husky_odom" / "test1.bag"
     out = tmp_path / "husky"
-    code, _, _ = mplog(
-        "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "-o", str(out), "--bootstrap", "20"
+    code, stdout, _ = mplog(
+        "report", str(bag), "--cmd-topic", odom, "--pose-topic", odom, "--robot", "husky", "-o", str(out)
     )
-    assert code == 0
+    assert code == 0 and "Not judged" in stdout
     doc = json.loads((out / "report.json").read_text())
-    assert doc["verdict"]["degraded"] is False
-    e = doc["estimates"]
-    assert e["speed_gain"]["value"] == pytest.approx(1.0, abs=0.01)
-    assert e["radius_ratio"]["value"] == pytest.approx(1.0, abs=0.01)
-    assert e["track_scale"]["value"] == pytest.approx(1.0, abs=0.1)
-    assert e["lag"]["value"] == pytest.approx(-0.55, abs=0.1)
-    assert doc["log"]["localization"] == "the bag's pose topic" and not doc["log"]["has_map"]
+    assert doc["verdict"]["status"] == "not judged" and doc["verdict"]["degraded"] is False
+    assert "estimates" not in doc and doc["log"]["commands"] == "measured twist"
+    assert doc["log"]["path_length"] == pytest.approx(359, abs=2)
+    assert doc["limits"]["linear"]["reached"] == pytest.approx(1.0, abs=0.05), "a Husky's top speed, 1.0 m/s"
+    assert doc["limits"]["linear"]["commanded"] is None and doc["robot"] == {"name": "husky", "assumed": None}
+    assert doc["log"]["localization"] == "the bag's pose topic"

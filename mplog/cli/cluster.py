@@ -122,9 +122,9 @@ def cluster(
         seed=seed,
     )
     library = build_library(prims, settings, Robot.load(robot), sources)
+    library.save(output)
     if library.robot.assumed:
         typer.echo(f"note: ROBOT ASSUMED: {library.robot.assumed}; the library keeps that note", err=True)
-    library.save(output)
     made = library.provenance["history"][-1]
     how = "exact affinity propagation" if made["method"] == "exact" else f"two-stage ({made['preclusters']} groups)"
     converged = f"converged in {made['iterations']} iterations" if made["converged"] else "DID NOT CONVERGE"

@@ -114,9 +114,9 @@ def plan_command(
             unknown=unknown,  # type: ignore[arg-type]
             on_progress=advance,
         )
+    written = write_plan_outputs(result, output, plot, mcap)
     if result.robot.assumed:
         typer.echo(f"note: ROBOT ASSUMED: the library's robot is {result.robot.name}: {result.robot.assumed}", err=True)
-    written = write_plan_outputs(result, output, plot, mcap)
     p = result.plan
     x, y, yaw = p.end_pose
     typer.echo(

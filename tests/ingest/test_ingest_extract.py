@@ -288,7 +288,10 @@ def test_without_commands_trajectory_and_map_are_still_written(tmp_path, mplog):
     code, stdout, stderr = mplog("extract", bag, "--output", tmp_path / "out")
     assert code == 0
     assert "no motion primitives can be cut" in stderr and "no motion primitives" in stdout
-    assert {p.name for p in (tmp_path / "out").iterdir()} == OUTPUTS - {"primitives.json"} | {"results.mcap"}
+    assert {p.name for p in (tmp_path / "out").iterdir()} == OUTPUTS - {"primitives.json"} | {
+        "results.mcap",
+        "robot.toml",
+    }
 
 
 def test_rerun_replaces_outputs_whole_and_a_failed_run_leaves_them(tmp_path, mplog, synth_bag):
