@@ -1,6 +1,6 @@
 """Commands as real bases take them, on small generated bags of a robot driven by key presses (one message a press,
 as keyboard teleop sends them) with 5 Hz wheel odometry: a base that holds each command, one that times out, poses
-with lost messages and a real gap, and a log with odometry but no commands."""
+with lost messages and a real gap, a log with odometry but no commands, and a robot capped below its commands."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from bagtools import Message, odometry, twist, write_bag
 
 from mplog.command_timing import decide_command_timing
 from mplog.extraction import ExtractOptions, extract
+from mplog.primitives.library import Library
 from mplog.timeseries import Commands, Trajectory
 
 T0 = 100.0
@@ -21,9 +22,9 @@ END = 12.0
 TIMEOUT = 0.5
 
 
-def _drive(hold: bool, step: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+def _drive(hold: bool, step: float = 0.01, cap: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
     """The robot's poses (N, 3) at times (N,) under the presses: each held to the next (``hold``) or stopped 0.5 s
-    after it, reached through a 0.1 s first-order lag."""
+    after it, reached through a 0.1 s first-order lag, its forward speed held to ``cap``."""
     t = np.arange(0.0, END, step)
     poses = np.zeros((len(t), 3))
     v = w = 0.0
@@ -32,7 +33,7 @@ def _drive(hold: bool, step: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
         target = (0.0, 0.0) if not done else done[-1][1:]
         if done and not hold and t[i] - done[-1][0] > TIMEOUT:
             target = (0.0, 0.0)
-        v += (target[0] - v) * step / 0.1
+        v += (float(np.clip(target[0], -cap, cap)) - v) * step / 0.1
         w += (target[1] - w) * step / 0.1
         x, y, yaw = poses[i - 1]
         poses[i] = x + v * np.cos(yaw) * step, y + v * np.sin(yaw) * step, yaw + w * step
@@ -48,8 +49,8 @@ def _odometry_times(rng: np.random.Generator, lost: tuple[int, ...] = (), gap: t
     return np.sort(np.clip(t[keep], 0.0, None))
 
 
-def _log(tmp_path, name: str, hold: bool = True, commands: bool = True, **odometry_times) -> object:
-    truth_t, truth = _drive(hold)
+def _log(tmp_path, name: str, hold: bool = True, commands: bool = True, cap: float = np.inf, **odometry_times):
+    truth_t, truth = _drive(hold, cap=cap)
     odom_t = _odometry_times(np.random.default_rng(7), **odometry_times)
     poses = np.stack([np.interp(odom_t, truth_t, truth[:, k]) for k in range(3)], axis=1)
     speed = np.gradient(poses[:, 0], odom_t) * np.cos(poses[:, 2]) + np.gradient(poses[:, 1], odom_t) * np.sin(
@@ -129,3 +130,24 @@ def test_a_log_with_odometry_and_no_commands_says_what_it_can_and_cannot(tmp_pat
         "report", bag, "--pose-topic", "/odom", "--cmd-topic", "/odom", "--robot", "neato", "--output", tmp_path / "r2"
     )
     assert code == 0 and "Not judged: its only commands are its odometry's own measured twist" in stdout
+
+
+def test_a_cap_the_log_shows_becomes_the_robots_limit_in_planning_and_simulation(tmp_path):
+    from mplog.extraction import adopt_robot, learn_library, write_outputs
+    from mplog.robot import Robot
+    from mplog.sim.dart_robot import SkidSteerSim
+
+    result = extract(_log(tmp_path, "capped", cap=0.2), ExtractOptions(pose_topic="/odom"))
+    linear = result.summary["limits"]["linear"]
+    assert linear["capped"] and linear["commanded"] == 0.3 and linear["reached"] == pytest.approx(0.2, abs=0.01)
+    assert not result.summary["limits"]["angular"]["capped"], "it turned as commanded"
+    robot = adopt_robot(result, Robot.load("neato"))
+    assert robot.max_linear_speed == pytest.approx(0.2, abs=0.01) and result.summary["robot"]["limits_from_log"]
+    assert any("caps the robot below its description" in note for note in result.notes)
+    out = tmp_path / "out"
+    write_outputs(result, out, learn_library(result, out, robot=robot), robot)
+    written = Robot.load(out / "robot.toml")
+    assert written == robot and Library.load(out / "library.json").robot == robot
+    sim = SkidSteerSim(written)
+    sim.step(0.3, 0.0, 3.0)
+    assert sim.pose[0] < 3.0 * robot.max_linear_speed + 1e-3, "the simulated robot keeps to the learned cap"
