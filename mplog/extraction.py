@@ -16,9 +16,9 @@ what the bag holds; a planar lidar's scans are registered by ``mplog.odometry.pl
 ``mplog.odometry.lidar``. Where the bag has wheel odometry the lidar's trajectory is compared with it, and
 where the mounting had to be assumed, the motion is checked against it (notes say what was found).
 
-Commands are taken as the robot's base controller executes them: a command not followed by another
-within ``command_timeout`` stops the robot (``Commands.with_timeout``). A scan stamped before the scan
-received before it (it arrived late, out of order) is skipped and counted.
+Commands are taken as the robot's base ran them: whether it held each command until the next or stopped
+``command_timeout`` after it is judged from the motion (``mplog.command_timing``). A scan stamped before the
+scan received before it (it arrived late, out of order) is skipped and counted.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from mplog import __version__
+from mplog.command_timing import COMMAND_TIMEOUT, CommandTiming, decide_command_timing
 from mplog.errors import BagError, InputError
 from mplog.geometry import FloatArray, se3_from_xyz_rpy, se3_to_se2, se3_to_translation_quaternion
 from mplog.grid import OccupancyGrid
@@ -53,6 +54,7 @@ from mplog.io.topics import (
     choose_scan_topic,
 )
 from mplog.io.tum import write_tum
+from mplog.learned_limits import LearnedLimits, learn_limits
 from mplog.odometry.extrinsic import Mounting, read_mounting
 from mplog.odometry.ground import Ground, estimate_ground
 from mplog.odometry.lidar import MIN_POINTS, LidarOdometry, OdometryConfig, OdometryStats
@@ -86,11 +88,9 @@ OUTPUT_NAMES = (
     "library.json",
     "summary.json",
     "results.mcap",
+    "robot.toml",
     *SIDE_FILES,
 )
-COMMAND_TIMEOUT = 0.5
-"""Seconds: ros_control's diff_drive_controller stops the wheels when no command came for this long
-(its ``cmd_vel_timeout`` default), as twist_mux's usual input timeouts do."""
 
 
 @dataclass(frozen=True)
@@ -138,6 +138,8 @@ class ExtractResult:
     notes: list[str]
     side: SideData
     """The commands as used, the joint states' wheel speeds and a synthesized bag's truth (for reports)."""
+    limits: LearnedLimits | None = None
+    """The top speed and turn rate the log shows (against the commands where there are any)."""
 
 
 class _Timer:
@@ -181,6 +183,7 @@ class _Extraction:
         self.odometry_stats: OdometryStats | None = None
         self.agreement: dict[str, Any] | None = None
         self.matcher = ""
+        self.command_timing: CommandTiming | None = None
 
     # --- topics and the extrinsic -------------------------------------------------------------
     def choose_topics(self) -> None:
@@ -259,14 +262,15 @@ class _Extraction:
         return self.clocks[topic].clock if topic in self.clocks else "receive"
 
     def decide_commands(self, small: SeriesCollector, trajectory: Trajectory) -> Commands | None:
-        """The commands that drove the robot: the chosen topic's, or of several candidates the one whose
-        commands best explain the motion (noted with the residuals), as the base controller ran them."""
+        """The commands that drove the robot, as its base ran them (held or timed out, judged from the motion):
+        the chosen topic's, or of several candidates the one whose commands best explain the motion (noted
+        with the residuals)."""
         if self.cmd_choice is None:
             return None
         topic = self.cmd_choice.topic.name
         if self.cmd_choice.by_motion:
             scores = {
-                t.name: _unexplained_motion(self._timed_out(small.commands(t.name)), trajectory)
+                t.name: _unexplained_motion(self._as_run(small.commands(t.name), trajectory).executed, trajectory)
                 for t in self.command_candidates()
             }
             ranked = sorted(scores, key=lambda name: (scores[name], name))
@@ -279,21 +283,14 @@ class _Extraction:
                 f"whose commands best explain the motion (share of the motion left unexplained: {shares})",
             )
             self.notes.append(self.cmd_choice.note("commands"))
-        commands = small.commands(topic)
-        assert commands is not None
-        timed_out = self._timed_out(commands, trajectory.t[-1] if len(trajectory) else None)
-        self.counts["command_stops_added"] = len(timed_out) - len(commands)
-        if self.counts["command_stops_added"]:
-            self.notes.append(
-                f"{topic}: {self.counts['command_stops_added']} times the commands stopped for more than "
-                f"{self.options.command_timeout:g} s without a final zero: taken as a stop "
-                f"{self.options.command_timeout:g} s after the last command, as the base controller's timeout does"
-            )
-        return timed_out
+        self.command_timing = self._as_run(small.commands(topic), trajectory)
+        if self.command_timing.silences or self.command_timing.stops_added:
+            self.notes.append(self.command_timing.note(topic))
+        return self.command_timing.executed
 
-    def _timed_out(self, commands: Commands | None, end: float | None = None) -> Commands:
+    def _as_run(self, commands: Commands | None, trajectory: Trajectory) -> CommandTiming:
         assert commands is not None
-        return commands.with_timeout(self.options.command_timeout, end)[0]
+        return decide_command_timing(commands, trajectory, self.options.command_timeout)
 
     def resolve_extrinsic(self, sensor_frame: str) -> FloatArray:
         """base_T_sensor, fixed at the first scan (whose frame names the sensor)."""
@@ -356,8 +353,16 @@ class _Extraction:
                 trajectory, commands, opts.primitives, source=str(self.bag.path), pitch=pitch_of(base)
             )
         self.timer.add("primitives", start)
+        limits = learn_limits(trajectory, None if self.commands_measured else commands)
+        if commands is None or self.commands_measured:
+            self.notes.append(
+                "without commands sent, this log shows how the robot moved (the trajectory, and in summary.json the "
+                "top speeds it held), not how it responds to commands: no degradation can be judged from it"
+            )
         speeds, truth = read_joint_states_and_truth(self.bag, "header" if opts.clock == "auto" else opts.clock)
         summary = self._summary(trajectory, grid, mapper, commands, primitives, mp_stats, base_t_sensor)
+        if limits is not None:
+            summary["limits"] = limits.to_dict()
         return ExtractResult(
             self.bag.path,
             trajectory,
@@ -370,6 +375,7 @@ class _Extraction:
             summary,
             self.notes,
             SideData(commands, speeds, truth),
+            limits,
         )
 
     def _read_wheel_odometry(self) -> None:
@@ -399,6 +405,11 @@ class _Extraction:
         if planar_scans:
             return PlanarOdometry(self.options.planar, base_t_sensor, prior)
         return LidarOdometry(self.options.odometry, prior, base_t_sensor)
+
+    @property
+    def commands_measured(self) -> bool:
+        """Whether the "commands" are an odometry's own measured twist (named with --cmd-topic), not commands sent."""
+        return self.cmd_choice is not None and self.cmd_choice.topic.msgtype == ODOMETRY
 
     def _scan_pass(self, small: SeriesCollector, alongside: list[str], given: Trajectory | None) -> _ScanPass | None:
         """Stream the scans (and the small topics alongside): odometry unless a trajectory is given, and the map."""
@@ -589,12 +600,15 @@ class _Extraction:
         return doc
 
     def _commands_doc(self, commands: Commands) -> dict[str, Any]:
-        stops = self.counts["command_stops_added"]
+        timing = self.command_timing
+        stops = timing.stops_added if timing is not None else 0
         return {
             "messages": len(commands) - stops,
             "start": float(commands.t[0]) if len(commands) else None,
             "timeout": self.options.command_timeout,
             "stops_added": stops,
+            "timing": timing.to_dict() if timing is not None else None,
+            "kind": "measured twist" if self.commands_measured else "sent",
             "chosen_because": self.cmd_choice.reason if self.cmd_choice else "",
         }
 
@@ -602,6 +616,7 @@ class _Extraction:
 def _trajectory_doc(trajectory: Trajectory) -> dict[str, Any]:
     return {
         "poses": len(trajectory),
+        "start_pose": [round(float(v), 6) for v in trajectory.poses[0]],
         "start": float(trajectory.t[0]),
         "end": float(trajectory.t[-1]),
         "duration": trajectory.duration,
@@ -645,6 +660,8 @@ def _primitives_doc(primitives: list[MotionPrimitive], stats: ExtractStats, conf
         "windows": stats.windows,
         "dropped": dict(stats.dropped),
         "remainder_seconds": stats.remainder_seconds,
+        "pose_gap_limit": stats.pose_gap_limit,
+        "per_10_seconds_moving": 10.0 * len(primitives) / stats.moving_seconds if stats.moving_seconds else 0.0,
     }
 
 
@@ -670,6 +687,34 @@ def _refuse_overwriting_input(bag_path: Path, output: Path) -> None:
         raise InputError(f"--output {output} would overwrite or write into the input bag {bag_path}; choose another")
 
 
+def adopt_robot(result: ExtractResult, robot: Robot) -> Robot:
+    """The robot this log's outputs are for: ``robot`` with the caps the log showed (``robot.toml``, the library's
+    robot). Says in the notes and the summary where the robot was assumed and what the log capped."""
+    adopted = result.limits.robot(robot) if result.limits is not None else robot
+    if robot.assumed:
+        result.notes.append(
+            f"ROBOT ASSUMED: {robot.assumed}; name the robot with --robot (a built-in, a .toml file "
+            "or DRIVE:KEY=VALUE,...) for its footprint, wheels and limits"
+        )
+    if result.limits is not None and adopted is not robot:
+        result.notes.append(
+            f"the log caps the robot below its description ({robot.name}: {robot.max_linear_speed:g} m/s, "
+            f"{robot.max_angular_speed:g} rad/s): "
+            + "; ".join(sentence[0].lower() + sentence[1:] for sentence in result.limits.sentences())
+            + f"; robot.toml and the library use {adopted.max_linear_speed:.2f} m/s and "
+            f"{adopted.max_angular_speed:.2f} rad/s"
+        )
+    result.summary["robot"] = {
+        "name": robot.name,
+        "source": robot.source,
+        "assumed": robot.assumed or None,
+        "max_linear_speed": adopted.max_linear_speed,
+        "max_angular_speed": adopted.max_angular_speed,
+        "limits_from_log": adopted is not robot,
+    }
+    return adopted
+
+
 def learn_library(
     result: ExtractResult, output: str | Path, settings: ClusterSettings | None = None, robot: Robot | None = None
 ) -> Library | None:
@@ -681,9 +726,11 @@ def learn_library(
     return build_library(result.primitives, settings, robot, [source])
 
 
-def write_outputs(result: ExtractResult, output: str | Path, library: Library | None = None) -> list[Path]:
-    """Write every output (and ``library.json`` when a library is given) into ``output``, replacing the
-    previous run's files together."""
+def write_outputs(
+    result: ExtractResult, output: str | Path, library: Library | None = None, robot: Robot | None = None
+) -> list[Path]:
+    """Write every output (and ``library.json`` when a library is given, ``robot.toml`` when a robot is, as
+    ``adopt_robot`` made it) into ``output``, replacing the previous run's files together."""
     output = Path(output)
     _refuse_overwriting_input(result.bag, output)
     start = time.perf_counter()
@@ -708,6 +755,13 @@ def write_outputs(result: ExtractResult, output: str | Path, library: Library | 
             save_primitives(stage / "primitives.json", result.primitives, _primitive_metadata(result))
         if library is not None:
             library.save(stage / "library.json")
+        if robot is not None:
+            note = f"# ASSUMED, not named: {robot.assumed}\n" if robot.assumed else ""
+            (stage / "robot.toml").write_text(
+                f"# mplog {__version__}: the robot of {result.bag.name}, from {robot.source or 'its description'}\n"
+                + note
+                + robot.to_toml()
+            )
         write_results_mcap(stage / "results.mcap", t, result.sensor_t, result.sensor_poses, result.grid)
         write_side_files(stage, result.side)
         result.summary["timings"]["write"] = round(time.perf_counter() - start, 6)

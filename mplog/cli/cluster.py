@@ -102,6 +102,8 @@ def cluster(
     )
     library = build_library(prims, settings, Robot.load(robot), sources)
     library.save(output)
+    if library.robot.assumed:
+        typer.echo(f"note: ROBOT ASSUMED: {library.robot.assumed}; the library keeps that note", err=True)
     made = library.provenance["history"][-1]
     how = "exact affinity propagation" if made["method"] == "exact" else f"two-stage ({made['preclusters']} groups)"
     converged = f"converged in {made['iterations']} iterations" if made["converged"] else "DID NOT CONVERGE"

@@ -115,6 +115,8 @@ def plan_command(
             on_progress=advance,
         )
     written = write_plan_outputs(result, output, plot, mcap)
+    if result.robot.assumed:
+        typer.echo(f"note: ROBOT ASSUMED: the library's robot is {result.robot.name}: {result.robot.assumed}", err=True)
     p = result.plan
     x, y, yaw = p.end_pose
     typer.echo(
